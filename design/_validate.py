@@ -1,0 +1,64 @@
+"""Input validation shared by the design stage.
+
+Every public constructor checks its arguments here so that bad input fails early with one line that names
+the parameter and the allowed range. Nothing is clamped or guessed.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+
+__all__ = ["positive", "nonnegative", "finite", "integer_at_least", "distinct_positive", "choice"]
+
+
+def finite(name: str, value: float) -> float:
+    """Return ``value`` as float, or raise ``ValueError`` if it is not a finite real number."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a finite real number, got {value!r}") from None
+    if not math.isfinite(v):
+        raise ValueError(f"{name} must be a finite real number, got {value!r}")
+    return v
+
+
+def positive(name: str, value: float) -> float:
+    """Return ``value`` as float if it is finite and > 0."""
+    v = finite(name, value)
+    if v <= 0.0:
+        raise ValueError(f"{name} must be > 0, got {value!r}")
+    return v
+
+
+def nonnegative(name: str, value: float) -> float:
+    """Return ``value`` as float if it is finite and >= 0."""
+    v = finite(name, value)
+    if v < 0.0:
+        raise ValueError(f"{name} must be >= 0, got {value!r}")
+    return v
+
+
+def integer_at_least(name: str, value: int, minimum: int) -> int:
+    """Return ``value`` if it is an integer >= ``minimum``."""
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+    if value < minimum:
+        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+    return value
+
+
+def distinct_positive(name: str, values: Iterable[float]) -> tuple[float, ...]:
+    """Return ``values`` as a tuple of floats, each finite and > 0, no two equal."""
+    out = tuple(positive(f"{name}[{i}]", v) for i, v in enumerate(values))
+    if len(set(out)) != len(out):
+        raise ValueError(f"{name} must not contain repeated values, got {list(out)!r}")
+    return out
+
+
+def choice(name: str, value: str, allowed: Iterable[str]) -> str:
+    """Return ``value`` if it is one of ``allowed``."""
+    allowed = tuple(allowed)
+    if value not in allowed:
+        raise ValueError(f"{name} must be one of {', '.join(allowed)}, got {value!r}")
+    return value

@@ -1,0 +1,210 @@
+"""The frozen, validated numeric design: plant, observer structure, ω_c, ω_o, resonances, b_0.
+
+The numbers are the symbolic results of :mod:`eadrc.design.observer` and :mod:`eadrc.design.controller`
+evaluated (``lambdify``, compiled once per structure), so numeric and symbolic designs cannot drift apart.
+
+Examples
+--------
+>>> d = Design()                      # RESO, ω_c = 8, ω_o = 150, ω_r = 2π·2.44, b_0 = 1/J1
+>>> [round(x) for x in d.observer_gains[:2]]
+[734, 217065]
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from functools import cache
+
+import control
+import numpy as np
+import sympy as sp
+
+from ._validate import distinct_positive, finite, positive
+from .observer import ObserverStructure, b_0, controller_gains, omega_c, reso
+from .plant import Plant
+
+__all__ = ["Design", "PAPER_WR", "as_design"]
+
+PAPER_WR = 2.0 * math.pi * 2.44
+"""The paper's identified resonant frequency ω̂_r = 2π·2.44 rad/s (Exp1)."""
+
+
+@cache
+def _numeric_functions(structure: ObserverStructure):
+    """Compiled A(ω_c, ω_r…, b_0), b(…), gains(ω_c, ω_r…, α…) for one structure."""
+    mats = structure.matrices
+    args = (omega_c, *structure.omega_r, b_0)
+    alpha, gains = structure.gains_in_target_coefficients()
+    return (
+        sp.lambdify(args, mats.A, "numpy"),
+        sp.lambdify(args, mats.b, "numpy"),
+        sp.lambdify((omega_c, *structure.omega_r, *alpha), list(gains), "numpy"),
+        sp.lambdify((omega_c,), list(controller_gains(structure.n)), "numpy"),
+    )
+
+
+def _readonly(a: np.ndarray) -> np.ndarray:
+    a = np.array(a, dtype=float)
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True, eq=False)
+class Design:
+    """A numeric error-based ADRC design.
+
+    Parameters
+    ----------
+    observer : ObserverStructure
+        Observer family member (default RESO).
+    wc : float
+        Controller bandwidth ω_c [rad/s], > 0.
+    wo : float
+        Observer bandwidth ω_o [rad/s], > 0 (all observer poles at −ω_o unless ``poles`` is given).
+    wr : sequence of float
+        Resonant frequencies [rad/s], one per resonance of ``observer``, each > 0, no repeats.
+    b0 : float or None
+        Input-gain estimate b_0 > 0; None means 1/J1 of ``plant``.
+    plant : Plant
+        The plant the design is for (ECP 205a by default).
+    poles : sequence of complex or None
+        Observer poles instead of all at −ω_o (conjugate pairs, negative real parts).
+    """
+
+    observer: ObserverStructure = field(default_factory=reso)
+    wc: float = 8.0
+    wo: float = 150.0
+    wr: tuple[float, ...] = (PAPER_WR,)
+    b0: float | None = None
+    plant: Plant = field(default_factory=Plant)
+    poles: tuple[complex, ...] | None = None
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.observer, ObserverStructure):
+            raise ValueError(f"observer must be an ObserverStructure, got {self.observer!r}")
+        if self.observer.kind != "error":
+            raise ValueError("observer must be error-based (kind='error') for a numeric design")
+        object.__setattr__(self, "wc", positive("wc", self.wc))
+        object.__setattr__(self, "wo", positive("wo", self.wo))
+        wr = (self.wr,) if isinstance(self.wr, (int, float)) else tuple(self.wr)
+        if len(wr) != self.observer.n_resonances:
+            raise ValueError(
+                f"wr must have {self.observer.n_resonances} entries for observer {self.observer.name}, "
+                f"got {len(wr)}"
+            )
+        object.__setattr__(self, "wr", distinct_positive("wr", wr))
+        b0 = self.plant.b if self.b0 is None else positive("b0", self.b0)
+        object.__setattr__(self, "b0", b0)
+        if self.poles is not None:
+            poles = tuple(complex(p) for p in self.poles)
+            if len(poles) != self.observer.order:
+                raise ValueError(f"poles must have {self.observer.order} entries, got {len(poles)}")
+            for i, p in enumerate(poles):
+                finite(f"poles[{i}].real", p.real)
+                finite(f"poles[{i}].imag", p.imag)
+                if p.real >= 0:
+                    raise ValueError(f"poles[{i}] must have a negative real part, got {p!r}")
+            if not np.allclose(np.sort_complex(np.array(poles)), np.sort_complex(np.conj(poles))):
+                raise ValueError("poles must come in complex-conjugate pairs")
+            object.__setattr__(self, "poles", poles)
+
+    def replace(self, **changes) -> Design:
+        """A copy with some fields changed (validated again)."""
+        return dataclasses.replace(self, **changes)
+
+    # -- numbers ------------------------------------------------------------------------------------------
+    @property
+    def target_poles(self) -> np.ndarray:
+        """The observer poles the gains place (continuous time)."""
+        if self.poles is None:
+            return np.full(self.observer.order, -self.wo, dtype=complex)
+        return np.array(self.poles, dtype=complex)
+
+    @property
+    def controller_gains(self) -> np.ndarray:
+        """``(k_1, …, k_n)`` from ``(s + ω_c)^n``."""
+        return _readonly(_numeric_functions(self.observer)[3](self.wc))
+
+    @property
+    def observer_gains(self) -> np.ndarray:
+        """Continuous observer gains L (state order) from the closed-form formulas."""
+        alpha = np.real(np.poly(self.target_poles))[1:]
+        return _readonly(_numeric_functions(self.observer)[2](self.wc, *self.wr, *alpha))
+
+    @property
+    def A(self) -> np.ndarray:
+        """Observer model matrix A (N × N)."""
+        return _readonly(_numeric_functions(self.observer)[0](self.wc, *self.wr, self.b0))
+
+    @property
+    def b(self) -> np.ndarray:
+        """Observer input vector b (N,)."""
+        return _readonly(np.ravel(_numeric_functions(self.observer)[1](self.wc, *self.wr, self.b0)))
+
+    @property
+    def C(self) -> np.ndarray:
+        """Observer output row C (N,) = e_1."""
+        c = np.zeros(self.observer.order)
+        c[0] = 1.0
+        return _readonly(c)
+
+    @property
+    def H(self) -> np.ndarray:
+        """Estimation-error matrix ``A − L C``."""
+        return _readonly(self.A - np.outer(self.observer_gains, self.C))
+
+    def controller_ss(self) -> control.StateSpace:
+        """Continuous controller Gc from e to τ as a python-control ``StateSpace``."""
+        N, iF = self.observer.order, self.observer.disturbance_index
+        k1 = self.controller_gains[0]
+        Kx = np.zeros((1, N))
+        Kx[0, iF] = 1.0 / self.b0
+        Ac = self.H + np.outer(self.b, Kx)
+        Bc = (self.observer_gains + self.b * k1 / self.b0).reshape(-1, 1)
+        return control.ss(Ac, Bc, Kx, np.array([[k1 / self.b0]]))
+
+    def controller_tf(self) -> control.TransferFunction:
+        """Continuous controller Gc(s) as a python-control ``TransferFunction``."""
+        return control.ss2tf(self.controller_ss())
+
+    def describe(self) -> dict:
+        """A plain-data summary (for JSON and headers)."""
+        return {
+            "observer": self.observer.name,
+            "n": self.observer.n,
+            "m": self.observer.m,
+            "wc": self.wc,
+            "wo": self.wo,
+            "wr": list(self.wr),
+            "b0": self.b0,
+            "poles": None if self.poles is None else [[p.real, p.imag] for p in self.poles],
+        }
+
+    def discretize(self, ts: float = 1e-3, method: str = "zoh", law: str | None = None,
+                   u_min: float | None = None, u_max: float | None = None):
+        """The discrete form at sampling time ``ts``; see :class:`eadrc.design.discrete.DiscreteDesign`."""
+        from .discrete import DiscreteDesign
+
+        return DiscreteDesign.from_design(self, ts=ts, method=method, law=law, u_min=u_min, u_max=u_max)
+
+
+def as_design(observer: str | ObserverStructure = "reso", wc: float = 8.0, wo: float = 150.0,
+              wr: Sequence[float] | None = None, b0: float | None = None, plant: Plant | None = None) -> Design:
+    """Convenience constructor by observer name (``reso`` or ``gpio``); ``wr`` ignored for GPIO."""
+    from .observer import gpio
+
+    if isinstance(observer, str):
+        table = {"reso": reso(), "gpio": gpio()}
+        if observer not in table:
+            raise ValueError(f"observer must be one of reso, gpio, got {observer!r}")
+        observer = table[observer]
+    if observer.n_resonances == 0:
+        wr = ()
+    elif wr is None:
+        wr = (PAPER_WR,) if observer.n_resonances == 1 else None
+        if wr is None:
+            raise ValueError(f"wr must be given ({observer.n_resonances} values)")
+    return Design(observer=observer, wc=wc, wo=wo, wr=tuple(wr), b0=b0, plant=plant or Plant())

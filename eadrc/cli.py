@@ -1,0 +1,117 @@
+"""The ``eadrc`` command line: a thin layer over the library.
+
+Each subcommand lives in :mod:`eadrc.commands` as a module with ``register(subparsers)`` that adds its
+parser and sets ``func``. Bad input is reported as one line on stderr with exit code 2, never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import math
+import sys
+from collections.abc import Sequence
+
+__all__ = ["main", "CliError", "parse_float_list", "add_design_flags", "designs_from_args"]
+
+# subcommand modules under eadrc.commands, in the order --help lists them
+COMMANDS = ("derive", "demo")
+
+
+class CliError(ValueError):
+    """A user error: printed as one line, exit code 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line, exit 2 (argparse prints usage too by default)
+        sub = self.prog.removeprefix("eadrc").strip()
+        raise CliError(f"{sub}: {message}" if sub else message)
+
+
+def parse_float_list(name: str, text: str, *, positive: bool = True) -> list[float]:
+    """Parse a comma-separated list of finite numbers (``> 0`` when ``positive``); ``name`` is the flag."""
+    parts = [p.strip() for p in str(text).split(",")]
+    if not parts or any(p == "" for p in parts):
+        raise CliError(f"{name} must be a non-empty comma-separated list of numbers, got {text!r}")
+    out = []
+    for p in parts:
+        try:
+            v = float(p)
+        except ValueError:
+            raise CliError(f"{name} must contain numbers, got {p!r}") from None
+        if not math.isfinite(v):
+            raise CliError(f"{name} must contain finite numbers, got {p!r}")
+        if positive and v <= 0:
+            raise CliError(f"{name} values must be > 0, got {p!r}")
+        out.append(v)
+    return out
+
+
+def add_design_flags(p: argparse.ArgumentParser, *, lists: bool = False) -> None:
+    """The design flags shared by every command: ``--observer --wc --wo --wr --b0``.
+
+    With ``lists=True`` ``--wc`` and ``--wo`` accept comma lists (grids); ``--wr`` is always a comma list
+    (several resonances, or a grid of single resonances when ``lists``).
+    """
+    p.add_argument("--observer", default="reso", choices=("reso", "gpio"), help="observer (default reso)")
+    p.add_argument("--wc", default="8", help="controller bandwidth ω_c [rad/s]" + (" (comma list)" if lists else ""))
+    p.add_argument("--wo", default="150", help="observer bandwidth ω_o [rad/s]" + (" (comma list)" if lists else ""))
+    p.add_argument("--wr", default=None, help="resonant frequency ω_r [rad/s], comma list (default 2π·2.44; "
+                   "not used by GPIO)")
+    p.add_argument("--b0", default=None, type=str, help="input gain b_0 (default 1/J1 of the plant)")
+
+
+def designs_from_args(args: argparse.Namespace, *, lists: bool = False, plant=None):
+    """Build the design(s) the flags describe (a list when ``lists``, else one design)."""
+    from eadrc.design import PAPER_WR, Plant, as_design
+
+    plant = plant or Plant()
+    wcs = parse_float_list("--wc", args.wc)
+    wos = parse_float_list("--wo", args.wo)
+    wrs = parse_float_list("--wr", args.wr) if args.wr is not None else [PAPER_WR]
+    b0 = None
+    if args.b0 is not None:
+        (b0,) = parse_float_list("--b0", args.b0)
+    if not lists:
+        if len(wcs) != 1 or len(wos) != 1:
+            raise CliError("--wc and --wo take one value each here")
+        wr = tuple(wrs) if args.observer == "reso" else ()
+        if args.observer == "reso" and len(wr) != 1:
+            raise CliError(f"--wr must have 1 value for reso, got {len(wr)}")
+        return as_design(args.observer, wc=wcs[0], wo=wos[0], wr=wr, b0=b0, plant=plant)
+    out = []
+    for wc in wcs:
+        for wo in wos:
+            for wr in (wrs if args.observer == "reso" else [None]):
+                out.append(as_design(args.observer, wc=wc, wo=wo, wr=None if wr is None else (wr,), b0=b0,
+                                     plant=plant))
+    return out
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The top-level parser with every subcommand registered."""
+    parser = _Parser(prog="eadrc", description="Error-based ADRC with a resonant ESO: design, analysis, C code.")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub.required = True
+    for name in COMMANDS:
+        importlib.import_module(f"eadrc.commands.{name}").register(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``eadrc`` console script; returns the exit code."""
+    try:
+        parser = build_parser()
+        args = parser.parse_args(argv)
+        return int(args.func(args) or 0)
+    except (CliError, ValueError) as exc:
+        msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        print(f"eadrc: error: {msg}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("eadrc: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,1 @@
+"""Subcommands of the ``eadrc`` CLI, one module each (``register(subparsers)``)."""
