@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import importlib.util
 import math
 import sys
 from collections.abc import Sequence
@@ -15,7 +16,7 @@ from collections.abc import Sequence
 __all__ = ["main", "CliError", "parse_float_list", "add_design_flags", "designs_from_args"]
 
 # subcommand modules under eadrc.commands, in the order --help lists them
-COMMANDS = ("derive", "demo")
+COMMANDS = ("derive", "margins", "simulate", "identify", "codegen", "tune", "demo")
 
 
 class CliError(ValueError):
@@ -94,6 +95,8 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
     for name in COMMANDS:
+        if importlib.util.find_spec(f"eadrc.commands.{name}") is None:
+            continue  # a command whose module is not part of this build
         importlib.import_module(f"eadrc.commands.{name}").register(sub)
     return parser
 
