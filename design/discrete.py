@@ -72,24 +72,23 @@ def zoh(A: np.ndarray, b: np.ndarray, ts: float) -> tuple[np.ndarray, np.ndarray
     return E[:N, :N], E[:N, N]
 
 
-def place_observer_delta(Ad: np.ndarray, C: np.ndarray, z_poles: np.ndarray, ts: float, scale: float):
+def place_observer_delta(Ad: np.ndarray, C: np.ndarray, z_poles: np.ndarray, ts: float, scale: float,
+                         levels: tuple[int, ...]) -> np.ndarray:
     """Predictor gain ``Lp`` with ``eig(Ad − Lp C) = z_poles``, placed in the delta domain.
 
     ``Ad = I + Ts·Aδ`` and ``Ad − Lp C = I + Ts·(Aδ − Lδ C)``, so the placement is done for ``(Aδ, C)`` at
-    ``(z − 1)/Ts`` after Theorem 1's scaling ``Λ = diag(scale^(i−N))`` (entries O(1)); this keeps Ackermann's
-    formula (``control.acker``, which accepts repeated poles, unlike ``scipy.signal.place_poles``)
-    well conditioned although ``Ad → I`` as Ts → 0.
+    ``(z − 1)/Ts`` after Theorem 1's scaling ``D = diag(scale^level)`` (``levels``: derivative level of each
+    state, :attr:`ObserverStructure.levels`), which makes the entries of ``D⁻¹ Aδ D / scale`` O(1). This keeps
+    Ackermann's formula (``control.acker``, which accepts repeated poles, unlike ``scipy.signal.place_poles``)
+    well conditioned although ``Ad → I`` as Ts → 0. ``C`` must be ``e_1ᵀ`` (level 0).
     """
     N = Ad.shape[0]
-    lam = np.diag([scale ** (i - N) for i in range(1, N + 1)])
-    lam_inv = np.diag([scale ** (N - i) for i in range(1, N + 1)])
-    Adelta = (Ad - np.eye(N)) / ts
-    At = lam_inv @ Adelta @ lam / scale
-    Ct = np.asarray(C, dtype=float).reshape(1, N) @ lam * scale ** (N - 1)
+    dvec = np.array([scale**k for k in levels], dtype=float)
+    At = ((Ad - np.eye(N)) / ts) * (1.0 / dvec)[:, None] * dvec[None, :] / scale
+    Ct = np.asarray(C, dtype=float).reshape(1, N) * dvec[None, :]
     pt = (np.asarray(z_poles) - 1.0) / ts / scale
     Lt = np.asarray(control.acker(At.T, Ct.T, pt)).reshape(N)
-    Ldelta = scale**N * (lam @ Lt)
-    return ts * Ldelta
+    return ts * scale * dvec * Lt
 
 
 def francis_feedforward(Ad: np.ndarray, Bd: np.ndarray, n: int) -> np.ndarray:
@@ -185,7 +184,8 @@ class DiscreteDesign:
         else:
             Ad, Bd = zoh(A, b, ts)
             z = np.exp(design.target_poles * ts)
-            Lp_pred = place_observer_delta(Ad, C, z, ts, scale=float(np.max(np.abs(design.target_poles))))
+            Lp_pred = place_observer_delta(Ad, C, z, ts, scale=float(np.max(np.abs(design.target_poles))),
+                                           levels=design.observer.levels)
             Lc = np.linalg.solve(Ad, Lp_pred)  # (I − Lc C) Ad is similar to Ad − Ad Lc C
             Lp = np.zeros(N)
             if law == "francis":

@@ -133,6 +133,15 @@ class ObserverStructure:
         return tuple(names)
 
     @property
+    def levels(self) -> tuple[int, ...]:
+        """Derivative level of each state relative to e (e^(i): i; F^(j): n + j; F_w,r^(m+k): n + m + k).
+
+        Theorem 1's scaling generalised: ``diag(ω_o^level)`` makes every entry of ``A/ω_o`` O(1).
+        """
+        n, m = self.n, self.m
+        return tuple(range(n + m)) + (n + m, n + m + 1) * self.n_resonances
+
+    @property
     def disturbance_index(self) -> int:
         """Index of the total-disturbance estimate F̂ in the state vector (= n)."""
         return self.n
