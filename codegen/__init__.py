@@ -1,0 +1,13 @@
+"""eadrc.codegen — C99 code of the discrete controller step, printed from the design stage's step program.
+
+::
+
+    files = emit(dd, name="eadrc_ctrl", precision="double")   # pure: {filename: text}
+    write(files, "out/")                                      # the file-writing step
+"""
+
+from .emit import C_FLAGS, default_command, emit
+from .printer import PRECISIONS, CExpr, ConstantFormat, Tracer
+from .write import write
+
+__all__ = ["emit", "write", "default_command", "C_FLAGS", "PRECISIONS", "ConstantFormat", "CExpr", "Tracer"]
