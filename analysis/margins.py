@@ -1,0 +1,526 @@
+"""Frequency-domain analysis of the loop W = Gc·Gp: closed-loop poles, crossings, gain/phase/disk/delay margins.
+
+The loop is cut at the plant input: ``W(s) = Gc(s)·Gp(s)`` with ``Gp = θ1/τ`` (eq. 38, with friction) and
+``Gc = τ/E`` the design's controller, ``e = r − θ1``. With ``ts`` the sampled loop is analysed instead: the
+discrete controller of the design stage (``design.discretize(ts)``) with the ZOH-discretised plant.
+
+Definitions (Tables 1–2 of the paper):
+
+* every gain crossing ``|W(jω)| = 1`` and every phase crossing ``arg W(jω) = −180° (mod 360°)`` is found;
+* ``w_gc`` is the gain crossing with the smallest phase margin; ``pm_deg`` is that margin;
+* ``gm_upper_db`` is the gain margin at the first phase crossing above ``w_gc``;
+* ``gm_lower_db`` is the gain margin at the last phase crossing below ``w_gc`` (negative dB);
+* the balanced disk margin ``α = 2 / max_ω |S − T|`` and the gain and phase variations it guarantees;
+* the delay margin: the smallest delay that brings a gain crossing to −180°.
+
+Stability is decided from the closed-loop poles (eigenvalues of the closed-loop state matrix), never from the
+frequency grid. W has poles on the stability boundary (s = 0 and s = ±jω_r, or z = 1 and z = e^{±jω_r Ts}), so the
+frequency axis is split at those poles and each piece is searched on its own.
+
+Examples
+--------
+>>> from eadrc.design import as_design
+>>> r = margins(as_design("reso", wc=10, wo=160, wr=(16.0,)))
+>>> r.stable, round(r.pm_deg, 1)  # doctest: +SKIP
+(True, 43.9)
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from functools import lru_cache
+
+import control
+import numpy as np
+from eadrc.design import Design, Plant
+from scipy import optimize, signal
+
+__all__ = [
+    "Crossing",
+    "Loop",
+    "MarginResult",
+    "loop",
+    "loop_response",
+    "margins",
+    "closed_loop_poles",
+    "paper_grid",
+    "ROW_KEYS",
+]
+
+ROW_KEYS = ("observer", "wc", "wo", "wr", "gm_upper_db", "gm_lower_db", "pm_deg", "w_gc", "disk_margin",
+            "delay_margin_s", "stable", "crossings")
+"""Keys of :meth:`MarginResult.to_row` (the JSON row of ``eadrc margins --json``)."""
+
+# poles this close (relative) to the stability boundary are taken as lying on it (s = jω or |z| = 1): the
+# design puts them there exactly (integrator, resonant model, rigid-body mode); eigen-solvers return ~1e-16 off.
+_BOUNDARY_RTOL = 1e-9
+# frequency grid: points per decade, and points across each lightly damped pole or zero
+_PER_DECADE = 60
+_PER_MODE = 41
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# the loop as python-control systems
+@dataclass(frozen=True, eq=False)
+class Loop:
+    """The loop and its closed-loop transfer functions (python-control systems, discrete when ``ts`` is set).
+
+    Attributes
+    ----------
+    W : control.StateSpace
+        Loop ``Gc·Gp`` (τ-side cut), e → θ1.
+    S, T : control.StateSpace
+        Sensitivity ``1/(1+W)`` and complementary sensitivity ``W/(1+W)``.
+    Ge : control.StateSpace
+        Reference → tracking error, eq. (40) (equals S).
+    Gd : control.StateSpace
+        Load torque → θ1, eq. (41): ``Gp/(1+W)``.
+    Gn : control.StateSpace
+        Measurement noise → τ, eq. (42): ``Gc/(1+W)`` (the paper's sign).
+    Gc, Gp : control.StateSpace
+        Controller and plant used.
+    ts : float or None
+        Sampling time (None: continuous).
+    """
+
+    W: control.StateSpace
+    S: control.StateSpace
+    T: control.StateSpace
+    Ge: control.StateSpace
+    Gd: control.StateSpace
+    Gn: control.StateSpace
+    Gc: control.StateSpace
+    Gp: control.StateSpace
+    ts: float | None = None
+
+
+def _check_ts(ts: float | None) -> float | None:
+    if ts is None:
+        return None
+    try:
+        ts = float(ts)
+    except (TypeError, ValueError):
+        raise ValueError(f"ts must be a number > 0 (seconds) or None, got {ts!r}") from None
+    if not math.isfinite(ts) or ts <= 0:
+        raise ValueError(f"ts must be a finite number > 0 (seconds) or None, got {ts!r}")
+    return ts
+
+
+def _check_design(design: Design) -> None:
+    if not isinstance(design, Design):
+        raise ValueError(f"design must be an eadrc.design.Design, got {type(design).__name__}")
+
+
+@lru_cache(maxsize=32)
+def _plant_parts(plant: Plant, ts: float | None):
+    """(A, B, C) and (zeros, poles, gain) of θ1/τ; continuous zpk from the eq. (38) polynomials. Cached per plant."""
+    ss = plant.state_space(1)
+    if ts is None:
+        tf = plant.transfer_function(1)
+        num, den = np.asarray(tf.num[0][0], float), np.asarray(tf.den[0][0], float)
+        z, p, k = signal.tf2zpk(num, den)
+    else:
+        ss = control.c2d(ss, ts, "zoh")
+        z, p, k = signal.ss2zpk(ss.A, ss.B, ss.C, ss.D)
+    mats = tuple(np.array(m, dtype=float) for m in (ss.A, ss.B, ss.C))
+    return mats, (np.asarray(z, complex), np.asarray(p, complex), float(np.real(k)))
+
+
+def _controller_ss(design: Design, ts: float | None) -> control.StateSpace:
+    return design.controller_ss() if ts is None else design.discretize(ts).controller_ss()
+
+
+def loop(design: Design, plant: Plant | None = None, ts: float | None = None) -> Loop:
+    """The loop W = Gc·Gp and the closed-loop maps S, T, Ge (40), Gd (41), Gn (42).
+
+    Parameters
+    ----------
+    design : Design
+        The controller design (its own plant is the default ``plant``).
+    plant : Plant, optional
+        The plant the loop is closed around (default ``design.plant``).
+    ts : float, optional
+        Sampling time [s]: the discrete controller with the ZOH plant (dt = ts); None for the continuous loop.
+
+    Returns
+    -------
+    Loop
+    """
+    _check_design(design)
+    ts = _check_ts(ts)
+    plant = design.plant if plant is None else plant
+    (A, B, C), _ = _plant_parts(plant, ts)
+    Gp = control.ss(A, B, C, 0.0, ts) if ts is not None else control.ss(A, B, C, 0.0)
+    Gc = _controller_ss(design, ts)
+    W = control.series(Gc, Gp)
+    one = control.ss([], [], [], [[1.0]], ts) if ts is not None else control.ss([], [], [], [[1.0]])
+    S = control.feedback(one, W)
+    T = control.feedback(W, one)
+    Gd = control.feedback(Gp, Gc)
+    Gn = control.feedback(Gc, Gp)
+    return Loop(W=W, S=S, T=T, Ge=S, Gd=Gd, Gn=Gn, Gc=Gc, Gp=Gp, ts=ts)
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# the loop in factored form: accurate magnitude and a continuous (unwrapped) phase between boundary poles
+@dataclass(frozen=True, eq=False)
+class _Factored:
+    zeros: np.ndarray
+    poles: np.ndarray
+    gain: float
+    ts: float | None
+    boundary: tuple[float, ...]  # frequencies [rad/s] > 0 of poles on the stability boundary
+
+    def point(self, w):
+        w = np.asarray(w, dtype=float)
+        return np.exp(1j * w * self.ts) if self.ts is not None else 1j * w
+
+    def log_mag(self, w):
+        """ln |W| at ω (array)."""
+        x = self.point(w)[..., None]
+        return (math.log(abs(self.gain)) + np.sum(np.log(np.abs(x - self.zeros)), axis=-1)
+                - np.sum(np.log(np.abs(x - self.poles)), axis=-1))
+
+    def phase(self, w):
+        """arg W at ω [rad], a sum of factor angles: continuous except at boundary poles."""
+        x = self.point(w)[..., None]
+        return ((0.0 if self.gain > 0 else math.pi) + np.sum(np.angle(x - self.zeros), axis=-1)
+                - np.sum(np.angle(x - self.poles), axis=-1))
+
+    def value(self, w):
+        return np.exp(self.log_mag(w) + 1j * self.phase(w))
+
+    def w_max(self) -> float:
+        return math.pi / self.ts if self.ts is not None else 1e3 * max(_mode_freqs(self)[0], 1.0)
+
+
+def _snap(p: np.ndarray, ts: float | None) -> np.ndarray:
+    p = np.array(p, dtype=complex)
+    if ts is None:
+        on = np.abs(p.real) <= _BOUNDARY_RTOL * np.maximum(1.0, np.abs(p))
+        p[on] = 1j * p[on].imag
+    else:
+        on = np.abs(np.abs(p) - 1.0) <= _BOUNDARY_RTOL
+        p[on] = p[on] / np.abs(p[on])
+    return p
+
+
+def _factored(design: Design, plant: Plant, ts: float | None) -> tuple[_Factored, np.ndarray]:
+    """The factored loop and the closed-loop state matrix's ingredients (A, B, C of W)."""
+    (Ap, Bp, Cp), (zp, pp, kp) = _plant_parts(plant, ts)
+    Gc = _controller_ss(design, ts)
+    Ac, Bc, Cc, Dc = (np.array(m, dtype=float) for m in (Gc.A, Gc.B, Gc.C, Gc.D))
+    zc, pc, kc = signal.ss2zpk(Ac, Bc, Cc, Dc)
+    zeros = np.concatenate([np.asarray(zc, complex), zp])
+    poles = _snap(np.concatenate([np.asarray(pc, complex), pp]), ts)
+    if ts is None:
+        bw = sorted({round(abs(p.imag), 12) for p in poles if p.real == 0.0 and p.imag != 0.0})
+    else:
+        bw = sorted({round(abs(np.angle(p)) / ts, 12) for p in poles
+                     if abs(p) == 1.0 and 0.0 < abs(np.angle(p)) < math.pi})
+    fac = _Factored(zeros=zeros, poles=poles, gain=float(np.real(kc)) * kp, ts=ts, boundary=tuple(bw))
+    # series realisation of W = Gp·Gc (controller first): x = [xc, xp]
+    nc, npl = Ac.shape[0], Ap.shape[0]
+    A = np.block([[Ac, np.zeros((nc, npl))], [Bp @ Cc, Ap]])
+    B = np.vstack([Bc, Bp @ Dc])
+    C = np.hstack([np.zeros((1, nc)), Cp])
+    return fac, (A, B, C)
+
+
+def _mode_freqs(fac: _Factored) -> tuple[float, float, list[tuple[float, float]]]:
+    """(largest, smallest nonzero natural frequency, [(ω_n, ζ)] of all poles and zeros)."""
+    out = []
+    for r in np.concatenate([fac.zeros, fac.poles]):
+        if fac.ts is None:
+            wn, zeta = abs(r), (-r.real / abs(r) if abs(r) > 0 else 1.0)
+        else:
+            if abs(r) == 0:
+                continue
+            s = np.log(r) / fac.ts
+            wn, zeta = abs(s), (-s.real / abs(s) if abs(s) > 0 else 1.0)
+        if wn > 0 and math.isfinite(wn):
+            out.append((float(wn), float(zeta)))
+    wns = [w for w, _ in out] or [1.0]
+    return max(wns), min(wns), out
+
+
+def _segments(fac: _Factored) -> list[np.ndarray]:
+    """Frequency grids of the pieces between boundary poles: log-spaced plus dense across light modes."""
+    wmax_n, wmin_n, modes = _mode_freqs(fac)
+    lo = 1e-3 * wmin_n
+    hi = fac.w_max() if fac.ts is not None else 1e3 * wmax_n
+    n = max(int(_PER_DECADE * math.log10(hi / lo)), 50)
+    pts = [np.geomspace(lo, hi, n)]
+    for wn, zeta in modes:
+        z = min(max(abs(zeta), 1e-6), 0.5)
+        pts.append(wn * (1.0 + z * np.linspace(-8.0, 8.0, _PER_MODE)))
+    grid = np.unique(np.concatenate(pts))
+    grid = grid[(grid >= lo) & (grid <= hi)]
+    cuts = [0.0, *fac.boundary, math.inf]
+    segs = []
+    for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+        eps_a, eps_b = a * 1e-9, (b * 1e-9 if math.isfinite(b) else 0.0)
+        g = grid[(grid > a + eps_a) & (grid < b - eps_b)]
+        extra = [x for x in ((a + 1e3 * eps_a) if a > 0 else None, (b - 1e3 * eps_b) if math.isfinite(b) else None)
+                 if x is not None and lo <= x <= hi]
+        g = np.unique(np.concatenate([g, extra]))
+        if g.size >= 2:
+            segs.append(g)
+    return segs
+
+
+def _roots(f, grid: np.ndarray, values: np.ndarray) -> list[float]:
+    """All sign changes of f on the grid, refined with Brent's method."""
+    out = []
+    s = np.sign(values)
+    for i in np.flatnonzero(s == 0):
+        out.append(float(grid[i]))
+    for i in np.flatnonzero(s[:-1] * s[1:] < 0):
+        out.append(float(optimize.brentq(f, grid[i], grid[i + 1], xtol=1e-12 * grid[i], rtol=1e-15)))
+    return out
+
+
+def _crossings(fac: _Factored) -> list[Crossing]:
+    """Every gain crossing (value: phase margin there, deg) and phase crossing (value: gain margin there, dB)."""
+    out = []
+    for g in _segments(fac):
+        lm = fac.log_mag(g)
+        for w in _roots(lambda x: float(fac.log_mag(x)), g, lm):
+            ph = float(fac.phase(w))
+            pm = math.degrees((ph + math.pi) % (2 * math.pi))
+            pm = pm - 360.0 if pm > 180.0 else pm
+            out.append(Crossing("gain", w, pm))
+        ph = fac.phase(g)
+        # crossings of −180° + 360°·m: count levels between consecutive grid phases
+        q = (ph + math.pi) / (2 * math.pi)
+        for m in range(int(math.floor(q.min())), int(math.ceil(q.max())) + 1):
+            vals = q - m
+            for w in _roots(lambda x, m=m: float((fac.phase(x) + math.pi) / (2 * math.pi) - m), g, vals):
+                out.append(Crossing("phase", w, -20.0 * float(fac.log_mag(w)) / math.log(10.0)))
+    out.sort(key=lambda c: (c.omega, c.kind))
+    return out
+
+
+def _disk(fac: _Factored) -> tuple[float, float]:
+    """(max_ω |S − T|, ω at the max): the two largest local grid maxima refined by a bounded search in log ω."""
+    cands = []
+    for g in _segments(fac):
+        W = fac.value(g)
+        v = np.abs((1.0 - W) / (1.0 + W))
+        peaks = np.flatnonzero((v[1:-1] >= v[:-2]) & (v[1:-1] >= v[2:])) + 1
+        cands += [(float(v[i]), g[i - 1], g[i], g[i + 1]) for i in peaks]
+    best, wbest = 1.0, math.inf  # |S − T| → 1 as ω → ∞ and at boundary poles
+    z, p, k = fac.zeros, fac.poles, fac.gain
+
+    def neg(lw: float) -> float:
+        x = fac.point(math.exp(lw))
+        w = k * np.prod(x - z) / np.prod(x - p)
+        return -abs((1.0 - w) / (1.0 + w))
+
+    for v, a, wi, b in sorted(cands, key=lambda c: c[0])[-2:]:
+        res = optimize.minimize_scalar(neg, bounds=(math.log(a), math.log(b)), method="bounded",
+                                       options={"xatol": 1e-9})
+        cand, wc = max((-float(res.fun), math.exp(res.x)), (v, float(wi)))
+        if cand > best:
+            best, wbest = cand, wc
+    return best, wbest
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# results
+@dataclass(frozen=True)
+class Crossing:
+    """One crossing of the loop's frequency response.
+
+    Attributes
+    ----------
+    kind : {"gain", "phase"}
+        ``gain``: ``|W| = 1``; ``phase``: ``arg W = −180° (mod 360°)``.
+    omega : float
+        Frequency [rad/s].
+    value : float
+        For a gain crossing the phase margin there [deg] in (−180, 180]; for a phase crossing the gain margin
+        there [dB] (``−20 log10 |W|``; negative when |W| > 1).
+    """
+
+    kind: str
+    omega: float
+    value: float
+
+    def to_dict(self) -> dict:
+        return {"kind": self.kind, "omega": self.omega, "value": self.value}
+
+
+@dataclass(frozen=True)
+class MarginResult:
+    """Stability verdict and margins of one loop; all margin fields are None when the loop is unstable.
+
+    Attributes
+    ----------
+    observer : str
+        Observer name of the design.
+    wc, wo : float
+        Design bandwidths [rad/s].
+    wr : tuple of float
+        Resonant frequencies [rad/s] (empty for GPIO).
+    ts : float or None
+        Sampling time of the analysed loop (None: continuous).
+    stable : bool
+        All closed-loop poles strictly inside the stability region.
+    closed_loop_poles : tuple of complex
+        Poles of 1/(1+W) (s-plane, or z-plane when ``ts`` is set).
+    unstable_poles : tuple of complex
+        Closed-loop poles on or outside the stability boundary.
+    gm_upper_db, gm_lower_db : float or None
+        +GM at the first phase crossing above ``w_gc``; −GM at the last one below (None when there is none).
+    pm_deg : float or None
+        Phase margin at ``w_gc`` [deg].
+    w_gc : float or None
+        The gain crossing with the smallest |phase margin| [rad/s].
+    disk_margin : float or None
+        Balanced (skew 0) disk margin α = 2 / max |S − T|.
+    disk_gain_interval_db : tuple of float or None
+        Gain variation (lo, hi) [dB] that α guarantees.
+    disk_phase_deg : float or None
+        Phase variation ± [deg] that α guarantees.
+    disk_omega : float or None
+        Frequency of max |S − T| [rad/s] (inf when the supremum is the high-frequency limit).
+    delay_margin_s : float or None
+        Smallest extra loop delay [s] that brings a gain crossing to −180°.
+    crossings : tuple of Crossing
+        Every gain and phase crossing, by frequency.
+    """
+
+    observer: str
+    wc: float
+    wo: float
+    wr: tuple[float, ...]
+    ts: float | None
+    stable: bool
+    closed_loop_poles: tuple[complex, ...]
+    unstable_poles: tuple[complex, ...]
+    gm_upper_db: float | None = None
+    gm_lower_db: float | None = None
+    pm_deg: float | None = None
+    w_gc: float | None = None
+    disk_margin: float | None = None
+    disk_gain_interval_db: tuple[float, float] | None = None
+    disk_phase_deg: float | None = None
+    disk_omega: float | None = None
+    delay_margin_s: float | None = None
+    crossings: tuple[Crossing, ...] = field(default=())
+
+    def to_row(self) -> dict:
+        """The plain-data row of ``eadrc margins --json`` (keys :data:`ROW_KEYS`, plus ts and unstable poles)."""
+        fin = lambda x: None if x is None or not math.isfinite(x) else float(x)  # noqa: E731
+        row = {
+            "observer": self.observer,
+            "wc": self.wc,
+            "wo": self.wo,
+            "wr": list(self.wr),
+            "gm_upper_db": fin(self.gm_upper_db),
+            "gm_lower_db": fin(self.gm_lower_db),
+            "pm_deg": fin(self.pm_deg),
+            "w_gc": fin(self.w_gc),
+            "disk_margin": fin(self.disk_margin),
+            "delay_margin_s": fin(self.delay_margin_s),
+            "stable": self.stable,
+            "crossings": [c.to_dict() for c in self.crossings] if self.stable else None,
+            "ts": self.ts,
+        }
+        if not self.stable:
+            row["unstable_poles"] = [[p.real, p.imag] for p in self.unstable_poles]
+        return row
+
+
+def closed_loop_poles(design: Design, plant: Plant | None = None, ts: float | None = None,
+                      gain: complex = 1.0) -> np.ndarray:
+    """Poles of the loop closed around ``gain·W`` (``gain`` may be complex: a pure phase rotation).
+
+    Eigenvalues of ``A − gain·B·C`` of the series realisation of W (strictly proper, D = 0).
+    """
+    _check_design(design)
+    ts = _check_ts(ts)
+    _, (A, B, C) = _factored(design, design.plant if plant is None else plant, ts)
+    return np.linalg.eigvals(A - gain * (B @ C))
+
+
+def is_stable(poles: np.ndarray, ts: float | None) -> bool:
+    """Strictly inside the stability region: Re p < 0 (continuous) or |p| < 1 (discrete)."""
+    poles = np.asarray(poles)
+    return bool(np.all(np.abs(poles) < 1.0)) if ts is not None else bool(np.all(poles.real < 0.0))
+
+
+def loop_response(design: Design, omega, plant: Plant | None = None, ts: float | None = None) -> np.ndarray:
+    """W(jω) (or W(e^{jωTs})) on ``omega`` [rad/s], from the factored loop."""
+    _check_design(design)
+    ts = _check_ts(ts)
+    fac, _ = _factored(design, design.plant if plant is None else plant, ts)
+    return fac.value(np.asarray(omega, dtype=float))
+
+
+def margins(design: Design, plant: Plant | None = None, ts: float | None = None) -> MarginResult:
+    """Closed-loop stability and all margins of W = Gc·Gp (see the module docstring for the definitions).
+
+    Parameters
+    ----------
+    design : Design
+        The controller design.
+    plant : Plant, optional
+        Plant the loop is closed around (default ``design.plant``).
+    ts : float, optional
+        Sampling time [s] of the sampled loop (discrete controller + ZOH plant); None: continuous.
+
+    Returns
+    -------
+    MarginResult
+    """
+    _check_design(design)
+    ts = _check_ts(ts)
+    plant = design.plant if plant is None else plant
+    fac, (A, B, C) = _factored(design, plant, ts)
+    cl = np.linalg.eigvals(A - B @ C)
+    cl = cl[np.lexsort((cl.imag, cl.real))]
+    stable = is_stable(cl, ts)
+    bad = cl[np.abs(cl) >= 1.0] if ts is not None else cl[cl.real >= 0.0]
+    base = dict(observer=design.observer.name, wc=float(design.wc), wo=float(design.wo),
+                wr=tuple(float(w) for w in design.wr), ts=ts, stable=stable,
+                closed_loop_poles=tuple(complex(p) for p in cl), unstable_poles=tuple(complex(p) for p in bad))
+    if not stable:
+        return MarginResult(**base)
+    cr = _crossings(fac)
+    gains = [c for c in cr if c.kind == "gain"]
+    phases = [c for c in cr if c.kind == "phase"]
+    w_gc = pm = gm_up = gm_lo = delay = None
+    if gains:
+        g = min(gains, key=lambda c: abs(c.value))
+        w_gc, pm = g.omega, g.value
+        delay = min(math.radians(c.value % 360.0) / c.omega for c in gains)
+        above = [c for c in phases if c.omega > w_gc]
+        below = [c for c in phases if c.omega < w_gc]
+        gm_up = above[0].value if above else math.inf
+        gm_lo = below[-1].value if below else -math.inf
+    else:  # |W| never crosses 1: no phase margin, no delay can destabilise through a crossing
+        delay = math.inf
+    peak, wpeak = _disk(fac)
+    alpha = 2.0 / peak
+    lo_hi = ((1 - alpha / 2) / (1 + alpha / 2), (1 + alpha / 2) / (1 - alpha / 2) if alpha < 2 else math.inf)
+    interval = (20 * math.log10(lo_hi[0]) if lo_hi[0] > 0 else -math.inf,
+                20 * math.log10(lo_hi[1]) if math.isfinite(lo_hi[1]) else math.inf)
+    return MarginResult(**base, gm_upper_db=gm_up, gm_lower_db=gm_lo, pm_deg=pm, w_gc=w_gc, disk_margin=alpha,
+                        disk_gain_interval_db=interval, disk_phase_deg=math.degrees(2 * math.atan(alpha / 2)),
+                        disk_omega=wpeak, delay_margin_s=delay, crossings=tuple(cr))
+
+
+def paper_grid(wc: float) -> list[Design]:
+    """The designs of the paper's Table 1 (wc = 10) or Table 2 (wc = 20): GPIO and RESO ωr ∈ {4, 16, 32}, ωo ∈
+    {8, 16, 24}·ωc (12 designs), ordered by ωo, then GPIO before RESO, then ωr."""
+    from eadrc.design import as_design
+
+    out = []
+    for f in (8, 16, 24):
+        out.append(as_design("gpio", wc=wc, wo=f * wc))
+        for wr in (4.0, 16.0, 32.0):
+            out.append(as_design("reso", wc=wc, wo=f * wc, wr=(wr,)))
+    return out
