@@ -1,0 +1,110 @@
+"""Power spectral density identification of the dominant frequency (Fig. 9), by Welch's method.
+
+:func:`welch_psd` wraps ``scipy.signal.welch`` (Hann window, linear detrend: the rigid-body mode drifts in an
+open-loop run) and reports the dominant frequency with its resolution ``fs/nperseg`` (the bin spacing).
+:func:`open_loop_run` produces the signal of Fig. 9 in simulation: the physical plant driven open loop by a
+harmonic torque, θ1 sampled at 1 kHz.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import scipy.signal
+from eadrc.design import Plant
+
+from .physical import ECP205A_PHYSICAL, rk4_function
+
+__all__ = ["PSDResult", "welch_psd", "read_csv_column", "open_loop_run"]
+
+
+@dataclass(frozen=True, eq=False)
+class PSDResult:
+    """Welch PSD of a signal and its dominant frequency.
+
+    Attributes
+    ----------
+    f : numpy.ndarray
+        Frequencies [Hz].
+    pxx : numpy.ndarray
+        PSD [unit²/Hz].
+    dominant_hz : float
+        Frequency of the largest PSD bin above 0 Hz.
+    resolution_hz : float
+        Bin spacing fs/nperseg [Hz] (the dominant frequency is known to ± half of it).
+    fs : float
+    nperseg : int
+    """
+
+    f: np.ndarray
+    pxx: np.ndarray
+    dominant_hz: float
+    resolution_hz: float
+    fs: float
+    nperseg: int
+
+    def as_dict(self) -> dict:
+        """Plain data (JSON), without the spectrum."""
+        return {"dominant_hz": self.dominant_hz, "dominant_rad_s": 2 * math.pi * self.dominant_hz,
+                "resolution_hz": self.resolution_hz, "fs": self.fs, "nperseg": self.nperseg}
+
+
+def welch_psd(x, fs: float, nperseg: int | None = None) -> PSDResult:
+    """Welch PSD of ``x`` sampled at ``fs`` [Hz] (> 0); ``nperseg`` defaults to half the record (>= 8 samples)."""
+    x = np.asarray(x, dtype=float).ravel()
+    fs = float(fs)
+    if not (math.isfinite(fs) and fs > 0):
+        raise ValueError(f"fs must be > 0 Hz, got {fs!r}")
+    if x.size < 16:
+        raise ValueError(f"the signal must have at least 16 samples, got {x.size}")
+    if not np.all(np.isfinite(x)):
+        raise ValueError("the signal must be finite (no NaN/inf samples)")
+    n = x.size // 2 if nperseg is None else int(nperseg)
+    if not 8 <= n <= x.size:
+        raise ValueError(f"nperseg must be in [8, {x.size}], got {nperseg!r}")
+    f, pxx = scipy.signal.welch(x, fs=fs, window="hann", nperseg=n, detrend="linear")
+    k = 1 + int(np.argmax(pxx[1:]))
+    return PSDResult(f=f, pxx=pxx, dominant_hz=float(f[k]), resolution_hz=fs / n, fs=fs, nperseg=n)
+
+
+def read_csv_column(path: str | Path, column: str) -> np.ndarray:
+    """The numeric column ``column`` of a CSV file with a header row."""
+    with open(path, newline="") as fh:
+        rows = list(csv.reader(fh))
+    if not rows:
+        raise ValueError(f"{path}: empty CSV")
+    header = [h.strip() for h in rows[0]]
+    if column not in header:
+        raise ValueError(f"column {column!r} not in {path} (columns: {', '.join(header)})")
+    j = header.index(column)
+    try:
+        return np.array([float(r[j]) for r in rows[1:] if r], dtype=float)
+    except (ValueError, IndexError) as exc:
+        raise ValueError(f"column {column!r} of {path} is not numeric: {exc}") from None
+
+
+def open_loop_run(plant: Plant = ECP205A_PHYSICAL, freq_hz: float = 2.44, amplitude: float = 0.3,
+                  duration: float = 20.0, ts: float = 1e-3, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """Open-loop run: τ = amplitude·sin(2π f t) on the physical plant; returns ``(t, θ1_measured)``.
+
+    The measurement is quantised and noisy like in the closed loop (``plant.encoder_counts``, ``noise_std``).
+    """
+    if not duration > 0:
+        raise ValueError(f"duration must be > 0 s, got {duration!r}")
+    n = int(round(duration / ts))
+    t = np.arange(n) * ts
+    tau = amplitude * np.sin(2 * math.pi * freq_hz * t)
+    F = rk4_function(plant, ts).mapaccum("open_loop", n)
+    X = np.asarray(F(np.zeros(6), tau.reshape(1, -1), np.zeros((3, n))))
+    th1 = np.concatenate([[0.0], X[0, :-1]])
+    if plant.encoder_counts is not None:
+        q = 2 * math.pi / plant.encoder_counts
+        th1 = q * np.floor(th1 / q + 0.5)
+    rng = np.random.default_rng(seed)
+    if plant.noise_std > 0:
+        th1 = th1 + rng.normal(0.0, plant.noise_std, n)
+    return t, th1

@@ -1,0 +1,156 @@
+"""Reference trajectories θ1*(t) with their first two derivatives.
+
+Every reference is a frozen :class:`Reference` evaluated on a time grid by :meth:`Reference.evaluate`, which
+returns ``r, ṙ, r̈`` (the simulator needs r̈ for the "true" total disturbance of Fig. 10f).
+
+* :func:`harmonic` — the paper's reference, ``A·sin(2π f t + φ) + offset`` (f = 2.44 Hz by default);
+* :func:`polynomial` — rest-to-rest quintic moves through way points (smooth up to r̈);
+* :func:`samples` — a user array, interpolated by a cubic spline (``scipy.interpolate.CubicSpline``).
+
+Examples
+--------
+>>> import numpy as np
+>>> r = harmonic(amplitude=0.5)
+>>> float(np.round(r.evaluate(np.array([0.1]))[0][0], 4))
+0.4997
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.interpolate
+
+__all__ = ["Reference", "harmonic", "polynomial", "samples", "PAPER_FREQ_HZ", "PAPER_AMPLITUDE"]
+
+PAPER_FREQ_HZ = 2.44
+"""Frequency of the paper's harmonic reference [Hz]."""
+PAPER_AMPLITUDE = 0.5
+"""Amplitude used for the harmonic reference [rad] (the paper's figures show about ±0.5 rad; an assumption)."""
+
+
+@dataclass(frozen=True, eq=False)
+class Reference:
+    """A reference trajectory.
+
+    Attributes
+    ----------
+    name : str
+        Short description (shown in plots and JSON).
+    fn : callable
+        ``fn(t: ndarray) -> (r, rd, rdd)`` (each an ndarray shaped like ``t``).
+    """
+
+    name: str
+    fn: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]] = field(repr=False)
+
+    def evaluate(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(r, ṙ, r̈)`` on the times ``t`` [s]."""
+        t = np.asarray(t, dtype=float)
+        r, rd, rdd = self.fn(t)
+        return (np.broadcast_to(np.asarray(r, float), t.shape).copy(),
+                np.broadcast_to(np.asarray(rd, float), t.shape).copy(),
+                np.broadcast_to(np.asarray(rdd, float), t.shape).copy())
+
+
+def _finite(name: str, v: float) -> float:
+    v = float(v)
+    if not math.isfinite(v):
+        raise ValueError(f"{name} must be finite, got {v!r}")
+    return v
+
+
+def harmonic(amplitude: float = PAPER_AMPLITUDE, freq_hz: float = PAPER_FREQ_HZ, phase: float = 0.0,
+             offset: float = 0.0, fade_in: float = 0.0) -> Reference:
+    """``amplitude·sin(2π·freq_hz·t + phase) + offset``; ``freq_hz`` > 0.
+
+    ``fade_in`` > 0 [s] multiplies the sine by a quintic ramp from 0 to 1 over ``[0, fade_in]`` (zero slope
+    and curvature at both ends), so the run starts at rest instead of with a velocity step.
+    """
+    a = _finite("amplitude", amplitude)
+    f = _finite("freq_hz", freq_hz)
+    if f <= 0:
+        raise ValueError(f"freq_hz must be > 0, got {freq_hz!r}")
+    ph, off = _finite("phase", phase), _finite("offset", offset)
+    tf = _finite("fade_in", fade_in)
+    if tf < 0:
+        raise ValueError(f"fade_in must be >= 0 s, got {fade_in!r}")
+    w = 2 * math.pi * f
+
+    def fn(t):
+        arg = w * t + ph
+        g, gd, gdd = a * np.sin(arg), a * w * np.cos(arg), -a * w * w * np.sin(arg)
+        if tf > 0:
+            s = np.clip(t / tf, 0.0, 1.0)
+            inside = (t > 0) & (t < tf)
+            e = 10 * s**3 - 15 * s**4 + 6 * s**5
+            ed = np.where(inside, (30 * s**2 - 60 * s**3 + 30 * s**4) / tf, 0.0)
+            edd = np.where(inside, (60 * s - 180 * s**2 + 120 * s**3) / tf**2, 0.0)
+            g, gd, gdd = e * g, ed * g + e * gd, edd * g + 2 * ed * gd + e * gdd
+        return g + off, gd, gdd
+
+    fade = f", {tf:g} s fade-in" if tf > 0 else ""
+    return Reference(f"harmonic {a:g} rad at {f:g} Hz{fade}", fn)
+
+
+def polynomial(points: Sequence[float], durations: Sequence[float], start: float = 0.0) -> Reference:
+    """Rest-to-rest quintic moves from ``start`` through ``points``, move ``i`` lasting ``durations[i]`` [s].
+
+    Each move is ``p0 + (p1 − p0)·(10σ³ − 15σ⁴ + 6σ⁵)``, σ = (t − t_i)/T_i: zero velocity and acceleration at
+    both ends. The last point is held afterwards; before t = 0 the reference is ``start``.
+    """
+    pts = [_finite("start", start)] + [_finite("points", p) for p in points]
+    durs = [_finite("durations", d) for d in durations]
+    if len(durs) != len(pts) - 1 or not durs:
+        raise ValueError(f"durations must have one entry per point ({len(pts) - 1}), got {len(durs)}")
+    if any(d <= 0 for d in durs):
+        raise ValueError(f"durations must be > 0, got {list(durations)!r}")
+    t_starts = np.concatenate([[0.0], np.cumsum(durs)])
+
+    def fn(t):
+        r = np.full(t.shape, pts[-1])
+        rd = np.zeros(t.shape)
+        rdd = np.zeros(t.shape)
+        r[t < 0] = pts[0]
+        for i, T in enumerate(durs):
+            m = (t >= t_starts[i]) & (t < t_starts[i + 1])
+            s = (t[m] - t_starts[i]) / T
+            d = pts[i + 1] - pts[i]
+            r[m] = pts[i] + d * (10 * s**3 - 15 * s**4 + 6 * s**5)
+            rd[m] = d * (30 * s**2 - 60 * s**3 + 30 * s**4) / T
+            rdd[m] = d * (60 * s - 180 * s**2 + 120 * s**3) / T**2
+        return r, rd, rdd
+
+    return Reference(f"quintic through {list(points)}", fn)
+
+
+def samples(t: Sequence[float], r: Sequence[float], name: str = "samples") -> Reference:
+    """A user array ``r(t)`` (strictly increasing ``t``, at least 4 samples), cubic-spline interpolated.
+
+    Outside ``[t[0], t[-1]]`` the end values are held (zero derivatives).
+    """
+    t = np.asarray(t, dtype=float)
+    r = np.asarray(r, dtype=float)
+    if t.ndim != 1 or t.shape != r.shape or t.size < 4:
+        raise ValueError(f"t and r must be 1-D arrays of the same length >= 4, got {t.shape} and {r.shape}")
+    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(r))):
+        raise ValueError("t and r must be finite")
+    if np.any(np.diff(t) <= 0):
+        raise ValueError("t must be strictly increasing")
+    sp = scipy.interpolate.CubicSpline(t, r, bc_type="natural")
+    d1, d2 = sp.derivative(1), sp.derivative(2)
+
+    def fn(tt):
+        inside = (tt >= t[0]) & (tt <= t[-1])
+        out = np.where(tt < t[0], r[0], r[-1]).astype(float)
+        out[inside] = sp(tt[inside])
+        rd = np.zeros(tt.shape)
+        rdd = np.zeros(tt.shape)
+        rd[inside] = d1(tt[inside])
+        rdd[inside] = d2(tt[inside])
+        return out, rd, rdd
+
+    return Reference(name, fn)

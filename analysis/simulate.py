@@ -1,0 +1,367 @@
+"""Sampled closed loop: the design's discrete controller on the physical plant, as one CasADi graph.
+
+Per sample ``k`` (``t_k = k·Ts``)::
+
+    θ1_m = q·round(θ1/q) + n_k            encoder quantisation (q = 2π/counts, if set) and seeded white noise
+    e_m  = r_k − θ1_m
+    u_k  = step_program(dd, x̄, e_m)       the design stage's one step definition, on CasADi symbols
+    x(t_{k+1}) = RK4(x(t_k), u_k, l_k)     physical plant (limit, ripple, friction, cogging, loads) over Ts
+
+The step function is ``mapaccum``-ed over the samples, so the whole run is one CasADi graph (fast, and
+differentiable through :func:`loop_function`). Load torques are sampled at ``t_k`` and held over the sample.
+
+Metrics (:class:`Metrics`) use the true error ``e = r − θ1`` (not the measured one). The steady-state window
+is the second half of the run unless ``ss_start`` is given; the control-noise RMS is the RMS, over the
+steady-state window, of τ high-passed above :data:`NOISE_CORNER_HZ` (4th-order Butterworth, zero-phase).
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+import scipy.integrate
+import scipy.signal
+from eadrc.design import DiscreteDesign, Plant, StepOps, reset, step, step_program
+
+from .physical import accel_numpy, dynamics_function, rk4_function
+from .references import Reference, samples
+
+__all__ = [
+    "NOISE_CORNER_HZ",
+    "ZOH_MAX_WO_TS",
+    "Load",
+    "step_load",
+    "Metrics",
+    "SimResult",
+    "check_sampling",
+    "loop_function",
+    "simulate",
+    "simulate_plain",
+    "compute_metrics",
+]
+
+NOISE_CORNER_HZ = 50.0
+"""Corner [Hz] above which τ counts as control noise (20× the 2.44 Hz reference, below the observer poles)."""
+ZOH_MAX_WO_TS = 20.0
+"""Largest accepted ω_o·Ts for ZOH designs (exp(−20) ≈ 2e-9: beyond it the observer is a deadbeat in all but
+name and the design meaningless)."""
+
+CASADI_STEP_OPS = StepOps(let=lambda _n, v: v, sat=lambda v, lo, hi: ca.fmin(ca.fmax(v, lo), hi))
+
+
+@dataclass(frozen=True)
+class Load:
+    """A load torque on one disc: ``disc`` 1 (bottom, driven), 2 (middle) or 3 (top); ``fn(t) -> N·m``."""
+
+    disc: int
+    fn: Callable[[np.ndarray], np.ndarray] = field(repr=False)
+    name: str = "load"
+
+    def __post_init__(self) -> None:
+        if self.disc not in (1, 2, 3):
+            raise ValueError(f"disc must be 1, 2 or 3, got {self.disc!r}")
+
+
+def step_load(disc: int, torque: float, t_on: float, t_off: float = math.inf) -> Load:
+    """A load torque ``torque`` [N·m] on ``disc`` for ``t_on <= t < t_off``."""
+    torque, t_on, t_off = float(torque), float(t_on), float(t_off)
+    if not math.isfinite(torque):
+        raise ValueError(f"torque must be finite, got {torque!r}")
+    if not t_off > t_on:
+        raise ValueError(f"t_off must be > t_on, got t_on={t_on!r}, t_off={t_off!r}")
+    return Load(disc, lambda t: np.where((t >= t_on) & (t < t_off), torque, 0.0),
+                f"{torque:g} N·m step on disc {disc} at {t_on:g} s")
+
+
+@dataclass(frozen=True)
+class Metrics:
+    """Scalar figures of one run (true error e = r − θ1, command τ = u).
+
+    Attributes
+    ----------
+    rms_error, max_error : float
+        RMS and max |e| over the whole run [rad].
+    rms_error_ss, max_error_ss : float
+        The same over the steady-state window [rad].
+    iae, ise : float
+        ∫|e| dt [rad·s], ∫e² dt [rad²·s] over the whole run.
+    control_rms : float
+        RMS of τ over the whole run [N·m].
+    control_noise_rms : float
+        RMS over the steady-state window of τ high-passed above :data:`NOISE_CORNER_HZ` [N·m].
+    energy : float
+        ∫τ² dt over the whole run [N²·m²·s].
+    est_error_rms : float
+        RMS of the estimation error e − ê over the steady-state window [rad].
+    disturbance_error_rms : float
+        RMS of F − F̂ over the steady-state window [rad/s²].
+    saturated_fraction : float
+        Fraction of samples where the command was saturated.
+    """
+
+    rms_error: float
+    max_error: float
+    rms_error_ss: float
+    max_error_ss: float
+    iae: float
+    ise: float
+    control_rms: float
+    control_noise_rms: float
+    energy: float
+    est_error_rms: float
+    disturbance_error_rms: float
+    saturated_fraction: float
+
+    def as_dict(self) -> dict[str, float]:
+        """Plain dict (JSON)."""
+        return {k: float(v) for k, v in self.__dict__.items()}
+
+
+@dataclass(frozen=True, eq=False)
+class SimResult:
+    """One closed-loop run, sampled at ``t_k`` (arrays of length N; ``theta``/``omega`` N × 3).
+
+    ``e`` is the true error r − θ1, ``e_meas`` the one the controller saw; ``u`` the (saturated) command;
+    ``F_true`` the total disturbance of the error model ``ë + k_2 ė = −b_0 τ + F`` evaluated on the plant,
+    ``F_hat`` and ``e_hat`` the observer's corrected estimates x̂.
+    """
+
+    t: np.ndarray
+    r: np.ndarray
+    theta: np.ndarray
+    omega: np.ndarray
+    e: np.ndarray
+    e_meas: np.ndarray
+    u: np.ndarray
+    F_true: np.ndarray
+    F_hat: np.ndarray
+    e_hat: np.ndarray
+    metrics: Metrics
+    ts: float
+    ss_start: float
+
+
+def check_sampling(dd: DiscreteDesign) -> None:
+    """Reject a sampling the method cannot use: ZOH with ω_o·Ts > :data:`ZOH_MAX_WO_TS` (Euler: < 2 is
+    enforced by the design stage)."""
+    wmax = float(np.max(np.abs(dd.design.target_poles)))
+    if dd.method == "zoh" and wmax * dd.ts > ZOH_MAX_WO_TS:
+        raise ValueError(f"wo*ts must be in (0, {ZOH_MAX_WO_TS:g}] for method zoh, got {wmax * dd.ts:.4g}")
+    if dd.method == "euler" and not wmax * dd.ts < 2.0:
+        raise ValueError(f"wo*ts must be < 2 for method euler, got {wmax * dd.ts:.4g}")
+
+
+def _quantum(plant: Plant) -> float | None:
+    return None if plant.encoder_counts is None else 2.0 * math.pi / plant.encoder_counts
+
+
+def step_function(dd: DiscreteDesign, plant: Plant, substeps: int = 4) -> ca.Function:
+    """CasADi ``f(z, w) -> (z⁺, y)`` of one sample; ``z = [x_plant(6); x̄(N)]``,
+    ``w = [r, ṙ, r̈, noise, l1, l2, l3]``, ``y = [θ1..3, ω1..3, e_m, u, F, F̂, ê, saturated]``."""
+    N = dd.order
+    rk4 = rk4_function(plant, dd.ts, substeps)
+    f = dynamics_function(plant)
+    z = ca.SX.sym("z", 6 + N)
+    w = ca.SX.sym("w", 7)
+    xp, xc = z[:6], z[6:]
+    r, rd, rdd, noise, load = w[0], w[1], w[2], w[3], w[4:7]
+    th1 = xp[0]
+    q = _quantum(plant)
+    th1m = q * ca.floor(th1 / q + 0.5) if q is not None else th1
+    e_m = r - (th1m + noise)
+    out = step_program(dd, [xc[i] for i in range(N)], e_m, CASADI_STEP_OPS)
+    u = out.u
+    xnext = rk4(xp, u, load)
+    acc = f(xp, u, load)[3]
+    des = dd.design
+    k2 = float(des.controller_gains[1])
+    F_true = (rdd - acc) + k2 * (rd - xp[3]) + des.b0 * u
+    iF = des.observer.disturbance_index
+    xhat = lambda i: xc[i] + float(dd.Lc[i]) * out.nu  # noqa: E731  (the step's correction, read back)
+    sat = ca.if_else(out.u != out.v, 1.0, 0.0)
+    y = ca.vertcat(xp, e_m, u, F_true, xhat(iF), xhat(0), sat)
+    return ca.Function("loop_step", [z, w], [ca.vertcat(xnext, *out.x), y], ["z", "w"], ["z_next", "y"])
+
+
+def loop_function(dd: DiscreteDesign, plant: Plant, n_steps: int, substeps: int = 4) -> ca.Function:
+    """The whole run as one CasADi Function ``F(z0, W[7 × n]) -> (Z[(6+N) × n], Y[12 × n])`` (mapaccum)."""
+    return step_function(dd, plant, substeps).mapaccum("loop", int(n_steps))
+
+
+def _samples_count(duration: float, ts: float) -> int:
+    duration = float(duration)
+    if not math.isfinite(duration) or duration <= 0:
+        raise ValueError(f"duration must be > 0 s, got {duration!r}")
+    n = int(round(duration / ts))
+    if n < 2:
+        raise ValueError(f"duration must cover at least 2 samples of ts={ts:g} s, got {duration!r}")
+    return n
+
+
+def _as_reference(reference) -> Reference:
+    if isinstance(reference, Reference):
+        return reference
+    arr = np.asarray(reference, dtype=float)
+    if arr.ndim == 2 and arr.shape[0] == 2:
+        return samples(arr[0], arr[1])
+    raise ValueError("reference must be a Reference or a 2 × M array of (t, r) samples")
+
+
+def _inputs(dd, plant, reference, loads, n, seed):
+    t = np.arange(n) * dd.ts
+    r, rd, rdd = _as_reference(reference).evaluate(t)
+    rng = np.random.default_rng(seed)
+    noise = rng.normal(0.0, plant.noise_std, n) if plant.noise_std > 0 else np.zeros(n)
+    L = np.zeros((3, n))
+    for ld in loads or ():
+        if not isinstance(ld, Load):
+            raise ValueError(f"loads must be Load objects (see step_load), got {type(ld).__name__}")
+        L[ld.disc - 1] += np.broadcast_to(np.asarray(ld.fn(t), dtype=float), (n,))
+    return t, np.vstack([r, rd, rdd, noise, L])
+
+
+def _progress_wanted(progress: bool | None) -> bool:
+    if progress is not None:
+        return bool(progress)
+    try:
+        return sys.stderr.isatty()
+    except (AttributeError, ValueError):
+        return False
+
+
+def simulate(dd: DiscreteDesign, plant: Plant, reference, duration: float, *, seed: int = 0,
+             loads: Sequence[Load] | None = None, substeps: int = 4, ss_start: float | None = None,
+             progress: bool | None = None, chunk: int = 2000, jit: bool = False) -> SimResult:
+    """Simulate the sampled closed loop of ``dd`` on the physical ``plant`` for ``duration`` seconds.
+
+    Parameters
+    ----------
+    dd : DiscreteDesign
+        The controller (its ``design.b0`` may differ from ``1/plant.J1``: that is the b_0 mismatch).
+    plant : Plant
+        The simulated plant with its physical effects (e.g. :data:`~eadrc.analysis.physical.ECP205A_PHYSICAL`).
+    reference : Reference or array (2 × M of t, r)
+        θ1*(t).
+    duration : float
+        Run length [s], > 0.
+    seed : int
+        Seed of the sensor noise (``numpy.random.default_rng``); runs are reproducible bit for bit.
+    loads : sequence of Load
+        Load torques (e.g. :func:`step_load`).
+    substeps : int
+        RK4 steps per sample.
+    ss_start : float or None
+        Start of the steady-state window [s] (default: half the run).
+    progress : bool or None
+        Progress on stderr; None = only when stderr is a terminal.
+    chunk : int
+        Samples per ``mapaccum`` call. The run is evaluated chunk by chunk, carrying the state (the same
+        arithmetic as the single graph of :func:`loop_function`, bit for bit; building one 20000-sample
+        graph costs more than evaluating it).
+    jit : bool
+        Compile the step function to C first (CasADi's JIT through the system C compiler, ~0.2 s; the
+        evaluation is then ~3x faster).
+    """
+    check_sampling(dd)
+    n = _samples_count(duration, dd.ts)
+    t, W = _inputs(dd, plant, reference, loads, n, seed)
+    z0 = np.concatenate([np.zeros(6), reset(dd, W[0, 0], 0.0).x])
+    show = _progress_wanted(progress)
+    chunk = int(chunk)
+    if chunk < 1:
+        raise ValueError(f"chunk must be >= 1, got {chunk!r}")
+    fstep = step_function(dd, plant, substeps)
+    if jit:
+        fstep = ca.Function("loop_step_jit", fstep.sx_in(), fstep.call(fstep.sx_in()),
+                            {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O1"], "verbose": False}})
+    Ys = []
+    z = z0
+    funcs: dict[int, ca.Function] = {}
+    for k0 in range(0, n, chunk):
+        m = min(chunk, n - k0)
+        if m not in funcs:
+            funcs[m] = fstep.mapaccum("loop", m, 1, {"base": 2})
+        Z, Yk = funcs[m](z, W[:, k0:k0 + m])
+        z = np.asarray(Z[:, -1]).ravel()
+        Ys.append(np.asarray(Yk))
+        if show:
+            print(f"\rsimulate: {100 * (k0 + m) / n:5.1f} % ({(k0 + m) * dd.ts:.1f} s)", end="", file=sys.stderr)
+    if show:
+        print(file=sys.stderr)
+    Y = np.hstack(Ys)
+    return _result(dd, t, W[0], Y, ss_start)
+
+
+def _result(dd, t, r, Y, ss_start) -> SimResult:
+    theta, omega = Y[0:3].T.copy(), Y[3:6].T.copy()
+    e = r - theta[:, 0]
+    duration = t[-1] + dd.ts
+    t_ss = duration / 2 if ss_start is None else float(ss_start)
+    if not 0 <= t_ss < t[-1]:
+        raise ValueError(f"ss_start must be in [0, {t[-1]:g}) s, got {ss_start!r}")
+    res = dict(t=t, r=r, theta=theta, omega=omega, e=e, e_meas=Y[6].copy(), u=Y[7].copy(), F_true=Y[8].copy(),
+               F_hat=Y[9].copy(), e_hat=Y[10].copy())
+    m = compute_metrics(t, e, res["u"], res["e_hat"], res["F_true"], res["F_hat"], Y[11], dd.ts, t_ss)
+    return SimResult(metrics=m, ts=dd.ts, ss_start=t_ss, **res)
+
+
+def compute_metrics(t, e, u, e_hat, F_true, F_hat, saturated, ts: float, t_ss: float) -> Metrics:
+    """:class:`Metrics` of sampled signals (see the module docstring for the windows and the noise corner)."""
+    ss = t >= t_ss
+    rms = lambda x: float(np.sqrt(np.mean(np.square(x))))  # noqa: E731
+    fs = 1.0 / ts
+    if NOISE_CORNER_HZ < 0.5 * fs * 0.95:
+        sos = scipy.signal.butter(4, NOISE_CORNER_HZ, btype="highpass", fs=fs, output="sos")
+        u_hp = scipy.signal.sosfiltfilt(sos, u) if u.size > 30 else u - np.mean(u)
+        noise = rms(u_hp[ss])
+    else:
+        noise = float("nan")  # sampling too slow to separate noise above the corner
+    return Metrics(
+        rms_error=rms(e), max_error=float(np.max(np.abs(e))), rms_error_ss=rms(e[ss]),
+        max_error_ss=float(np.max(np.abs(e[ss]))), iae=float(np.sum(np.abs(e)) * ts),
+        ise=float(np.sum(e**2) * ts), control_rms=rms(u), control_noise_rms=noise,
+        energy=float(np.sum(u**2) * ts), est_error_rms=rms((e - e_hat)[ss]),
+        disturbance_error_rms=rms((F_true - F_hat)[ss]), saturated_fraction=float(np.mean(saturated)),
+    )
+
+
+def simulate_plain(dd: DiscreteDesign, plant: Plant, reference, duration: float, *, seed: int = 0,
+                   loads: Sequence[Load] | None = None, rtol: float = 1e-8, atol: float = 1e-10,
+                   ss_start: float | None = None) -> SimResult:
+    """The same loop as :func:`simulate` written as a plain Python loop: the reference ``step`` per sample and
+    ``scipy.integrate.solve_ivp`` (RK45) between samples. Slow; the benchmark baseline and a cross-check."""
+    check_sampling(dd)
+    n = _samples_count(duration, dd.ts)
+    t, W = _inputs(dd, plant, reference, loads, n, seed)
+    q = _quantum(plant)
+    st = reset(dd, W[0, 0], 0.0)
+    x = np.zeros(6)
+    des = dd.design
+    k2 = float(des.controller_gains[1])
+    iF = des.observer.disturbance_index
+    Y = np.zeros((12, n))
+    for k in range(n):
+        r, rd, rdd, nz = W[0, k], W[1, k], W[2, k], W[3, k]
+        load = (W[4, k], W[5, k], W[6, k])
+        th1m = q * math.floor(x[0] / q + 0.5) if q is not None else x[0]
+        e_m = r - (th1m + nz)
+        xbar = st.x  # predicted state before the step; the corrected estimates are read back from it
+        nu = e_m - xbar[0]
+        st = step(dd, st, e_m)
+        u = st.u
+        acc = accel_numpy(plant, x, u, load)[3]
+        Y[:6, k] = x
+        Y[6, k], Y[7, k] = e_m, u
+        Y[8, k] = (rdd - acc) + k2 * (rd - x[3]) + des.b0 * u
+        Y[9, k] = xbar[iF] + float(dd.Lc[iF]) * nu
+        Y[10, k] = xbar[0] + float(dd.Lc[0]) * nu
+        Y[11, k] = float(st.status & 2 != 0)
+        sol = scipy.integrate.solve_ivp(lambda _t, xx, u=u, load=load: accel_numpy(plant, xx, u, load), (0.0, dd.ts), x,
+                                        rtol=rtol, atol=atol)
+        x = sol.y[:, -1]
+    return _result(dd, t, W[0], Y, ss_start)
