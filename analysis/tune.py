@@ -1,0 +1,915 @@
+"""Tuning optimiser: choose ω_o, ω_r (optionally ω_c, b_0) under robustness, noise and stability limits.
+
+The problem is a CasADi NLP solved by IPOPT with CasADi's exact derivatives. Its variables are the natural
+logarithms of the free parameters (the parameters span decades; logs keep IPOPT well scaled). The controller
+Gc(s) = Nc(s)/Dc(s) is the *symbolic* transfer function of :func:`eadrc.design.controller_tf_symbolic` with
+the closed-form gains, lambdified into CasADi expressions, so the NLP sees the same formulas as the numeric
+design. CasADi has no complex type: Nc(jω), Dc(jω) are split into real and imaginary parts, and the plant's
+Np(jω), Dp(jω) are constants on the grid.
+
+Constraints (each one named; see :class:`TuneSpec`)
+
+``disk_margin``
+    Balanced disk margin α >= α_min, sampled as ``|S(jω) − T(jω)| <= 2/α`` on the frequency grid
+    (``S − T = (Dc Dp − Nc Np)/(Dc Dp + Nc Np)``, no division in the NLP).
+``gm_upper``, ``gm_lower``, ``pm``
+    +GM, −GM and PM minima are imposed through the disk margin that guarantees them (a disk margin α
+    guarantees gains in ``[(1 − α/2)/(1 + α/2), (1 + α/2)/(1 − α/2)]`` and phase ``2·atan(α/2)``). This is a
+    sufficient condition; the exact +GM, −GM, PM of the result are recomputed by the margin finder.
+``noise_gain``
+    ``|Gn(jω)| = |Gc S|`` (sensor noise to torque) <= the bound for every grid ω >= the noise corner.
+``noise_rms``
+    Control-noise RMS for white sensor noise of std ``noise_std`` sampled at Ts:
+    ``σ_u² = σ² (Ts/π) ∫_0^{π/Ts} |Gn(jω)|² dω`` (trapezoid on the grid) <= ``max_noise_rms²``.
+``decay``
+    Closed-loop stability with a pole-decay margin: every root of ``Dc Dp + Nc Np`` has real part
+    < −``min_decay``. Imposed as positivity of the first column of the Routh array of the shifted,
+    frequency-scaled characteristic polynomial (necessary and sufficient when no entry vanishes).
+``wo_ts``
+    ``ω_o·Ts <= max_wo_ts`` (variable bound; the ZOH current observer is exact for any ω_o·Ts, the bound keeps
+    the observer poles ``exp(−ω_o Ts)`` away from the origin and the numbers well conditioned).
+
+Sampled loop: when ``ts`` is given the NLP constrains the continuous loop and the result is verified on the
+exact sampled loop (ZOH plant, discrete current-observer controller with the Francis law): margins from
+:mod:`eadrc.analysis.margins` at ``ts``, noise gain from the discrete frequency response. If a sampled value
+misses its bound, the NLP's internal target is tightened by the measured gap and the NLP solved again (at most
+``max_refine`` times). A delay of Ts in the continuous loop was tried first and is far too conservative here
+(disk margin 0.31 against the exact sampled 0.46 at the paper's tuning): the current observer with the Francis
+law recovers most of the ZOH's half-sample delay.
+
+Objectives (``objective=``; all normalised so that the paper's hand tuning scores 1 per term)
+
+``rejection`` (default)
+    ``m_ref + m_d + m_lf``: ``m_ref`` the mean of ``|S(jω)|²`` over ``[0.9, 1.1]·ω_ref`` (tracking at the
+    reference frequency, robust to a ±10 % error in ω̂_r), ``m_d = |Gd(jω_d)|²`` with ``Gd = Gp S`` (input
+    load to θ1), ``m_lf`` the mean of ``|S|²`` over ``[ω_lf/10, ω_lf]`` (low-frequency sensitivity).
+``tracking``
+    ``m_ref`` only.
+
+Verification (:func:`verify`): the optimum's margins are recomputed by the exact margin finder (all crossings)
+and every constraint is re-evaluated on a dense grid and with the closed-loop eigenvalues. A violated
+constraint raises :class:`VerificationError` — never a result. An infeasible specification raises
+:class:`InfeasibleSpec` naming the binding constraint and the best value reachable for it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from functools import cache
+
+import casadi as ca
+import control
+import numpy as np
+import scipy.linalg
+import sympy as sp
+from eadrc.design import PAPER_WR, Design, ObserverStructure, controller_tf_symbolic
+from eadrc.design.observer import b_0, omega_c, omega_o, s
+
+__all__ = [
+    "TuneSpec",
+    "ConstraintValue",
+    "TuneResult",
+    "Evaluation",
+    "InfeasibleSpec",
+    "VerificationError",
+    "tune",
+    "evaluate",
+    "verify",
+    "grid_search",
+    "FREE_NAMES",
+    "OBJECTIVES",
+]
+
+FREE_NAMES = ("wo", "wr", "wc", "b0")
+OBJECTIVES = ("rejection", "tracking")
+
+
+class InfeasibleSpec(ValueError):
+    """No design meets the specification; names the binding constraint and its best reachable value."""
+
+    def __init__(self, constraint: str, bound: float, best: float, message: str):
+        super().__init__(message)
+        self.constraint = constraint
+        self.bound = bound
+        self.best = best
+
+
+class VerificationError(RuntimeError):
+    """The optimiser's result violates a constraint when rechecked (a bug, never a result)."""
+
+
+def _opt_positive(name: str, v: float | None) -> float | None:
+    if v is None:
+        return None
+    v = float(v)
+    if not (math.isfinite(v) and v > 0):
+        raise ValueError(f"{name} must be a finite number > 0, got {v!r}")
+    return v
+
+
+@dataclass(frozen=True)
+class TuneSpec:
+    """What the tuner must meet and what it optimises.
+
+    Parameters
+    ----------
+    min_disk_margin : float or None
+        Balanced disk margin α_min in (0, 2) (:func:`disk_gm_db` gives the GM and PM it guarantees). Default 0.45.
+    min_gm_db : float or None
+        +GM minimum [dB], > 0.
+    max_gm_lower_db : float or None
+        −GM maximum [dB], < 0 (the loop must tolerate a gain reduction down to this).
+    min_pm_deg : float or None
+        PM minimum [deg] in (0, 90).
+    noise_std : float or None
+        Sensor-noise std [rad] (white, sampled at ``ts`` or 1 ms); with ``max_noise_rms`` a control-noise
+        RMS bound.
+    max_noise_rms : float
+        Control-noise RMS bound [N m] used when ``noise_std`` is given.
+    max_noise_gain_db : float or None
+        Bound on ``20 log10 |Gn(jω)|`` [dB re 1 N m/rad] for ω >= ``noise_corner``. Default 20 dB.
+    noise_corner : float
+        Noise corner [rad/s], > 0.
+    min_decay : float
+        Closed-loop pole-decay margin [1/s], > 0.
+    ts : float or None
+        Sampling time [s]; None tunes the continuous loop.
+    max_wo_ts : float
+        Bound on ω_o·Ts (with ``ts``), in (0, 3].
+    free : tuple of str
+        Free parameters, a subset of ``("wo", "wr", "wc", "b0")`` (``wr`` only for observers with resonances).
+    objective : str
+        One of :data:`OBJECTIVES`.
+    w_ref, w_d, w_lf : float
+        Reference, load-disturbance and low-frequency-band frequencies [rad/s].
+    wo_range, wr_range, wc_range, b0_range : tuple of float
+        Bounds of the free parameters (``b0_range`` as factors of the nominal 1/J1).
+    n_grid : int
+        Frequency-grid points (log spaced), >= 50.
+    """
+
+    min_disk_margin: float | None = 0.45
+    min_gm_db: float | None = None
+    max_gm_lower_db: float | None = None
+    min_pm_deg: float | None = None
+    noise_std: float | None = None
+    max_noise_rms: float = 0.05
+    max_noise_gain_db: float | None = 50.0
+    noise_corner: float = 100.0
+    min_decay: float = 0.2
+    ts: float | None = None
+    max_wo_ts: float = 0.6
+    free: tuple[str, ...] = ("wo", "wr")
+    objective: str = "rejection"
+    w_ref: float = PAPER_WR
+    w_d: float = 5.0
+    w_lf: float = 1.0
+    wo_range: tuple[float, float] = (20.0, 1000.0)
+    wr_range: tuple[float, float] = (5.0, 40.0)
+    wc_range: tuple[float, float] = (2.0, 30.0)
+    b0_range: tuple[float, float] = (0.5, 2.0)
+    n_grid: int = 300
+
+    def __post_init__(self) -> None:
+        a = _opt_positive("min_disk_margin", self.min_disk_margin)
+        if a is not None and not a < 2.0:
+            raise ValueError(f"min_disk_margin must be in (0, 2), got {a!r}")
+        _opt_positive("min_gm_db", self.min_gm_db)
+        if self.max_gm_lower_db is not None:
+            y = float(self.max_gm_lower_db)
+            if not (math.isfinite(y) and y < 0):
+                raise ValueError(f"max_gm_lower_db must be a finite number < 0 dB, got {y!r}")
+        pm = _opt_positive("min_pm_deg", self.min_pm_deg)
+        if pm is not None and not pm < 90:
+            raise ValueError(f"min_pm_deg must be in (0, 90), got {pm!r}")
+        _opt_positive("noise_std", self.noise_std)
+        _opt_positive("max_noise_rms", self.max_noise_rms)
+        if self.max_noise_gain_db is not None and not math.isfinite(float(self.max_noise_gain_db)):
+            raise ValueError(f"max_noise_gain_db must be finite, got {self.max_noise_gain_db!r}")
+        for name in ("noise_corner", "min_decay", "w_ref", "w_d", "w_lf"):
+            _opt_positive(name, getattr(self, name))
+        _opt_positive("ts", self.ts)
+        m = _opt_positive("max_wo_ts", self.max_wo_ts)
+        if m > 3.0:
+            raise ValueError(f"max_wo_ts must be in (0, 3], got {m!r}")
+        free = tuple(self.free)
+        bad = [f for f in free if f not in FREE_NAMES]
+        if bad or not free or len(set(free)) != len(free):
+            raise ValueError(f"free must be distinct names among {', '.join(FREE_NAMES)}, got {','.join(free)!r}")
+        object.__setattr__(self, "free", free)
+        if self.objective not in OBJECTIVES:
+            raise ValueError(f"objective must be one of {', '.join(OBJECTIVES)}, got {self.objective!r}")
+        for name in ("wo_range", "wr_range", "wc_range", "b0_range"):
+            lo, hi = (float(x) for x in getattr(self, name))
+            if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo < hi):
+                raise ValueError(f"{name} must be (lo, hi) with 0 < lo < hi, got {getattr(self, name)!r}")
+            object.__setattr__(self, name, (lo, hi))
+        if int(self.n_grid) != self.n_grid or self.n_grid < 50:
+            raise ValueError(f"n_grid must be an integer >= 50, got {self.n_grid!r}")
+
+    def replace(self, **changes) -> TuneSpec:
+        """A copy with some fields changed (validated again)."""
+        return dataclasses.replace(self, **changes)
+
+    def required_disk_margin(self) -> tuple[float, str] | None:
+        """The disk margin the spec imposes and the constraint that sets it (``None``: no margin constraint)."""
+        req: list[tuple[float, str]] = []
+        if self.min_disk_margin is not None:
+            req.append((self.min_disk_margin, "disk_margin"))
+        if self.min_gm_db is not None:
+            g = 10 ** (self.min_gm_db / 20)
+            req.append((2 * (g - 1) / (g + 1), "gm_upper"))
+        if self.max_gm_lower_db is not None:
+            g = 10 ** (self.max_gm_lower_db / 20)
+            req.append((2 * (1 - g) / (1 + g), "gm_lower"))
+        if self.min_pm_deg is not None:
+            req.append((2 * math.tan(math.radians(self.min_pm_deg) / 2), "pm"))
+        return max(req) if req else None
+
+    def grid(self) -> np.ndarray:
+        """The frequency grid [rad/s]: log spaced from 0.1·min(ω_lf, ω_d) to the Nyquist frequency (or 1e4)."""
+        hi = math.pi / self.ts if self.ts else 1e4
+        lo = 0.1 * min(self.w_lf / 10, self.w_d)
+        return np.logspace(math.log10(lo), math.log10(hi), int(self.n_grid))
+
+
+def disk_gm_db(alpha: float) -> tuple[float, float, float]:
+    """(−GM dB, +GM dB, PM deg) guaranteed by a balanced disk margin ``alpha``."""
+    lo = (1 - alpha / 2) / (1 + alpha / 2)
+    return 20 * math.log10(lo) if lo > 0 else -math.inf, -20 * math.log10(lo) if lo > 0 else math.inf, \
+        math.degrees(2 * math.atan(alpha / 2))
+
+
+@dataclass(frozen=True)
+class ConstraintValue:
+    """One constraint of the spec evaluated for a design (``value`` in the constraint's own units)."""
+
+    name: str
+    bound: float
+    value: float
+    kind: str  # "min" (value >= bound) or "max" (value <= bound)
+    active: bool
+
+    @property
+    def holds(self) -> bool:
+        """Whether the constraint is met (with a relative tolerance of 1e-6)."""
+        tol = 1e-6 * max(1.0, abs(self.bound))
+        return self.value >= self.bound - tol if self.kind == "min" else self.value <= self.bound + tol
+
+    def to_dict(self) -> dict:
+        return {"name": self.name, "bound": self.bound, "value": self.value, "kind": self.kind,
+                "active": self.active}
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """Frequency-domain metrics of one design under one spec (numpy, dense grid)."""
+
+    disk_margin: float
+    noise_gain_db: float
+    noise_rms: float | None
+    decay: float
+    objective: float
+    terms: dict
+
+
+@dataclass(frozen=True)
+class TuneResult:
+    """The tuned design and its evidence.
+
+    Attributes
+    ----------
+    design : Design
+        The tuned continuous design (discretise it at ``spec.ts`` for the drive).
+    spec : TuneSpec
+    objective : float
+        Objective value (1 per term = the paper's hand tuning).
+    constraints : tuple of ConstraintValue
+        Every constraint, verified (margins from the exact margin finder).
+    margins : object
+        The margin finder's result for the design (``eadrc.analysis.margins.MarginResult``).
+    baseline : Design
+    baseline_objective : float
+    baseline_constraints : tuple of ConstraintValue
+    baseline_margins : object
+    starts : int
+        Number of multi-start runs; ``solve_time`` the optimiser wall time [s].
+    """
+
+    design: Design
+    spec: TuneSpec
+    objective: float
+    constraints: tuple[ConstraintValue, ...]
+    margins: object
+    baseline: Design
+    baseline_objective: float
+    baseline_constraints: tuple[ConstraintValue, ...]
+    baseline_margins: object
+    starts: int
+    solve_time: float
+    history: tuple[dict, ...] = field(default=())
+
+    def design_dict(self) -> dict:
+        d = self.design
+        return {"observer": d.observer.name, "wc": d.wc, "wo": d.wo, "wr": list(d.wr), "b0": d.b0,
+                "ts": self.spec.ts}
+
+
+# -- symbolic → CasADi ----------------------------------------------------------------------------------------
+@cache
+def _gc_coefficients(structure: ObserverStructure) -> Callable:
+    """Gc numerator/denominator coefficients (highest power first) as a CasADi-callable of (wc, wo, wr…, b0)."""
+    tf = controller_tf_symbolic(structure, closed_form=True)
+    num = sp.Poly(tf.num, s).all_coeffs()
+    den = sp.Poly(tf.den, s).all_coeffs()
+    args = (omega_c, omega_o, *structure.omega_r, b_0)
+    # modules: the expressions are polynomials, CasADi SX/MX overload + − * **
+    return sp.lambdify(args, [num, den], modules=[{"sqrt": ca.sqrt}])
+
+
+def _powers_matrices(w: np.ndarray, deg: int) -> tuple[np.ndarray, np.ndarray]:
+    """Real/imag parts of (jω)^k for coefficient vectors ordered highest power first (k = deg … 0)."""
+    k = np.arange(deg, -1, -1)
+    P = (1j * w[:, None]) ** k[None, :]
+    return P.real, P.imag
+
+
+class _Problem:
+    """The parametrised loop on a frequency grid, as CasADi expressions and as numpy evaluations."""
+
+    def __init__(self, spec: TuneSpec, base: Design):
+        self.spec, self.base = spec, base
+        st = base.observer
+        self.structure = st
+        self.free = tuple(f for f in spec.free if not (f == "wr" and st.n_resonances == 0))
+        if st.n_resonances > 1 and "wr" in self.free:
+            raise ValueError("free wr is supported for one resonance only")
+        gp = base.plant.transfer_function(1)
+        self.np_ = np.asarray(gp.num[0][0], float)
+        self.dp_ = np.asarray(gp.den[0][0], float)
+
+    # parameter vector ↔ design
+    def values(self, x) -> dict:
+        """Parameter values (CasADi or float) from log-variables ``x`` for the free names."""
+        b = self.base
+        out = {"wc": b.wc, "wo": b.wo, "wr": b.wr[0] if b.wr else None, "b0": b.b0}
+        for i, name in enumerate(self.free):
+            out[name] = ca.exp(x[i]) if isinstance(x, (ca.SX, ca.MX)) else math.exp(float(x[i]))
+        return out
+
+    def design(self, x) -> Design:
+        v = self.values(x)
+        wr = (v["wr"],) if self.structure.n_resonances == 1 else self.base.wr
+        return self.base.replace(wc=v["wc"], wo=v["wo"], wr=wr, b0=v["b0"])
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        sp_ = self.spec
+        lo, hi = [], []
+        for name in self.free:
+            a, b = getattr(sp_, f"{name}_range")
+            if name == "b0":
+                a, b = a * self.base.plant.b, b * self.base.plant.b
+            if name == "wo" and sp_.ts:
+                b = min(b, sp_.max_wo_ts / sp_.ts)
+            lo.append(math.log(a))
+            hi.append(math.log(b))
+        return np.array(lo), np.array(hi)
+
+    def gc_coeffs(self, v: dict):
+        wr = (v["wr"],) if self.structure.n_resonances == 1 else tuple(self.base.wr)
+        num, den = _gc_coefficients(self.structure)(v["wc"], v["wo"], *wr, v["b0"])
+        return num, den
+
+
+def _poly_mul(a: list, b: Sequence[float]) -> list:
+    out = [0] * (len(a) + len(b) - 1)
+    for i, ai in enumerate(a):
+        for j, bj in enumerate(b):
+            if bj != 0:
+                out[i + j] = out[i + j] + ai * bj
+    return out
+
+
+def _poly_add(a: list, b: list) -> list:
+    n = max(len(a), len(b))
+    a = [0] * (n - len(a)) + list(a)
+    b = [0] * (n - len(b)) + list(b)
+    return [x + y for x, y in zip(a, b, strict=True)]
+
+
+def _shift_scale_matrix(deg: int, sigma: float, ws: float) -> np.ndarray:
+    """Matrix M with q = M p: q(z) = p(ws·z − σ)/ws^deg (coefficients highest power first)."""
+    M = np.zeros((deg + 1, deg + 1))
+    for j in range(deg + 1):  # p term c_j s^(deg−j) → (ws z − σ)^(deg−j)
+        k = deg - j
+        for i in range(k + 1):  # z^i coefficient: C(k,i) ws^i (−σ)^(k−i)
+            M[deg - i, j] += math.comb(k, i) * ws**i * (-sigma) ** (k - i) / ws**deg
+    return M
+
+
+def _routh_first_column(c) -> list:
+    """First column of the Routh array of a polynomial with coefficients ``c`` (highest first, c[0] > 0)."""
+    n = len(c) - 1
+    r0 = [c[i] for i in range(0, n + 1, 2)]
+    r1 = [c[i] for i in range(1, n + 1, 2)]
+    col = [r0[0], r1[0]]
+    rows = [r0, r1]
+    for _ in range(n - 1):
+        a, b = rows[-2], rows[-1]
+        new = []
+        for j in range(len(a) - 1):
+            bj1 = b[j + 1] if j + 1 < len(b) else 0
+            new.append((b[0] * a[j + 1] - a[0] * bj1) / b[0])
+        if not new:
+            break
+        rows.append(new)
+        col.append(new[0])
+    return col
+
+
+def _loop_terms(prob: _Problem, v: dict, w: np.ndarray, delay: float | None, lib):
+    """(Re, Im) of Nc, Dc at jω and the plant constants; ``lib`` is ca or np (element ops)."""
+    num, den = prob.gc_coeffs(v)
+    Rn, In = _powers_matrices(w, len(num) - 1)
+    Rd, Id = _powers_matrices(w, len(den) - 1)
+    if lib is ca:
+        nv, dv = ca.vertcat(*num), ca.vertcat(*den)
+        ncr, nci = ca.mtimes(ca.DM(Rn), nv), ca.mtimes(ca.DM(In), nv)
+        dcr, dci = ca.mtimes(ca.DM(Rd), dv), ca.mtimes(ca.DM(Id), dv)
+    else:
+        nv, dv = np.array(num, float), np.array(den, float)
+        ncr, nci, dcr, dci = Rn @ nv, In @ nv, Rd @ dv, Id @ dv
+    Np = np.polyval(prob.np_, 1j * w)
+    Dp = np.polyval(prob.dp_, 1j * w)
+    if delay:
+        Np = Np * np.exp(-1j * w * delay)
+    return ncr, nci, dcr, dci, Np, Dp
+
+
+def _cmul(ar, ai, b: np.ndarray):
+    """(ar + j ai)·b with b a numpy complex constant vector."""
+    return ar * b.real - ai * b.imag, ar * b.imag + ai * b.real
+
+
+def _quantities(prob: _Problem, v: dict, w: np.ndarray, lib):
+    """Squared magnitudes on the grid: |S−T|², |Gn|², |S|², |Gd|² (CasADi vectors or numpy arrays)."""
+    ncr, nci, dcr, dci, Np, Dp = _loop_terms(prob, v, w, None, lib)
+    ar, ai = _cmul(ncr, nci, Np)  # Nc Np
+    br, bi = _cmul(dcr, dci, Dp)  # Dc Dp
+
+    def mag2(r, i):
+        return r * r + i * i
+
+    chi = mag2(br + ar, bi + ai)  # |Dc Dp + Nc Np|²
+    st = mag2(br - ar, bi - ai) / chi
+    gnr, gni = _cmul(ncr, nci, Dp)
+    gn = mag2(gnr, gni) / chi
+    sens = mag2(br, bi) / chi
+    gd = sens * (np.abs(Np) ** 2 / np.abs(Dp) ** 2) if lib is np else sens * ca.DM(np.abs(Np) ** 2 / np.abs(Dp) ** 2)
+    return st, gn, sens, gd
+
+
+def _char_poly(prob: _Problem, v: dict) -> list:
+    num, den = prob.gc_coeffs(v)
+    return _poly_add(_poly_mul(list(den), prob.dp_), _poly_mul(list(num), prob.np_))
+
+
+def _objective_grids(spec: TuneSpec) -> dict[str, np.ndarray]:
+    return {
+        "ref": np.linspace(0.9 * spec.w_ref, 1.1 * spec.w_ref, 21),
+        "d": np.array([spec.w_d]),
+        "lf": np.logspace(math.log10(spec.w_lf / 10), math.log10(spec.w_lf), 11),
+    }
+
+
+def _objective_terms(prob: _Problem, v: dict, lib) -> dict:
+    g = _objective_grids(prob.spec)
+    mean = (lambda x: ca.sum1(x) / x.shape[0]) if lib is ca else np.mean
+    _, _, s_ref, _ = _quantities(prob, v, g["ref"], lib)
+    _, _, _, gd = _quantities(prob, v, g["d"], lib)
+    _, _, s_lf, _ = _quantities(prob, v, g["lf"], lib)
+    terms = {"ref": mean(s_ref), "d": gd[0] if lib is ca else float(gd[0]), "lf": mean(s_lf)}
+    if prob.spec.objective == "tracking":
+        return {"ref": terms["ref"]}
+    return terms
+
+
+def _noise_weights(spec: TuneSpec, w: np.ndarray) -> np.ndarray:
+    """Trapezoid weights for σ_u² = σ² (Ts/π) ∫_0^{π/Ts} |Gn|² dω on the grid ``w``."""
+    ts = spec.ts or 1e-3
+    wq = np.concatenate([[0.0], w[w <= math.pi / ts]])
+    tw = np.zeros(len(wq))
+    dw = np.diff(wq)
+    tw[:-1] += dw / 2
+    tw[1:] += dw / 2
+    out = np.zeros(len(w))
+    out[: len(wq) - 1] = tw[1:]  # |Gn(0)| = 0 is not assumed: the ω = 0 share goes to the first point
+    out[0] += tw[0]
+    return out * ts / math.pi
+
+
+def evaluate(design: Design, spec: TuneSpec, n_dense: int = 20000) -> Evaluation:
+    """The spec's metrics for ``design`` on a dense grid (numpy; same formulas as the NLP, independent grid)."""
+    prob = _Problem(spec.replace(free=("wo",)), design)
+    v = prob.values([math.log(design.wo)])
+    w = np.logspace(math.log10(spec.grid()[0]), math.log10(spec.grid()[-1]), n_dense)
+    st, gn, _, _ = _quantities(prob, v, w, np)
+    dm = 2.0 / math.sqrt(float(np.max(st)))
+    hi = w >= spec.noise_corner
+    ng = 10 * math.log10(float(np.max(gn[hi]))) if np.any(hi) else -math.inf
+    rms = None
+    if spec.noise_std is not None:
+        rms = spec.noise_std * math.sqrt(float(np.sum(_noise_weights(spec, w) * gn)))
+    roots = np.roots(np.array(_char_poly(prob, v), float))
+    terms = _objective_terms(prob, v, np)
+    return Evaluation(disk_margin=dm, noise_gain_db=ng, noise_rms=rms, decay=float(-np.max(roots.real)),
+                      objective=float(sum(terms.values())), terms={k: float(x) for k, x in terms.items()})
+
+
+# -- the NLP ---------------------------------------------------------------------------------------------------
+@dataclass
+class _Nlp:
+    solver: object
+    lbg: np.ndarray
+    ubg: np.ndarray
+    groups: list  # (name, slice) of g
+    lbx: np.ndarray
+    ubx: np.ndarray
+    gfun: object
+    ffun: object
+
+
+def _build_nlp(prob: _Problem, w: np.ndarray, norm: dict, *, drop: str | None = None,
+               maximise: str | None = None, verbose: bool = False, targets: dict | None = None) -> _Nlp:
+    """The NLP in log-variables; ``drop`` leaves one constraint group out, ``maximise`` makes its value the
+    objective (used for the infeasibility report)."""
+    spec = prob.spec
+    nx = len(prob.free)
+    x = ca.SX.sym("x", nx)
+    v = prob.values(x)
+    st, gn, _, _ = _quantities(prob, v, w, ca)
+    g, lbg, ubg, groups = [], [], [], []
+
+    def add(name, expr, lo, hi):
+        n0 = sum(int(e.numel()) for e in g)
+        g.append(expr)
+        lbg.extend([lo] * int(expr.numel()))
+        ubg.extend([hi] * int(expr.numel()))
+        groups.append((name, slice(n0, n0 + int(expr.numel()))))
+
+    req = spec.required_disk_margin()
+    targets = targets or {}
+    if req is not None and targets.get("alpha") is not None:
+        req = (targets["alpha"], req[1])
+    noise_db = targets.get("noise_db", spec.max_noise_gain_db)
+    decay = targets.get("decay", spec.min_decay)
+    values = {}
+    if req is not None:
+        # log10 |S − T| <= log10(2/α)  ⇔  α_grid := 2/|S − T| >= α
+        lg = 0.5 * ca.log10(st)
+        values["margin"] = (lg, "max", math.log10(2 / req[0]))
+    if spec.max_noise_gain_db is not None:
+        hi = w >= spec.noise_corner
+        if np.any(hi):
+            values["noise_gain"] = (10 * ca.log10(gn[np.flatnonzero(hi).tolist()]), "max", noise_db)
+    if spec.noise_std is not None:
+        wts = _noise_weights(spec, w)
+        var = ca.dot(ca.DM(wts), gn) * spec.noise_std**2
+        values["noise_rms"] = (0.5 * ca.log10(var), "max", math.log10(spec.max_noise_rms))
+    cp = _char_poly(prob, v)
+    deg = len(cp) - 1
+    M = _shift_scale_matrix(deg, decay, 50.0)
+    q = ca.mtimes(ca.DM(M), ca.vertcat(*cp))
+    q = q / q[0]
+    col = _routh_first_column([q[i] for i in range(deg + 1)])
+    values["decay"] = (ca.vertcat(*col[1:]), "min", 0.0)
+
+    for name, (expr, kind, bound) in values.items():
+        if name == drop:
+            continue
+        if kind == "max":
+            add(name, expr, -ca.inf, bound)
+        else:
+            add(name, expr, bound if name != "decay" else 1e-12, ca.inf)
+    terms = _objective_terms(prob, v, ca)
+    f = sum(terms[k] / norm[k] for k in terms)
+    if maximise is not None:
+        expr, kind, bound = values[maximise]
+        t = ca.SX.sym("t")
+        x = ca.vertcat(x, t)
+        add("slack", (expr - t) if kind == "max" else (expr - t), -ca.inf if kind == "max" else 0.0,
+            0.0 if kind == "max" else ca.inf)
+        f = t if kind == "max" else -t
+    G = ca.vertcat(*g)
+    opts = {"ipopt.print_level": 5 if verbose else 0, "print_time": False, "ipopt.max_iter": 300,
+            "ipopt.tol": 1e-8, "ipopt.acceptable_tol": 1e-6}
+    solver = ca.nlpsol("tune", "ipopt", {"x": x, "f": f, "g": G}, opts)
+    lbx, ubx = prob.bounds()
+    if maximise is not None:
+        lbx, ubx = np.append(lbx, -1e6), np.append(ubx, 1e6)
+    return _Nlp(solver=solver, lbg=np.array(lbg), ubg=np.array(ubg), groups=groups, lbx=lbx, ubx=ubx,
+                gfun=ca.Function("g", [x], [G]), ffun=ca.Function("f", [x], [f]))
+
+
+def _starts(prob: _Problem, n: int) -> list[np.ndarray]:
+    lo, hi = prob.bounds()
+    base = []
+    for name in prob.free:
+        b = prob.base
+        val = {"wo": b.wo, "wr": b.wr[0] if b.wr else 1.0, "wc": b.wc, "b0": b.b0}[name]
+        base.append(math.log(val))
+    out = [np.clip(np.array(base), lo, hi)]
+    rng = np.random.default_rng(0)
+    for i in range(1, n):
+        frac = (i - 0.5) / (n - 1)
+        x = lo + (hi - lo) * np.where(np.arange(len(lo)) == 0, frac, rng.uniform(0.2, 0.8, len(lo)))
+        out.append(x)
+    return out
+
+
+def _feasible(nlp: _Nlp, x: np.ndarray, tol: float = 1e-6) -> bool:
+    gv = np.asarray(nlp.gfun(x)).ravel()
+    if not np.all(np.isfinite(gv)):
+        return False
+    return bool(np.all(gv >= nlp.lbg - tol) and np.all(gv <= nlp.ubg + tol))
+
+
+def _sampled_loop(design: Design, ts: float):
+    dd = design.discretize(ts)
+    gp = control.c2d(design.plant.state_space(1), ts, "zoh")
+    return dd.controller_ss(), gp
+
+
+def constraint_values(design: Design, spec: TuneSpec, margins_result=None, tol_active: float = 0.02
+                      ) -> tuple[ConstraintValue, ...]:
+    """Every constraint of ``spec`` evaluated for ``design`` by paths independent of the NLP.
+
+    Margins come from the exact margin finder (all crossings; the sampled loop when ``spec.ts``); the noise
+    gain, noise RMS and pole decay from python-control state-space models of the closed loop (discrete ones,
+    ZOH plant and discrete controller, when ``spec.ts``; the RMS then from the discrete Lyapunov equation).
+    """
+    from .margins import margins as exact_margins
+
+    m = margins_result if margins_result is not None else exact_margins(design, ts=spec.ts)
+    out = []
+
+    def add(name, bound, value, kind):
+        value = math.nan if value is None else float(value)
+        rel = abs(value - bound) / max(abs(bound), 1e-12)
+        out.append(ConstraintValue(name, float(bound), value, kind, bool(rel < tol_active)))
+
+    if spec.ts:
+        gc, gp = _sampled_loop(design, spec.ts)
+        w = np.logspace(math.log10(spec.noise_corner), math.log10(math.pi / spec.ts), 4000)
+        z = np.exp(1j * w * spec.ts)
+    else:
+        gc, gp = design.controller_ss(), design.plant.state_space(1)
+        w = np.logspace(math.log10(spec.noise_corner), math.log10(spec.grid()[-1]), 4000)
+        z = 1j * w
+    gn = control.feedback(gc, gp)  # sensor noise → torque: Gc/(1 + Gc Gp)
+    cl = control.feedback(gc * gp, 1)
+    eig = np.linalg.eigvals(cl.A)
+    decay = -math.log(float(np.max(np.abs(eig)))) / spec.ts if spec.ts else -float(np.max(eig.real))
+
+    if spec.min_disk_margin is not None:
+        add("disk_margin", spec.min_disk_margin, m.disk_margin if m.stable else 0.0, "min")
+    if spec.min_gm_db is not None:
+        add("gm_upper", spec.min_gm_db, m.gm_upper_db, "min")
+    if spec.max_gm_lower_db is not None:
+        add("gm_lower", spec.max_gm_lower_db, m.gm_lower_db, "max")
+    if spec.min_pm_deg is not None:
+        add("pm", spec.min_pm_deg, m.pm_deg, "min")
+    if spec.max_noise_gain_db is not None:
+        mag = np.abs(np.ravel(gn(z)))
+        add("noise_gain", spec.max_noise_gain_db, 20 * math.log10(float(np.max(mag))), "max")
+    if spec.noise_std is not None:
+        if spec.ts:
+            P = scipy.linalg.solve_discrete_lyapunov(gn.A, gn.B @ gn.B.T)
+            var = float((gn.C @ P @ gn.C.T + gn.D @ gn.D.T)[0, 0])
+            add("noise_rms", spec.max_noise_rms, spec.noise_std * math.sqrt(var), "max")
+        else:
+            add("noise_rms", spec.max_noise_rms, evaluate(design, spec).noise_rms, "max")
+    add("decay", spec.min_decay, decay, "min")
+    if spec.ts:
+        add("wo_ts", spec.max_wo_ts, design.wo * spec.ts, "max")
+    return tuple(out)
+
+
+_GROUP_NAMES = {"margin": "disk_margin", "noise_gain": "noise_gain", "noise_rms": "noise_rms", "decay": "decay"}
+
+
+def _infeasibility(prob: _Problem, w: np.ndarray, norm: dict, starts: list[np.ndarray], targets: dict
+                   ) -> InfeasibleSpec:
+    """Find the binding constraint: for each group, the best value reachable with the others imposed."""
+    spec = prob.spec
+    req = spec.required_disk_margin()
+    candidates = []
+    for group in ("margin", "noise_gain", "noise_rms", "decay"):
+        if group == "margin" and req is None:
+            continue
+        if group == "noise_gain" and spec.max_noise_gain_db is None:
+            continue
+        if group == "noise_rms" and spec.noise_std is None:
+            continue
+        nlp = _build_nlp(prob, w, norm, drop=group, maximise=group, targets=targets)
+        best = None
+        for x0 in starts:
+            sol = nlp.solver(x0=np.append(x0, 0.0), lbx=nlp.lbx, ubx=nlp.ubx, lbg=nlp.lbg, ubg=nlp.ubg)
+            xs = np.asarray(sol["x"]).ravel()
+            if not _feasible(nlp, xs, 1e-5):
+                continue
+            t = xs[-1]
+            best = t if best is None else (min(best, t) if group != "decay" else max(best, t))
+        candidates.append((group, best))
+    for group, best in candidates:
+        name = _GROUP_NAMES[group]
+        if group == "margin":
+            alpha_req, name = req
+            reach = None if best is None else 2 / 10**best
+            if reach is None or reach < alpha_req:
+                return _infeasible_message(name, spec, reach, prob)
+        elif group == "noise_gain" and (best is None or best > spec.max_noise_gain_db):
+            return _infeasible_message(name, spec, best, prob)
+        elif group == "noise_rms":
+            reach = None if best is None else 10**best
+            if reach is None or reach > spec.max_noise_rms:
+                return _infeasible_message(name, spec, reach, prob)
+        elif group == "decay" and (best is None or best <= 0):
+            return _infeasible_message(name, spec, None, prob)
+    return InfeasibleSpec("combination", math.nan, math.nan,
+                          "no design meets all constraints together, though each one alone can be met")
+
+
+def _infeasible_message(name: str, spec: TuneSpec, reach: float | None, prob: _Problem) -> InfeasibleSpec:
+    bound = {"disk_margin": spec.min_disk_margin, "gm_upper": spec.min_gm_db, "gm_lower": spec.max_gm_lower_db,
+             "pm": spec.min_pm_deg, "noise_gain": spec.max_noise_gain_db, "noise_rms": spec.max_noise_rms,
+             "decay": spec.min_decay}[name]
+    best = math.nan if reach is None else reach
+    if name in ("gm_upper", "gm_lower", "pm") and reach is not None:
+        gl, gu, pm = disk_gm_db(reach)
+        best = {"gm_upper": gu, "gm_lower": gl, "pm": pm}[name]
+    unit = {"disk_margin": "", "gm_upper": " dB", "gm_lower": " dB", "pm": " deg", "noise_gain": " dB",
+            "noise_rms": " N m", "decay": " 1/s"}[name]
+    free = ",".join(prob.free)
+    reach_txt = "no design with the other constraints met" if reach is None else f"best reachable {best:.4g}{unit}"
+    msg = (f"infeasible: constraint {name} (bound {bound:g}{unit}) cannot be met over free {free} "
+           f"with the other constraints imposed; {reach_txt}")
+    if name in ("gm_upper", "gm_lower", "pm"):
+        msg += " (through the disk margin that guarantees it)"
+    return InfeasibleSpec(name, float(bound), float(best), msg)
+
+
+def tune(spec: TuneSpec | None = None, design: Design | None = None, *, n_starts: int = 4,
+         verify_result: bool = True, progress: Callable[[str], None] | None = None,
+         max_refine: int = 3) -> TuneResult:
+    """Tune ``design`` (default: the paper's hand tuning, which is also the baseline) under ``spec``.
+
+    Parameters
+    ----------
+    spec : TuneSpec, optional
+    design : Design, optional
+        Start and fixed values of the parameters that are not free; the baseline the result is compared to.
+    n_starts : int
+        Multi-start runs (the first from ``design``, the others spread over the ω_o range).
+    verify_result : bool
+        Recheck every constraint with the exact margin finder and dense grids (raises
+        :class:`VerificationError` if one fails).
+    progress : callable, optional
+        Called with one line per start and stage.
+    max_refine : int
+        Grid refinements: the dense-grid worst frequencies are added to the NLP grid and the NLP is solved again.
+
+    Raises
+    ------
+    InfeasibleSpec
+        No design meets the spec (names the binding constraint and its best reachable value).
+    VerificationError
+        The result fails a recheck.
+    """
+    spec = spec or TuneSpec()
+    base = design or Design()
+    if int(n_starts) != n_starts or n_starts < 1:
+        raise ValueError(f"n_starts must be an integer >= 1, got {n_starts!r}")
+    say = progress or (lambda _msg: None)
+    prob = _Problem(spec, base)
+    t0 = time.perf_counter()
+    norm = evaluate(base, spec).terms
+    w = spec.grid()
+    starts = _starts(prob, n_starts)
+    req = spec.required_disk_margin()
+    targets = {"alpha": req[0] if req else None, "noise_db": spec.max_noise_gain_db, "decay": spec.min_decay}
+    history: list[dict] = []
+    for _refine in range(max_refine + 1):
+        nlp = _build_nlp(prob, w, norm, targets=targets)
+        best_x, best_f = None, math.inf
+        for i, x0 in enumerate(starts):
+            sol = nlp.solver(x0=x0, lbx=nlp.lbx, ubx=nlp.ubx, lbg=nlp.lbg, ubg=nlp.ubg)
+            xs = np.asarray(sol["x"]).ravel()
+            f = float(sol["f"])
+            ok = _feasible(nlp, xs)
+            stats = nlp.solver.stats()
+            history.append({"start": i, "x": [math.exp(a) for a in xs], "objective": f, "feasible": ok,
+                            "status": stats.get("return_status"), "iterations": stats.get("iter_count")})
+            say(f"start {i + 1}/{len(starts)}: {stats.get('return_status')}, objective {f:.4g}"
+                f"{'' if ok else ' (infeasible)'}")
+            if ok and f < best_f:
+                best_x, best_f = xs, f
+        if best_x is None:
+            say("no feasible start: looking for the binding constraint")
+            raise _infeasibility(prob, w, norm, starts, targets)
+        d = prob.design(best_x)
+        # 1. the NLP grid may miss a peak: add the dense-grid worst frequencies
+        ev = evaluate(d, spec)
+        missed = []
+        if req is not None and ev.disk_margin < targets["alpha"] * (1 - 1e-6):
+            missed.append("disk margin")
+        if spec.max_noise_gain_db is not None and ev.noise_gain_db > targets["noise_db"] + 1e-6:
+            missed.append("noise gain")
+        if missed:
+            w = np.union1d(w, _peak_frequencies(d, spec))
+            starts = [best_x] + starts[1:]
+            say(f"grid refined ({', '.join(missed)} peak between grid points): {len(w)} points")
+            continue
+        # 2. the sampled (or exact) values may miss a bound: tighten the internal target by the gap
+        cons = {c.name: c for c in constraint_values(d, spec)}
+        tightened = []
+        for c in cons.values():
+            if c.holds:
+                continue
+            if c.name in ("disk_margin", "gm_upper", "gm_lower", "pm") and req is not None:
+                if c.name == "disk_margin":
+                    targets["alpha"] *= c.bound / max(c.value, 1e-6) * 1.002
+                else:
+                    targets["alpha"] *= 1.01
+                tightened.append(c.name)
+            elif c.name == "noise_gain":
+                targets["noise_db"] -= c.value - c.bound + 0.02
+                tightened.append(c.name)
+            elif c.name == "decay":
+                targets["decay"] += c.bound - c.value + 0.01
+                tightened.append(c.name)
+        if not tightened:
+            break
+        starts = [best_x] + starts[1:]
+        say(f"verified values miss their bounds ({', '.join(sorted(set(tightened)))}): targets tightened")
+    solve_time = time.perf_counter() - t0
+    tuned = prob.design(best_x)
+    from .margins import margins as exact_margins
+
+    m_t = exact_margins(tuned, ts=spec.ts)
+    m_b = exact_margins(base, ts=spec.ts)
+    cons = constraint_values(tuned, spec, m_t)
+    if verify_result:
+        verify(tuned, spec, cons)
+    return TuneResult(design=tuned, spec=spec, objective=best_f, constraints=cons, margins=m_t, baseline=base,
+                      baseline_objective=float(len(norm)), baseline_constraints=constraint_values(base, spec, m_b),
+                      baseline_margins=m_b, starts=len(starts), solve_time=solve_time, history=tuple(history))
+
+
+def _peak_frequencies(d: Design, spec: TuneSpec, n_dense: int = 20000) -> np.ndarray:
+    prob = _Problem(spec.replace(free=("wo",)), d)
+    v = prob.values([math.log(d.wo)])
+    w = np.logspace(math.log10(spec.grid()[0]), math.log10(spec.grid()[-1]), n_dense)
+    st, gn, _, _ = _quantities(prob, v, w, np)
+    i, j = int(np.argmax(st)), int(np.argmax(np.where(w >= spec.noise_corner, gn, -np.inf)))
+    pts = [w[i], w[j]]
+    return np.array(sorted({float(p) * f for p in pts for f in (0.999, 1.0, 1.001)}))
+
+
+def verify(design: Design, spec: TuneSpec, constraints: Sequence[ConstraintValue] | None = None) -> None:
+    """Raise :class:`VerificationError` unless every constraint holds when rechecked by the independent paths
+    of :func:`constraint_values` (and the loop is stable by the margin finder)."""
+    from .margins import margins as exact_margins
+
+    cons = constraints if constraints is not None else constraint_values(design, spec)
+    bad = [c for c in cons if not c.holds]
+    if bad:
+        c = bad[0]
+        raise VerificationError(f"constraint {c.name} fails verification: value {c.value:.6g}, bound {c.bound:.6g}")
+    if not exact_margins(design, ts=spec.ts).stable:
+        raise VerificationError("closed loop is unstable by the margin finder")
+
+
+def grid_search(spec: TuneSpec, design: Design | None = None, n: int = 50) -> tuple[Design | None, float]:
+    """Brute force over an ``n × n`` log grid of (ω_o, ω_r) with the same constraints, on the NLP's grid.
+
+    For the benchmark: returns the best feasible design and its objective (None, inf if none)."""
+    base = design or Design()
+    spec = spec.replace(free=("wo", "wr"))
+    prob = _Problem(spec, base)
+    norm = evaluate(base, spec).terms
+    nlp = _build_nlp(prob, spec.grid(), norm)
+    lo, hi = prob.bounds()
+    best, best_f = None, math.inf
+    for a in np.linspace(lo[0], hi[0], n):
+        for b in np.linspace(lo[1], hi[1], n):
+            x = np.array([a, b])
+            if _feasible(nlp, x):
+                f = float(nlp.ffun(x))
+                if f < best_f:
+                    best, best_f = x, f
+    return (None if best is None else prob.design(best)), best_f
