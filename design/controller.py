@@ -47,13 +47,15 @@ class ControllerTF:
     ----------
     num, den : sympy.Expr
         Expanded numerator and denominator (den monic times ``b_0``).
-    den_factors : sympy.Expr
-        The denominator factored over the symbols (shows the internal-model factors).
     """
 
     num: sp.Expr
     den: sp.Expr
-    den_factors: sp.Expr
+
+    @property
+    def den_factors(self) -> sp.Expr:
+        """The denominator factored over the symbols (shows the internal-model factors)."""
+        return sp.factor(self.den, s)
 
     @property
     def expr(self) -> sp.Expr:
@@ -110,15 +112,18 @@ def controller_tf_symbolic(structure: ObserverStructure, closed_form: bool = Fal
     closed_form : bool
         Substitute the closed-form gains for ``(s + ω_o)^N`` (default: keep the gain symbols ``l_i``).
     """
-    gains = structure.gains() if closed_form else None
-    Ac, Bc, Cc, Dc = controller_state_space_symbolic(structure, gains)
+    if closed_form:  # substitute into the derivation with gain symbols: cheaper than the determinant with them
+        general = controller_tf_symbolic(structure, closed_form=False)
+        sub = dict(zip(structure.gain_symbols, structure.gains(), strict=True))
+        return ControllerTF(num=sp.expand(general.num.subs(sub)), den=sp.expand(general.den.subs(sub)))
+    Ac, Bc, Cc, Dc = controller_state_space_symbolic(structure)
     M = s * sp.eye(structure.order) - Ac
     den = sp.expand(M.det(method="berkowitz"))
     num = sp.expand((M + Bc * Cc).det(method="berkowitz") - den + Dc * den)
     # scale so that the denominator is b0 times a monic polynomial, as in eq. (39)
     lead = sp.Poly(den, s).LC()
     num, den = sp.expand(num * b_0 / lead), sp.expand(den * b_0 / lead)
-    return ControllerTF(num=num, den=den, den_factors=sp.factor(den, s))
+    return ControllerTF(num=num, den=den)
 
 
 def theorem1_Hq(structure: ObserverStructure) -> sp.Matrix:
