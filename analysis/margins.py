@@ -28,6 +28,7 @@ Examples
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
 from functools import lru_cache
 
@@ -46,6 +47,11 @@ __all__ = [
     "closed_loop_poles",
     "paper_grid",
     "ROW_KEYS",
+    "ClosedLoopMaps",
+    "closed_loop_maps",
+    "format_table",
+    "paper_table",
+    "is_stable",
 ]
 
 ROW_KEYS = ("observer", "wc", "wo", "wr", "gm_upper_db", "gm_lower_db", "pm_deg", "w_gc", "disk_margin",
@@ -122,9 +128,45 @@ def _plant_parts(plant: Plant, ts: float | None):
         z, p, k = signal.tf2zpk(num, den)
     else:
         ss = control.c2d(ss, ts, "zoh")
-        z, p, k = signal.ss2zpk(ss.A, ss.B, ss.C, ss.D)
+        z, p, k = _zpk(ss.A, ss.B, ss.C, ss.D, ts)
     mats = tuple(np.array(m, dtype=float) for m in (ss.A, ss.B, ss.C))
     return mats, (np.asarray(z, complex), np.asarray(p, complex), float(np.real(k)))
+
+
+def _zpk(A, B, C, D, ts: float | None) -> tuple[np.ndarray, np.ndarray, float]:
+    """Zeros, poles and gain of a SISO state-space system, checked against the state-space resolvent.
+
+    Two candidates: scipy's ``ss2zpk`` (roots of the ss2tf polynomials; accurate for the continuous controller,
+    whose far zero makes the pencil badly scaled) and python-control's invariant zeros (QZ on the system pencil;
+    better for the sampled plant, whose polynomial coefficients are badly conditioned). The one that reproduces
+    ``C (xI − A)^-1 B + D`` best on a few test frequencies is kept; the gain of the pencil candidate is matched at
+    a test point (no library call returns it).
+    """
+    A, B, C, D = (np.asarray(m, dtype=float) for m in (A, B, C, D))
+    n = A.shape[0]
+    p = np.linalg.eigvals(A)
+    scale = 1.0 + np.max(np.abs(p), initial=0.0)
+    wt = np.geomspace(1e-2, 1.0, 7) * (scale if ts is None else math.pi / ts) * 0.987
+    xt = np.exp(1j * wt * ts) if ts is not None else 1j * wt
+    href = np.array([(C @ np.linalg.solve(x * np.eye(n) - A, B))[0, 0] + D[0, 0] for x in xt])
+    cands = []
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", signal.BadCoefficients)
+        z1, p1, k1 = signal.ss2zpk(A, B, C, D)
+    cands.append((np.asarray(z1, complex), np.asarray(p1, complex), float(np.real(k1))))
+    sys = control.ss(A, B, C, D) if ts is None else control.ss(A, B, C, D, ts)
+    z2 = np.asarray(sys.zeros(), dtype=complex)
+    z2 = z2[np.abs(z2) < 1e10 * scale]
+    x0 = (1.7 + 0.3j) if ts is not None else (0.61 + 1.3j) * scale
+    h0 = complex((C @ np.linalg.solve(x0 * np.eye(n) - A, B))[0, 0] + D[0, 0])
+    cands.append((z2, p, float((h0 * np.prod(x0 - p) / np.prod(x0 - z2)).real)))
+
+    def err(c) -> float:
+        z, pp, k = c
+        h = k * np.prod(xt[:, None] - z, axis=1) / np.prod(xt[:, None] - pp, axis=1)
+        return float(np.max(np.abs(h / href - 1.0)))
+
+    return min(cands, key=err)
 
 
 def _controller_ss(design: Design, ts: float | None) -> control.StateSpace:
@@ -195,15 +237,16 @@ class _Factored:
         return math.pi / self.ts if self.ts is not None else 1e3 * max(_mode_freqs(self)[0], 1.0)
 
 
-def _snap(p: np.ndarray, ts: float | None) -> np.ndarray:
+def _snap(p: np.ndarray, ts: float | None) -> tuple[np.ndarray, np.ndarray]:
+    """Poles moved exactly onto the stability boundary when within ``_BOUNDARY_RTOL``; and the mask of those."""
     p = np.array(p, dtype=complex)
     if ts is None:
         on = np.abs(p.real) <= _BOUNDARY_RTOL * np.maximum(1.0, np.abs(p))
         p[on] = 1j * p[on].imag
     else:
         on = np.abs(np.abs(p) - 1.0) <= _BOUNDARY_RTOL
-        p[on] = p[on] / np.abs(p[on])
-    return p
+        p[on] = np.exp(1j * np.angle(p[on]))
+    return p, on
 
 
 def _factored(design: Design, plant: Plant, ts: float | None) -> tuple[_Factored, np.ndarray]:
@@ -211,14 +254,11 @@ def _factored(design: Design, plant: Plant, ts: float | None) -> tuple[_Factored
     (Ap, Bp, Cp), (zp, pp, kp) = _plant_parts(plant, ts)
     Gc = _controller_ss(design, ts)
     Ac, Bc, Cc, Dc = (np.array(m, dtype=float) for m in (Gc.A, Gc.B, Gc.C, Gc.D))
-    zc, pc, kc = signal.ss2zpk(Ac, Bc, Cc, Dc)
+    zc, pc, kc = _zpk(Ac, Bc, Cc, Dc, ts)
     zeros = np.concatenate([np.asarray(zc, complex), zp])
-    poles = _snap(np.concatenate([np.asarray(pc, complex), pp]), ts)
-    if ts is None:
-        bw = sorted({round(abs(p.imag), 12) for p in poles if p.real == 0.0 and p.imag != 0.0})
-    else:
-        bw = sorted({round(abs(np.angle(p)) / ts, 12) for p in poles
-                     if abs(p) == 1.0 and 0.0 < abs(np.angle(p)) < math.pi})
+    poles, on = _snap(np.concatenate([np.asarray(pc, complex), pp]), ts)
+    wb = np.abs(poles[on].imag) if ts is None else np.abs(np.angle(poles[on])) / ts
+    bw = sorted({float(w) for w in wb if w > 0.0})
     fac = _Factored(zeros=zeros, poles=poles, gain=float(np.real(kc)) * kp, ts=ts, boundary=tuple(bw))
     # series realisation of W = Gp·Gc (controller first): x = [xc, xp]
     nc, npl = Ac.shape[0], Ap.shape[0]
@@ -249,7 +289,7 @@ def _segments(fac: _Factored) -> list[np.ndarray]:
     """Frequency grids of the pieces between boundary poles: log-spaced plus dense across light modes."""
     wmax_n, wmin_n, modes = _mode_freqs(fac)
     lo = 1e-3 * wmin_n
-    hi = fac.w_max() if fac.ts is not None else 1e3 * wmax_n
+    hi = fac.w_max() * (1.0 - 1e-9) if fac.ts is not None else 1e3 * wmax_n
     n = max(int(_PER_DECADE * math.log10(hi / lo)), 50)
     pts = [np.geomspace(lo, hi, n)]
     for wn, zeta in modes:
@@ -524,3 +564,88 @@ def paper_grid(wc: float) -> list[Design]:
         for wr in (4.0, 16.0, 32.0):
             out.append(as_design("reso", wc=wc, wo=f * wc, wr=(wr,)))
     return out
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# frequency responses of the closed-loop maps (for figures and tables)
+@dataclass(frozen=True, eq=False)
+class ClosedLoopMaps:
+    """Frequency responses on ``omega`` [rad/s] (complex arrays): W, S, T, Ge (40), Gd (41), Gn (42), Gc, Gp.
+
+    ``W_phase`` is the continuous (unwrapped between boundary poles) phase of W [rad].
+    """
+
+    omega: np.ndarray
+    W: np.ndarray
+    W_phase: np.ndarray
+    S: np.ndarray
+    T: np.ndarray
+    Ge: np.ndarray
+    Gd: np.ndarray
+    Gn: np.ndarray
+    Gc: np.ndarray
+    Gp: np.ndarray
+
+
+def closed_loop_maps(design: Design, omega, plant: Plant | None = None, ts: float | None = None) -> ClosedLoopMaps:
+    """Evaluate the loop's closed-loop maps at ``omega`` from the factored controller and plant."""
+    _check_design(design)
+    ts = _check_ts(ts)
+    plant = design.plant if plant is None else plant
+    omega = np.asarray(omega, dtype=float)
+    if np.any(~np.isfinite(omega)) or np.any(omega < 0):
+        raise ValueError("omega must contain finite frequencies >= 0 [rad/s]")
+    _, (zp, pp, kp) = _plant_parts(plant, ts)
+    Gc = _controller_ss(design, ts)
+    zc, pc, kc = _zpk(*(np.array(m, dtype=float) for m in (Gc.A, Gc.B, Gc.C, Gc.D)), ts)
+    fp = _Factored(zeros=zp, poles=_snap(pp, ts)[0], gain=kp, ts=ts, boundary=())
+    fc = _Factored(zeros=np.asarray(zc, complex), poles=_snap(pc, ts)[0], gain=float(np.real(kc)), ts=ts, boundary=())
+    with np.errstate(divide="ignore", invalid="ignore"):
+        gp, gc = fp.value(omega), fc.value(omega)
+        w = gp * gc
+        s = 1.0 / (1.0 + w)
+    return ClosedLoopMaps(omega=omega, W=w, W_phase=fp.phase(omega) + fc.phase(omega), S=s, T=w * s, Ge=s,
+                          Gd=gp * s, Gn=gc * s, Gc=gc, Gp=gp)
+
+
+def _fmt(x: float | None, spec: str = ".2f") -> str:
+    if x is None:
+        return "—"
+    if not math.isfinite(x):
+        return "inf" if x > 0 else "-inf"
+    return format(x, spec)
+
+
+def format_table(results: list[MarginResult]) -> str:
+    """One line per loop: observer, ωc, ωo, ωr, +GM, −GM, PM, ω_gc, disk margin, delay margin, verdict."""
+    head = (f"{'observer':8} {'wc':>6} {'wo':>7} {'wr':>8} {'+GM[dB]':>8} {'-GM[dB]':>8} {'PM[deg]':>8} "
+            f"{'w_gc':>8} {'disk':>6} {'delay[ms]':>9}  stable")
+    lines = [head]
+    for r in results:
+        wr = ",".join(f"{w:.4g}" for w in r.wr) or "-"
+        dm = None if r.delay_margin_s is None else 1e3 * r.delay_margin_s
+        verdict = "yes" if r.stable else "NO: " + " ".join(f"{p.real:.4g}{p.imag:+.4g}j" for p in r.unstable_poles)
+        lines.append(f"{r.observer:8} {r.wc:6.4g} {r.wo:7.4g} {wr:>8} {_fmt(r.gm_upper_db):>8} "
+                     f"{_fmt(r.gm_lower_db):>8} {_fmt(r.pm_deg):>8} {_fmt(r.w_gc, '.4g'):>8} "
+                     f"{_fmt(r.disk_margin, '.3f'):>6} {_fmt(dm, '.3f'):>9}  {verdict}")
+    return "\n".join(lines)
+
+
+def paper_table(wc: float, ts: float | None = None) -> str:
+    """The paper's Table 1 (wc = 10) or Table 2 (wc = 20) layout: columns ωo × ωr, rows +GM, −GM, PM per observer.
+
+    GPIO has no ω_r: its value is repeated across the three ω_r columns of each ω_o.
+    """
+    res = {(d.observer.name, d.wo, d.wr): margins(d, ts=ts) for d in paper_grid(wc)}
+    cols = [(f * wc, wr) for f in (8, 16, 24) for wr in (4.0, 16.0, 32.0)]
+    lines = [f"wc = {wc:g} rad/s" + ("" if ts is None else f", Ts = {ts:g} s"),
+             f"{'wo':14}" + "".join(f"{f'{f}wc = {f * wc:g}':>27}" for f in (8, 16, 24)),
+             f"{'wr [rad/s]':14}" + "".join(f"{wr:9g}" for _, wr in cols)]
+    for obs in ("gpio", "reso"):
+        for key, name in (("gm_upper_db", "+GM [dB]"), ("gm_lower_db", "-GM [dB]"), ("pm_deg", "PM [deg]")):
+            vals = []
+            for wo, wr in cols:
+                r = res[(obs, wo, () if obs == "gpio" else (wr,))]
+                vals.append(_fmt(getattr(r, key)) if r.stable else "unstab")
+            lines.append(f"{obs.upper() + ' ' + name:14}" + "".join(f"{v:>9}" for v in vals))
+    return "\n".join(lines)
