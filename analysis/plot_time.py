@@ -1,0 +1,84 @@
+"""Time plots like the paper's Figs 10–15 (matplotlib, Agg). Computation never imports this module."""
+
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+from .experiments import ExperimentResult, Run  # noqa: E402
+from .psd import PSDResult  # noqa: E402
+
+__all__ = ["plot_run", "plot_experiment", "plot_psd"]
+
+
+def plot_run(run: Run, path: str | None = None):
+    """Fig. 10 layout for one run: positions, error and estimate, estimation error, control, F vs F̂."""
+    s = run.result
+    fig, ax = plt.subplots(5, 1, figsize=(8, 10), sharex=True)
+    ax[0].plot(s.t, s.r, "k--", lw=0.8, label="θ1*")
+    for i in range(3):
+        ax[0].plot(s.t, s.theta[:, i], lw=0.8, label=f"θ{i + 1}")
+    ax[0].set_ylabel("angle [rad]")
+    ax[0].legend(loc="upper right", ncol=4, fontsize=7)
+    ax[1].plot(s.t, s.e, lw=0.8, label="e")
+    ax[1].plot(s.t, s.e_hat, lw=0.8, label="ê")
+    ax[1].set_ylabel("error [rad]")
+    ax[1].legend(loc="upper right", fontsize=7)
+    ax[2].plot(s.t, s.e - s.e_hat, lw=0.8)
+    ax[2].set_ylabel("e − ê [rad]")
+    ax[3].plot(s.t, s.u, lw=0.6)
+    ax[3].set_ylabel("τ [N·m]")
+    ax[4].plot(s.t, s.F_true, lw=0.8, label="F (plant)")
+    ax[4].plot(s.t, s.F_hat, lw=0.8, label="F̂")
+    ax[4].set_ylabel("F [rad/s²]")
+    ax[4].set_xlabel("t [s]")
+    ax[4].legend(loc="upper right", fontsize=7)
+    fig.suptitle(run.label)
+    fig.tight_layout()
+    if path:
+        fig.savefig(path, dpi=120)
+        plt.close(fig)
+    return fig
+
+
+def plot_experiment(out: ExperimentResult, path: str | None = None):
+    """Figs 11–15 layout: tracking error and control signal of every run of an experiment, overlaid."""
+    if len(out.runs) == 1:
+        return plot_run(out.runs[0], path)
+    fig, ax = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
+    for run in out.runs:
+        s = run.result
+        ax[0].plot(s.t, s.theta[:, 0], lw=0.8, label=run.label)
+        ax[1].plot(s.t, s.e, lw=0.8, label=run.label)
+        ax[2].plot(s.t, s.u, lw=0.5, label=run.label)
+    ax[0].plot(out.runs[0].result.t, out.runs[0].result.r, "k--", lw=0.8, label="θ1*")
+    ax[0].set_ylabel("θ1 [rad]")
+    ax[1].set_ylabel("e [rad]")
+    ax[2].set_ylabel("τ [N·m]")
+    ax[2].set_xlabel("t [s]")
+    ax[1].legend(loc="upper right", fontsize=7)
+    fig.suptitle(f"{out.name}: {out.description}")
+    fig.tight_layout()
+    if path:
+        fig.savefig(path, dpi=120)
+        plt.close(fig)
+    return fig
+
+
+def plot_psd(res: PSDResult, path: str | None = None):
+    """Fig. 9b: the Welch PSD with the dominant frequency marked."""
+    fig, ax = plt.subplots(figsize=(7, 3.5))
+    ax.semilogy(res.f, res.pxx)
+    ax.axvline(res.dominant_hz, color="r", ls="--", lw=0.8,
+               label=f"{res.dominant_hz:.3g} Hz (± {res.resolution_hz / 2:.2g})")
+    ax.set_xlim(0, min(res.fs / 2, 20 * res.dominant_hz))
+    ax.set_xlabel("f [Hz]")
+    ax.set_ylabel("PSD")
+    ax.legend()
+    fig.tight_layout()
+    if path:
+        fig.savefig(path, dpi=120)
+        plt.close(fig)
+    return fig
