@@ -1,0 +1,314 @@
+"""Generated C against the Python reference step: bit-level agreement, sanitizers, bad samples, closed loop."""
+
+from __future__ import annotations
+
+import ctypes
+import math
+import shutil
+import subprocess
+from pathlib import Path
+
+import control
+import numpy as np
+import pytest
+from eadrc.codegen import C_FLAGS, ConstantFormat, emit, write
+from eadrc.design import Design, Plant, StepOps, as_design, initial_state, reset, step, step_program
+
+GCC = shutil.which("gcc")
+needs_gcc = pytest.mark.skipif(GCC is None, reason="gcc not found on PATH (CI installs it)")
+WARN = C_FLAGS.split() + ["-Werror"]
+UMAX = 2.0
+N_SAMPLES = 100_000
+
+HARNESS = r"""
+#include <stdio.h>
+#include <stdlib.h>
+#include "NAME.h"
+/* prints, per input sample: command, status, predicted state; optional argv: reset e0 u0 */
+int main(int argc, char **argv)
+{
+    NAME_state s;
+    double e;
+    int i;
+    NAME_init(&s);
+    if (argc == 3) {
+        NAME_reset(&s, (NAME_real)strtod(argv[1], NULL), (NAME_real)strtod(argv[2], NULL));
+    }
+    while (scanf("%lf", &e) == 1) {
+        const NAME_real u = NAME_step(&s, (NAME_real)e);
+        printf("%.17g %u", (double)u, s.status);
+        for (i = 0; i < NAME_N_STATES_M; ++i) {
+            printf(" %.17g", (double)s.x[i]);
+        }
+        printf("\n");
+    }
+    return 0;
+}
+"""
+
+DESIGNS = {
+    "reso": lambda: Design().discretize(1e-3, u_max=UMAX),
+    "gpio": lambda: as_design("gpio", wc=8, wo=150).discretize(1e-3, u_max=UMAX),
+}
+
+
+def error_sequence(n: int, seed: int = 5) -> np.ndarray:
+    """Random plus a 2.44 Hz harmonic, sized so that the command saturates now and then."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(n) * 1e-3
+    return 0.012 * np.sin(2 * np.pi * 2.44 * t) + 0.006 * rng.standard_normal(n)
+
+
+def python_trajectory(dd, errors, state=None):
+    st = initial_state(dd) if state is None else state
+    u, status, x = [], [], []
+    for e in errors:
+        st = step(dd, st, float(e))
+        u.append(st.u)
+        status.append(st.status)
+        x.append(st.x)
+    return np.array(u), np.array(status), np.array(x)
+
+
+def build(tmp: Path, dd, name: str, precision: str, flags=(), kind="harness") -> Path:
+    files = emit(dd, name=name, precision=precision)
+    write(files, tmp)
+    src = HARNESS.replace("NAME_N_STATES_M", f"{name.upper()}_N_STATES").replace("NAME", name)
+    (tmp / f"{name}_harness.c").write_text(src)
+    exe = tmp / f"{name}_{kind}"
+    cmd = [GCC, *WARN, "-O2", *flags, "-o", str(exe), str(tmp / f"{name}_harness.c"), str(tmp / f"{name}.c")]
+    res = subprocess.run(cmd, capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
+    assert res.stderr == "", res.stderr  # no warning either
+    return exe
+
+
+def run_c(exe: Path, errors, args=()):
+    text = "\n".join(repr(float(e)) for e in errors) + "\n"
+    res = subprocess.run([str(exe), *args], input=text, capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0, res.stderr
+    rows = np.array([[float(v) for v in ln.split()] for ln in res.stdout.splitlines()])
+    return rows[:, 0], rows[:, 1].astype(int), rows[:, 2:], res.stderr
+
+
+@pytest.fixture(scope="module")
+def reference():
+    """Python reference trajectories (10^5 samples) per design, computed once."""
+    errors = error_sequence(N_SAMPLES)
+    return {k: (f(), errors, python_trajectory(f(), errors)) for k, f in DESIGNS.items()} | {"errors": errors}
+
+
+def float32_trajectory(dd, errors):
+    """The same step program evaluated in float32 arithmetic (NumPy scalars; Python-float coefficients are
+    rounded to float32 like the C ``f`` literals)."""
+    f32 = np.float32
+    ops = StepOps(let=lambda _n, v: v, sat=lambda v, lo, hi: min(max(v, f32(lo)), f32(hi)))
+    x = [f32(0.0)] * dd.order
+    us = np.empty(len(errors))
+    for k, e in enumerate(errors):
+        out = step_program(dd, x, f32(e), ops)
+        assert isinstance(out.u, np.float32)
+        x = list(out.x)
+        us[k] = out.u
+    return us
+
+
+@needs_gcc
+@pytest.mark.parametrize("observer", sorted(DESIGNS))
+def test_c_double_matches_python_step(tmp_path, reference, observer):
+    dd, errors, (u_py, st_py, x_py) = reference[observer]
+    exe = build(tmp_path, dd, "ctl", "double")
+    u_c, st_c, x_c, _ = run_c(exe, errors)
+    assert len(u_c) == N_SAMPLES
+    sat = np.mean(st_py == 2)
+    assert 0.005 < sat < 0.5, f"the sequence should saturate sometimes, saturated fraction {sat}"
+    assert np.max(np.abs(u_c - u_py)) <= 1e-12 * np.max(np.abs(u_py))
+    scale = np.max(np.abs(x_py), axis=0)
+    assert np.all(np.max(np.abs(x_c - x_py), axis=0) <= 1e-12 * scale)
+    np.testing.assert_array_equal(st_c, st_py)
+
+
+@needs_gcc
+@pytest.mark.parametrize("observer", sorted(DESIGNS))
+def test_c_float_is_the_step_program_in_float32(tmp_path, reference, observer):
+    """Open loop in e the float build equals the float32 evaluation of the program bit for bit.
+
+    (Against the double reference the open-loop difference grows slowly, because the controller has its
+    internal-model poles on the unit circle; the 1e-4·umax agreement is checked in closed loop below.)
+    """
+    dd, errors, _ = reference[observer]
+    exe = build(tmp_path, dd, "ctl", "float")
+    u_c, _, _, _ = run_c(exe, errors)
+    np.testing.assert_array_equal(u_c, float32_trajectory(dd, errors))
+
+
+@needs_gcc
+def test_sanitizers_report_nothing(tmp_path, reference):
+    dd, errors, (u_py, _, _) = reference["reso"]
+    errs = errors.copy()
+    errs[1000:1003] = [math.nan, math.inf, -math.inf]
+    exe = build(tmp_path, dd, "ctl", "double", flags=["-g", "-fsanitize=address,undefined",
+                                                       "-fno-sanitize-recover=all"], kind="asan")
+    u_c, _, _, stderr = run_c(exe, errs)
+    assert stderr == ""
+    assert len(u_c) == N_SAMPLES
+    u_ref, _, _ = python_trajectory(dd, errs)
+    assert np.max(np.abs(u_c - u_ref)) <= 1e-12 * np.max(np.abs(u_ref))
+
+
+@needs_gcc
+@pytest.mark.parametrize("precision", ["double", "float"])
+def test_nonfinite_sample_holds_command_and_state(tmp_path, precision):
+    dd = DESIGNS["reso"]()
+    errs = list(error_sequence(40)) + [math.nan, math.inf, 0.01, -math.inf, math.nan] + list(error_sequence(20, 9))
+    exe = build(tmp_path, dd, "ctl", precision)
+    u_c, st_c, x_c, _ = run_c(exe, errs)
+    u_py, st_py, x_py = python_trajectory(dd, errs)
+    np.testing.assert_array_equal(st_c, st_py)
+    for k in (40, 41, 43, 44):
+        assert st_c[k] == 1
+        assert u_c[k] == u_c[k - 1]
+        np.testing.assert_array_equal(x_c[k], x_c[k - 1])
+    assert st_c[42] != 1 and st_c[45] != 1
+    tol = 1e-12 if precision == "double" else 1e-4
+    assert np.max(np.abs(u_c - u_py)) <= tol * UMAX
+
+
+@needs_gcc
+@pytest.mark.parametrize("observer", sorted(DESIGNS))
+def test_reset_is_bumpless_and_matches_python(tmp_path, observer):
+    dd = DESIGNS[observer]()
+    e0, u0 = 0.0123, 0.75
+    exe = build(tmp_path, dd, "ctl", "double")
+    errs = [e0] + list(error_sequence(30))
+    u_c, _, x_c, _ = run_c(exe, errs, args=(repr(e0), repr(u0)))
+    u_py, _, x_py = python_trajectory(dd, errs, state=reset(dd, e0, u0))
+    assert abs(u_c[0] - u0) <= 1e-12 * abs(u0)
+    assert np.max(np.abs(u_c - u_py)) <= 1e-12 * UMAX
+    np.testing.assert_allclose(x_c, x_py, rtol=1e-12, atol=1e-12 * np.max(np.abs(x_py)))
+
+
+def test_emit_is_deterministic_and_structure_aware():
+    dd = DESIGNS["reso"]()
+    a, b = emit(dd, name="ctl"), emit(DESIGNS["reso"](), name="ctl")
+    assert a == b
+    src = a["ctl.c"]
+    body = src[src.index("ctl_step(ctl_state"):]
+    # one multiplication per coefficient that is neither 0 nor 1: known zeros skipped, loops unrolled
+    code = [ln for ln in body.splitlines() if not ln.lstrip().startswith(("/*", "*"))]
+    n_mul = sum(ln.count(" * ") for ln in code)
+    dd_nnz = (np.count_nonzero(dd.Lc) + np.count_nonzero(dd.Kw) + 1
+              + sum(int(np.count_nonzero((r != 0) & (r != 1))) for r in dd.Ad) + np.count_nonzero(dd.Bd))
+    assert n_mul == dd_nnz
+    assert "malloc" not in src and "for (" not in body and "static" not in src
+    assert "const ctl_real nu = e - s->x[0];" in src
+    hdr = a["ctl.h"]
+    for key in ("CTL_U_MIN ((ctl_real)-2.0)", "CTL_U_MAX ((ctl_real)2.0)", "CTL_TS ((ctl_real)0.001)",
+                "eadrc codegen --observer reso --wc 8.0 --wo 150.0", "precision      double", "b0 "):
+        assert key in hdr
+    f = emit(dd, name="ctl", precision="float")
+    assert "typedef float ctl_real;" in f["ctl.h"]
+    consts = [t for t in f["ctl.c"].replace("(", " ").replace(")", " ").replace(";", " ").split()
+              if t[:1].isdigit()]
+    assert consts and all(t.endswith("f") for t in consts if "." in t or "e" in t)
+    # float constants round-trip: the 9-digit literal gives back the float32 value of the coefficient
+    for c in (float(dd.Lc[4]), float(dd.Ad[0, 4]), float(dd.Kw[4])):
+        lit = ConstantFormat("float")(c)
+        assert lit in f["ctl.c"]
+        assert np.float32(float(lit[:-1])) == np.float32(c)
+        dlit = ConstantFormat("double")(c)
+        assert dlit in a["ctl.c"] and float(dlit) == c
+
+
+def test_emit_rejects_bad_input():
+    dd = DESIGNS["reso"]()
+    with pytest.raises(ValueError, match="name must be a C identifier"):
+        emit(dd, name="1ctl")
+    with pytest.raises(ValueError, match="precision must be one of"):
+        emit(dd, precision="half")
+    with pytest.raises(ValueError, match="dd must be a DiscreteDesign"):
+        emit(Design())
+
+
+@needs_gcc
+def test_unlimited_and_one_sided_limits_compile_and_match(tmp_path):
+    errors = error_sequence(2000)
+    for k, dd in enumerate([Design().discretize(1e-3), Design().discretize(1e-3, u_min=-0.5),
+                            Design().discretize(1e-3, method="euler")]):
+        exe = build(tmp_path, dd, f"c{k}", "double")
+        u_c, st_c, _, _ = run_c(exe, errors)
+        u_py, st_py, _ = python_trajectory(dd, errors)
+        assert np.max(np.abs(u_c - u_py)) <= 1e-12 * np.max(np.abs(u_py))
+        np.testing.assert_array_equal(st_c, st_py)
+
+
+# -- closed loop ----------------------------------------------------------------------------------------------
+def _shared_object(tmp: Path, dd, precision: str):
+    name = "loop"
+    write(emit(dd, name=name, precision=precision), tmp)
+    so = tmp / f"{name}_{precision}.so"
+    res = subprocess.run([GCC, *WARN, "-O2", "-fPIC", "-shared", "-o", str(so), str(tmp / f"{name}.c")],
+                         capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
+    real = ctypes.c_float if precision == "float" else ctypes.c_double
+
+    class State(ctypes.Structure):
+        _fields_ = [("x", real * dd.order), ("u", real), ("status", ctypes.c_uint)]
+
+    lib = ctypes.CDLL(str(so))
+    lib.loop_step.restype = real
+    lib.loop_step.argtypes = [ctypes.POINTER(State), real]
+    lib.loop_init.argtypes = [ctypes.POINTER(State)]
+    return lib, State
+
+
+def closed_loop(controller, t_end: float = 20.0, ts: float = 1e-3):
+    """Nominal plant, ZOH-discretised, with ``controller(e) -> u``; returns (t, e, u)."""
+    sysd = control.c2d(Plant().state_space(output=1), ts, method="zoh")
+    A, B, C = (np.asarray(m) for m in (sysd.A, sysd.B, sysd.C))
+    B, C = B[:, 0], C[0]
+    n = int(round(t_end / ts))
+    t = np.arange(n) * ts
+    r = 0.5 * np.sin(2 * np.pi * 2.44 * t)
+    xp = np.zeros(A.shape[0])
+    es, us = np.empty(n), np.empty(n)
+    for k in range(n):
+        e = r[k] - float(C @ xp)
+        u = controller(e)
+        es[k], us[k] = e, u
+        xp = A @ xp + B * u
+    return t, es, us
+
+
+@needs_gcc
+@pytest.mark.parametrize("observer", sorted(DESIGNS))
+def test_closed_loop_c_tracks_like_python(tmp_path, observer):
+    """10^5 samples (100 s) of r = 0.5 sin(2π·2.44 t) on the ZOH nominal plant: C double, C float, Python."""
+    dd = DESIGNS[observer]()
+    st = [initial_state(dd)]
+
+    def py_ctrl(e):
+        st[0] = step(dd, st[0], e)
+        return st[0].u
+
+    t, e_py, u_py = closed_loop(py_ctrl, t_end=100.0)
+    tail = t >= t[-1] - 5.0
+    rms = lambda e: float(np.sqrt(np.mean(e[tail] ** 2)))  # noqa: E731
+    res = {}
+    for precision in ("double", "float"):
+        lib, State = _shared_object(tmp_path, dd, precision)
+        s = State()
+        lib.loop_init(ctypes.byref(s))
+        res[precision] = closed_loop(lambda e, s=s, lib=lib: float(lib.loop_step(ctypes.byref(s), e)),
+                                     t_end=100.0)[1:]
+    (e_d, u_d), (e_f, u_f) = res["double"], res["float"]
+    assert np.max(np.abs(u_d - u_py)) <= 1e-12 * np.max(np.abs(u_py))
+    assert np.max(np.abs(u_f - u_py)) <= 1e-4 * UMAX
+    if observer == "reso":
+        # the resonant internal model removes the 2.44 Hz error; float leaves its rounding floor (~ulp of θ1)
+        assert rms(e_py) < 1e-9 and rms(e_d) < 1e-9 and rms(e_f) < 1e-6, (rms(e_py), rms(e_f))
+    else:
+        # GPIO has no resonant model: a visible residual, the same for the C builds as for Python
+        assert rms(e_py) > 1e-3
+        assert abs(rms(e_d) - rms(e_py)) <= 1e-9 * rms(e_py)
+        assert abs(rms(e_f) - rms(e_py)) <= 1e-4 * rms(e_py)
