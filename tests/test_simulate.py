@@ -1,0 +1,195 @@
+"""Closed-loop simulation: cross-checks against python-control and a plain Python loop, physics, seeds."""
+
+import math
+
+import casadi as ca
+import control
+import numpy as np
+import pytest
+from eadrc.analysis.physical import ECP205A_PHYSICAL, energy, rk4_function
+from eadrc.analysis.references import harmonic, polynomial, samples
+from eadrc.analysis.simulate import loop_function, simulate, simulate_plain, step_load
+from eadrc.design import Design, Plant, as_design, reset
+
+from eadrc.cli import main
+
+TS = 1e-3
+
+
+@pytest.fixture(scope="module")
+def nominal():
+    return Design().discretize(TS)
+
+
+@pytest.mark.parametrize("observer", ["reso", "gpio"])
+def test_linear_loop_equals_python_control(observer):
+    """Linear, noise-free plant: θ1 and τ equal the sampled loop of python-control (ZOH plant, dd.controller_ss).
+
+    RK4 with 4 substeps per 1 ms sample: per-sample relative error ~(55 rad/s · 0.25 ms)^5/120·4 ≈ 2e-11, so
+    the 3 s run must agree to far better than the required 1e-6 relative.
+    """
+    plant = Plant()
+    dd = as_design(observer, wc=8, wo=150, plant=plant).discretize(TS)
+    ref = harmonic(fade_in=0.5)
+    n = 3000
+    res = simulate(dd, plant, ref, n * TS, progress=False)
+    Gp = control.c2d(plant.state_space(1), TS, "zoh")
+    Gc = dd.controller_ss()
+    t = np.arange(n) * TS
+    y = control.forced_response(control.feedback(Gp * Gc, 1), T=t, U=res.r).outputs
+    u = control.forced_response(control.feedback(Gc, Gp), T=t, U=res.r).outputs
+    assert np.max(np.abs(res.theta[:, 0] - y)) <= 1e-6 * np.max(np.abs(y))
+    assert np.max(np.abs(res.u - u)) <= 1e-6 * np.max(np.abs(u))
+    # and far tighter than the bound: the integrator is accurate to ~1e-9 here
+    assert np.max(np.abs(res.theta[:, 0] - y)) <= 1e-8 * np.max(np.abs(y))
+
+
+def test_energy_conserved_to_integrator_order():
+    """τ = 0, no friction: energy drift of RK4 is O(h^4) per unit time -> halving h divides it by ~16-32."""
+    plant = Plant(c1=0.0, c2=0.0, c3=0.0)
+    x0 = np.array([0.2, -0.1, 0.3, 1.0, -2.0, 0.5])
+    n = 5000  # 5 s
+    drifts = []
+    for sub in (1, 2):
+        F = rk4_function(plant, TS, sub).mapaccum("free", n)
+        X = np.asarray(F(x0, np.zeros((1, n)), np.zeros((3, n))))
+        E = energy(plant, X.T)
+        E0 = float(energy(plant, x0))
+        drifts.append(np.max(np.abs(E - E0)) / E0)
+    assert drifts[1] < 1e-7  # default-like accuracy: energy conserved to 1e-7 relative over 5 s
+    assert drifts[0] < 1e-5
+    ratio = drifts[0] / drifts[1]
+    assert 12 < ratio < 70, ratio  # RK4's dissipation scales as h^5 per unit time (32); h^4 would be 16
+
+
+def test_seeded_runs_reproducible_bit_for_bit(nominal):
+    plant = ECP205A_PHYSICAL
+    dd = as_design("reso", plant=plant).discretize(TS)
+    a = simulate(dd, plant, harmonic(fade_in=0.5), 1.0, seed=3, progress=False)
+    b = simulate(dd, plant, harmonic(fade_in=0.5), 1.0, seed=3, progress=False, chunk=137)
+    c = simulate(dd, plant, harmonic(fade_in=0.5), 1.0, seed=4, progress=False)
+    for name in ("theta", "u", "e_meas", "F_hat"):
+        assert np.array_equal(getattr(a, name), getattr(b, name)), name
+    assert not np.array_equal(a.e_meas, c.e_meas)
+    assert a.metrics == b.metrics
+
+
+def test_single_graph_equals_chunked_run():
+    plant = ECP205A_PHYSICAL
+    dd = as_design("reso", plant=plant).discretize(TS)
+    ref = harmonic(fade_in=0.5)
+    n = 600
+    res = simulate(dd, plant, ref, n * TS, seed=1, progress=False, chunk=250)
+    t = np.arange(n) * TS
+    r, rd, rdd = ref.evaluate(t)
+    noise = np.random.default_rng(1).normal(0.0, plant.noise_std, n)
+    W = np.vstack([r, rd, rdd, noise, np.zeros((3, n))])
+    z0 = np.concatenate([np.zeros(6), reset(dd, r[0], 0.0).x])
+    F = loop_function(dd, plant, n)
+    _, Y = F(z0, W)
+    assert np.array_equal(np.asarray(Y)[7], res.u)
+    # the graph is differentiable: the jacobian of the final error w.r.t. the initial state exists and is finite
+    z = ca.MX.sym("z", z0.size)
+    Zs, _ = F(z, W)
+    J = ca.Function("J", [z], [ca.jacobian(Zs[0, -1], z)])(z0)
+    assert np.all(np.isfinite(np.asarray(J)))
+
+
+def test_casadi_loop_matches_plain_python_loop():
+    """Nonlinear plant (friction, cogging, ripple, limit), no quantisation: CasADi RK4 graph vs the reference
+    ``step`` + ``solve_ivp`` (rtol 1e-11): agreement to 1e-4 relative after 0.4 s."""
+    plant = ECP205A_PHYSICAL.replace(encoder_counts=None, noise_std=0.0)
+    dd = as_design("reso", plant=plant).discretize(TS)
+    ref = harmonic()
+    a = simulate(dd, plant, ref, 0.4, progress=False)
+    b = simulate_plain(dd, plant, ref, 0.4, rtol=1e-11, atol=1e-13)
+    assert np.max(np.abs(a.theta - b.theta)) <= 1e-4 * np.max(np.abs(b.theta))
+    assert np.max(np.abs(a.u - b.u)) <= 1e-4 * np.max(np.abs(b.u))
+    assert np.max(np.abs(a.F_true - b.F_true)) <= 1e-4 * np.max(np.abs(b.F_true))
+
+
+def test_load_step_on_bottom_disc_rejected():
+    """0.2 N·m step on the driven disc at t = 5 s: the error peaks above 3e-3 rad, and from 0.5 s after the
+    step stays below 1.2e-3 rad (the unloaded steady-state level, ~1.05e-3 rad with quantisation + noise)."""
+    plant = ECP205A_PHYSICAL
+    dd = as_design("reso", plant=plant).discretize(TS)
+    res = simulate(dd, plant, harmonic(fade_in=1.0), 10.0, loads=[step_load(1, 0.2, 5.0)], progress=False)
+    e, t = np.abs(res.e), res.t
+    assert np.max(e[(t >= 3) & (t < 5)]) < 1.2e-3
+    assert np.max(e[(t >= 5) & (t < 5.2)]) > 3e-3
+    assert np.max(e[t >= 5.5]) < 1.2e-3
+
+
+def test_disturbance_estimate_tracks_true_disturbance():
+    plant = ECP205A_PHYSICAL
+    dd = as_design("reso", plant=plant).discretize(TS)
+    res = simulate(dd, plant, harmonic(fade_in=1.0), 4.0, progress=False)
+    ss = res.t >= 2.0
+    rel = np.sqrt(np.mean((res.F_true - res.F_hat)[ss] ** 2)) / np.sqrt(np.mean(res.F_true[ss] ** 2))
+    assert rel < 0.05
+    assert res.metrics.est_error_rms < 2e-4
+
+
+def test_b0_mismatch_is_an_input():
+    plant = Plant()
+    r = harmonic(fade_in=0.5)
+    d_ok = as_design("reso", plant=plant)
+    d_lo = as_design("reso", plant=plant, b0=0.75 * plant.b)
+    a = simulate(d_ok.discretize(TS), plant, r, 2.0, progress=False)
+    b = simulate(d_lo.discretize(TS), plant, r, 2.0, progress=False)
+    assert d_lo.b0 == pytest.approx(0.75 / plant.J1)
+    assert not np.allclose(a.u, b.u)
+    assert b.metrics.rms_error_ss < 2e-3  # still tracks the 0.5 rad reference (1.2e-3 rad rms in 1..2 s)
+
+
+def test_references():
+    t = np.linspace(0, 2, 2001)
+    r, rd, rdd = polynomial([1.0, -0.5], [1.0, 0.5]).evaluate(t)
+    assert r[0] == 0.0 and r[1000] == pytest.approx(1.0) and r[-1] == pytest.approx(-0.5)
+    assert np.max(np.abs(np.gradient(r, t) - rd)) < 1e-2
+    assert np.max(np.abs(np.gradient(rd, t) - rdd)) < 0.2
+    h = harmonic(amplitude=0.3, freq_hz=1.5, fade_in=0.4)
+    r, rd, rdd = h.evaluate(t)
+    assert np.max(np.abs(np.gradient(r, t) - rd)) < 1e-3 * 0.3 * 2 * math.pi * 1.5 * 10
+    s = samples(t, np.sin(t)).evaluate(np.array([0.5, 1.0]))
+    assert np.allclose(s[0], np.sin([0.5, 1.0]), atol=1e-8)
+    with pytest.raises(ValueError, match="durations"):
+        polynomial([1.0], [-1.0])
+
+
+@pytest.mark.parametrize(
+    "argv, msg",
+    [
+        (["simulate", "--experiment", "exp1", "--duration", "-1"], "--duration"),
+        (["simulate", "--experiment", "exp1", "--ts", "0"], "--ts"),
+        (["simulate", "--experiment", "exp1", "--ts", "0.2"], "wo*ts"),
+        (["simulate", "--experiment", "exp1", "--ts", "0.02", "--method", "euler"], "wo*ts"),
+        (["simulate", "--experiment", "exp7"], "--experiment"),
+    ],
+)
+def test_cli_bad_input_one_line_exit_2(argv, msg, capsys):
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert msg in err and err.count("\n") == 1
+
+
+def test_library_bad_input():
+    dd = Design().discretize(TS)
+    with pytest.raises(ValueError, match="duration"):
+        simulate(dd, Plant(), harmonic(), -1.0)
+    with pytest.raises(ValueError, match="wo\\*ts"):
+        simulate(Design(wo=150).discretize(0.2), Plant(), harmonic(), 1.0)
+    with pytest.raises(ValueError, match="disc"):
+        step_load(4, 0.1, 0.0)
+
+
+def test_cli_simulate_json(capsys):
+    import json
+
+    assert main(["simulate", "--experiment", "exp1", "--duration", "1", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    run = out["runs"][0]
+    assert {"label", "observer", "wc", "wo", "wr", "b0", "metrics"} <= set(run)
+    assert {"rms_error", "max_error", "rms_error_ss", "iae", "control_rms", "control_noise_rms"} <= set(
+        run["metrics"])
+    assert run["wo"] == 150.0 and run["observer"] == "reso"
