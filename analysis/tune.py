@@ -513,7 +513,12 @@ def _noise_weights(spec: TuneSpec, w: np.ndarray) -> np.ndarray:
 
 
 def evaluate(design: Design, spec: TuneSpec, n_dense: int = 20000) -> Evaluation:
-    """The spec's metrics for ``design`` on a dense grid (numpy; same formulas as the NLP, independent grid)."""
+    """The spec's metrics for ``design`` on a dense grid (numpy; same formulas as the NLP, independent grid).
+
+    The formulas are those of the closed-form gains (all observer poles at −ω_o); a design with explicit
+    ``poles`` is rejected (use :func:`constraint_values`, which is numeric)."""
+    if design.poles is not None:
+        raise ValueError("design.poles must be None for evaluate (closed-form gains); use constraint_values")
     prob = _Problem(spec.replace(free=("wo",)), design)
     v = prob.values([math.log(design.wo)])
     w = np.logspace(math.log10(spec.grid()[0]), math.log10(spec.grid()[-1]), n_dense)
@@ -605,7 +610,7 @@ def _build_nlp(prob: _Problem, w: np.ndarray, norm: dict, *, drop: str | None = 
             0.0 if kind == "max" else ca.inf)
         f = t if kind == "max" else -t
     G = ca.vertcat(*g)
-    opts = {"ipopt.print_level": 5 if verbose else 0, "print_time": False, "ipopt.max_iter": 300,
+    opts = {"ipopt.print_level": 5 if verbose else 0, "ipopt.sb": "yes", "print_time": False, "ipopt.max_iter": 300,
             "ipopt.tol": 1e-8, "ipopt.acceptable_tol": 1e-6}
     solver = ca.nlpsol("tune", "ipopt", {"x": x, "f": f, "g": G}, opts)
     lbx, ubx = prob.bounds()
@@ -831,7 +836,7 @@ def tune(spec: TuneSpec | None = None, design: Design | None = None, *, n_starts
             missed.append("noise gain")
         if missed:
             w = np.union1d(w, _peak_frequencies(d, spec))
-            starts = [best_x] + starts[1:]
+            starts = [best_x]  # later rounds start from the best point only
             say(f"grid refined ({', '.join(missed)} peak between grid points): {len(w)} points")
             continue
         # 2. the sampled (or exact) values may miss a bound: tighten the internal target by the gap
@@ -854,7 +859,7 @@ def tune(spec: TuneSpec | None = None, design: Design | None = None, *, n_starts
                 tightened.append(c.name)
         if not tightened:
             break
-        starts = [best_x] + starts[1:]
+        starts = [best_x]
         say(f"verified values miss their bounds ({', '.join(sorted(set(tightened)))}): targets tightened")
     solve_time = time.perf_counter() - t0
     tuned = prob.design(best_x)
@@ -867,7 +872,7 @@ def tune(spec: TuneSpec | None = None, design: Design | None = None, *, n_starts
         verify(tuned, spec, cons)
     return TuneResult(design=tuned, spec=spec, objective=best_f, constraints=cons, margins=m_t, baseline=base,
                       baseline_objective=float(len(norm)), baseline_constraints=constraint_values(base, spec, m_b),
-                      baseline_margins=m_b, starts=len(starts), solve_time=solve_time, history=tuple(history))
+                      baseline_margins=m_b, starts=n_starts, solve_time=solve_time, history=tuple(history))
 
 
 def _peak_frequencies(d: Design, spec: TuneSpec, n_dense: int = 20000) -> np.ndarray:

@@ -1,0 +1,212 @@
+"""``eadrc tune``: the tuning optimiser (a thin layer over :func:`eadrc.analysis.tune.tune`).
+
+A TOML file (optional) gives the start design, the constraints and the tuner settings; flags override it.
+Schema (every key optional; an unknown key is an error naming it)::
+
+    [design]       observer = "reso" | "gpio", wc, wo, wr, b0         # start point and fixed values
+    [constraints]  min_disk_margin, min_gm_db, max_gm_lower_db, min_pm_deg, noise_std, max_noise_rms,
+                   max_noise_gain_db, noise_corner, min_decay, max_wo_ts
+    [tune]         ts, free = ["wo", "wr"], objective, w_ref, w_d, w_lf, wo_range = [lo, hi], wr_range,
+                   wc_range, b0_range, n_grid, n_starts
+
+Constraint keys set to ``false`` switch that constraint off (e.g. ``max_noise_gain_db = false``).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+import tomllib
+from pathlib import Path
+
+from eadrc.cli import CliError
+
+DESIGN_KEYS = ("observer", "wc", "wo", "wr", "b0")
+CONSTRAINT_KEYS = ("min_disk_margin", "min_gm_db", "max_gm_lower_db", "min_pm_deg", "noise_std", "max_noise_rms",
+                   "max_noise_gain_db", "noise_corner", "min_decay", "max_wo_ts")
+TUNE_KEYS = ("ts", "free", "objective", "w_ref", "w_d", "w_lf", "wo_range", "wr_range", "wc_range", "b0_range",
+             "n_grid", "n_starts")
+SECTIONS = {"design": DESIGN_KEYS, "constraints": CONSTRAINT_KEYS, "tune": TUNE_KEYS}
+
+
+def register(sub) -> None:
+    p = sub.add_parser("tune", help="tune wo, wr (optionally wc, b0) under margin, noise and decay constraints")
+    p.add_argument("file", nargs="?", default=None, help="TOML specification (see the README, section Tuning)")
+    p.add_argument("--min-disk-margin", type=float, default=None, help="balanced disk margin minimum (0.45)")
+    p.add_argument("--min-gm-db", type=float, default=None, help="+GM minimum [dB]")
+    p.add_argument("--max-gm-lower-db", type=float, default=None, help="-GM maximum [dB] (< 0)")
+    p.add_argument("--min-pm-deg", type=float, default=None, help="PM minimum [deg]")
+    p.add_argument("--noise-std", type=float, default=None, help="sensor-noise std [rad] (control-noise RMS bound)")
+    p.add_argument("--max-noise-rms", type=float, default=None, help="control-noise RMS bound [N m] (0.05)")
+    p.add_argument("--max-noise-gain-db", type=float, default=None, help="|Gn| bound above the noise corner (50)")
+    p.add_argument("--min-decay", type=float, default=None, help="closed-loop pole-decay margin [1/s] (0.2)")
+    p.add_argument("--ts", type=float, default=None, help="sampling time [s]: verify on the sampled loop")
+    p.add_argument("--free", default=None, help="free parameters, comma list of wo,wr,wc,b0 (default wo,wr)")
+    p.add_argument("--objective", default=None, help="rejection (default) or tracking")
+    p.add_argument("--starts", type=int, default=None, help="multi-start runs (default 4)")
+    p.add_argument("--no-simulate", action="store_true", help="skip the simulated Exp1 comparison")
+    p.add_argument("--json", action="store_true", help="print the result as JSON")
+    p.add_argument("--emit-c", default=None, metavar="DIR", help="write the tuned controller's C code to DIR")
+    p.add_argument("--plot", default=None, metavar="FILE", help="write the tuning figure (PNG/PDF/SVG)")
+    p.set_defaults(func=run)
+
+
+def read_spec_file(path: str) -> dict[str, dict]:
+    """Read and check a TOML specification: only the known sections and keys."""
+    try:
+        data = tomllib.loads(Path(path).read_text())
+    except FileNotFoundError:
+        raise CliError(f"FILE not found: {path}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise CliError(f"FILE is not valid TOML: {str(exc).splitlines()[0]}") from None
+    for section, body in data.items():
+        if section not in SECTIONS:
+            raise CliError(f"unknown section [{section}] in {path} (allowed: {', '.join(SECTIONS)})")
+        if not isinstance(body, dict):
+            raise CliError(f"{section} must be a table in {path}")
+        for key in body:
+            if key not in SECTIONS[section]:
+                raise CliError(f"unknown key {section}.{key} in {path} (allowed: {', '.join(SECTIONS[section])})")
+    return data
+
+
+def build(args) -> tuple:
+    """(spec, start design, n_starts) from the file and the flags."""
+    from eadrc.analysis.tune import TuneSpec
+    from eadrc.design import Plant, as_design
+
+    data = read_spec_file(args.file) if args.file else {}
+    des = dict(data.get("design", {}))
+    kw: dict = {}
+    for key, val in data.get("constraints", {}).items():
+        kw[key] = None if val is False else val
+    tune_sec = dict(data.get("tune", {}))
+    n_starts = tune_sec.pop("n_starts", 4)
+    for key, val in tune_sec.items():
+        kw[key] = tuple(val) if isinstance(val, list) else val
+    flags = {"min_disk_margin": args.min_disk_margin, "min_gm_db": args.min_gm_db,
+             "max_gm_lower_db": args.max_gm_lower_db, "min_pm_deg": args.min_pm_deg, "noise_std": args.noise_std,
+             "max_noise_rms": args.max_noise_rms, "max_noise_gain_db": args.max_noise_gain_db,
+             "min_decay": args.min_decay, "ts": args.ts, "objective": args.objective}
+    kw.update({k: v for k, v in flags.items() if v is not None})
+    if args.free is not None:
+        kw["free"] = tuple(p.strip() for p in args.free.split(","))
+    if args.starts is not None:
+        n_starts = args.starts
+    for key in ("min_disk_margin", "min_gm_db", "max_gm_lower_db", "min_pm_deg", "noise_std", "max_noise_rms",
+                "max_noise_gain_db", "min_decay", "ts"):
+        v = kw.get(key)
+        if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v)):
+            raise CliError(f"{key} must be a finite number, got {v!r}")
+    spec = TuneSpec(**kw)
+    wr = des.get("wr")
+    if wr is not None:
+        wr = tuple(wr) if isinstance(wr, list) else (wr,)
+    design = as_design(des.get("observer", "reso"), wc=des.get("wc", 8.0), wo=des.get("wo", 150.0), wr=wr,
+                       b0=des.get("b0"), plant=Plant())
+    return spec, design, n_starts
+
+
+def result_dict(res, exp1: dict | None = None) -> dict:
+    """The JSON document of a tuning result."""
+    from eadrc.analysis.tune import evaluate
+
+    ev_t, ev_b = evaluate(res.design, res.spec), evaluate(res.baseline, res.spec)
+    base_design = {"observer": res.baseline.observer.name, "wc": res.baseline.wc, "wo": res.baseline.wo,
+                   "wr": list(res.baseline.wr), "b0": res.baseline.b0, "ts": res.spec.ts}
+    out = {
+        "design": res.design_dict(),
+        "margins": res.margins.to_row(),
+        "objective": res.objective,
+        "objective_terms": {k: v / ev_b.terms[k] for k, v in ev_t.terms.items()},
+        "constraints": [c.to_dict() for c in res.constraints],
+        "solve_time_s": res.solve_time,
+        "starts": res.starts,
+        "baseline": {
+            "design": base_design,
+            "margins": res.baseline_margins.to_row(),
+            "objective": res.baseline_objective,
+            "constraints": [c.to_dict() for c in res.baseline_constraints],
+        },
+    }
+    if exp1 is not None:
+        out["exp1"] = exp1["tuned"]
+        out["baseline"]["exp1"] = exp1["baseline"]
+    return out
+
+
+EXP1_KEYS = ("rms_error_ss", "max_error_ss", "ise", "control_rms", "control_noise_rms")
+
+
+def simulate_exp1(res) -> dict:
+    """Exp1 (nominal, physical plant) metrics of the tuned and the baseline design."""
+    from eadrc.analysis.experiments import run_experiment
+
+    out = {}
+    for label, d in (("tuned", res.design), ("baseline", res.baseline)):
+        r = run_experiment("exp1", observer=d.observer.name, wc=d.wc, wo=d.wo, wr=d.wr[0] if d.wr else None,
+                           b0=d.b0, ts=res.spec.ts or 1e-3, jit=True, progress=False)
+        m = r.runs[0].result.metrics.as_dict()
+        out[label] = {k: m[k] for k in EXP1_KEYS}
+    return out
+
+
+def report_lines(doc: dict) -> list[str]:
+    """A short text report of the JSON document."""
+    d, b = doc["design"], doc["baseline"]["design"]
+    lines = [f"tuned:    wc={d['wc']:.4g} wo={d['wo']:.5g} wr={[round(x, 4) for x in d['wr']]} b0={d['b0']:.5g}"
+             f" ts={d['ts']}",
+             f"baseline: wc={b['wc']:.4g} wo={b['wo']:.5g} wr={[round(x, 4) for x in b['wr']]} b0={b['b0']:.5g}",
+             f"objective {doc['objective']:.4g} (baseline {doc['baseline']['objective']:.4g}; "
+             f"terms relative to baseline: "
+             + ", ".join(f"{k} {v:.3g}" for k, v in doc["objective_terms"].items()) + ")",
+             f"{'':18s}{'tuned':>12s}{'baseline':>12s}"]
+    fmt = lambda v: "-" if v is None else f"{v:.4g}"  # noqa: E731
+    for key in ("disk_margin", "gm_upper_db", "gm_lower_db", "pm_deg", "delay_margin_s"):
+        lines.append(f"{key:18s}{fmt(doc['margins'][key]):>12s}{fmt(doc['baseline']['margins'][key]):>12s}")
+    for c, cb in zip(doc["constraints"], doc["baseline"]["constraints"], strict=True):
+        rel = ">=" if c["kind"] == "min" else "<="
+        lines.append(f"{c['name'] + ' ' + rel + ' ' + format(c['bound'], 'g'):18s}{c['value']:12.4g}"
+                     f"{cb['value']:12.4g}{'  active' if c['active'] else ''}")
+    if "exp1" in doc:
+        for k in EXP1_KEYS:
+            lines.append(f"exp1 {k:13s}{doc['exp1'][k]:12.4g}{doc['baseline']['exp1'][k]:12.4g}")
+    lines.append(f"solved in {doc['solve_time_s']:.2f} s ({doc['starts']} starts)")
+    return lines
+
+
+def run(args) -> int:
+    from eadrc.analysis.tune import InfeasibleSpec, tune
+
+    spec, design, n_starts = build(args)
+    tty = sys.stderr.isatty()
+    progress = (lambda msg: print(f"tune: {msg}", file=sys.stderr)) if tty else None
+    try:
+        res = tune(spec, design, n_starts=n_starts, progress=progress)
+    except InfeasibleSpec as exc:
+        raise CliError(str(exc)) from None
+    exp1 = None
+    if not args.no_simulate:
+        if tty:
+            print("tune: simulating Exp1 (tuned and baseline)", file=sys.stderr)
+        exp1 = simulate_exp1(res)
+    doc = result_dict(res, exp1)
+    if args.emit_c:
+        from eadrc.codegen import emit, write
+
+        files = emit(res.design.discretize(spec.ts or 1e-3), name="eadrc_tuned", command="eadrc tune")
+        write(files, args.emit_c)
+        doc["emitted"] = sorted(files)
+    if args.plot:
+        from eadrc.analysis.plot_tuning import plot_tuning
+
+        plot_tuning(res, args.plot)
+    if args.json:
+        print(json.dumps(doc, indent=2))
+    else:
+        print("\n".join(report_lines(doc)))
+    return 0
+
+
+__all__ = ["register", "run", "build", "read_spec_file", "result_dict", "report_lines", "simulate_exp1"]
