@@ -1,0 +1,167 @@
+"""Cost of the generated controller step: instructions per step (callgrind, gcc -O2) against CasADi SX code
+generation of the same discrete step, and the Cortex-M4F cross build (double helpers, .text/.bss sizes).
+
+Instruction counts under callgrind are deterministic, so one run of 10^4 steps gives the per-step mean; the
+CasADi function is built from the same ``step_program`` with CasADi symbols (no finite check, no status, which
+the eadrc step does on top).
+"""
+
+from __future__ import annotations
+
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+from eadrc.codegen import emit, write
+from eadrc.design import Design, StepOps, as_design, step_program
+
+N_STEPS = 10_000
+GOAL_INSTR, GOAL_RATIO = 100, 0.66
+ARM_FLAGS = ["-mcpu=cortex-m4", "-mfpu=fpv4-sp-d16", "-mfloat-abi=hard", "-mthumb", "-O2", "-std=c99"]
+
+EADRC_MAIN = r"""
+#include <stdio.h>
+#include "NAME.h"
+int main(void)
+{
+    static NAME_real e[NSTEPS];
+    NAME_state s;
+    NAME_real acc = 0;
+    int k;
+    for (k = 0; k < NSTEPS; ++k) {
+        double v;
+        if (scanf("%lf", &v) != 1) return 1;
+        e[k] = (NAME_real)v;
+    }
+    NAME_init(&s);
+    for (k = 0; k < NSTEPS; ++k) acc += NAME_step(&s, e[k]);
+    printf("%.17g\n", (double)acc);
+    return 0;
+}
+"""
+
+CASADI_MAIN = r"""
+#include <stdio.h>
+#include "cas.h"
+int main(void)
+{
+    static double e[NSTEPS];
+    double x[NX] = {0}, out[NX + 1], acc = 0;
+    const casadi_real *arg[2];
+    casadi_real *res[1];
+    casadi_int iw[64];
+    casadi_real w[256];
+    int k, i;
+    for (k = 0; k < NSTEPS; ++k) if (scanf("%lf", &e[k]) != 1) return 1;
+    arg[0] = x;
+    res[0] = out;
+    for (k = 0; k < NSTEPS; ++k) {
+        arg[1] = &e[k];
+        cas(arg, res, iw, w, 0);
+        for (i = 0; i < NX; ++i) x[i] = out[i + 1];
+        acc += out[0];
+    }
+    printf("%.17g\n", acc);
+    return 0;
+}
+"""
+
+
+def _run(cmd, **kw):
+    res = subprocess.run(cmd, capture_output=True, text=True, **kw)
+    if res.returncode != 0:
+        raise RuntimeError(f"{' '.join(map(str, cmd))} failed:\n{res.stderr}")
+    return res
+
+
+def callgrind_per_step(exe: Path, func: str, inputs: str, tmp: Path) -> float:
+    """Instructions executed inside ``func`` (inclusive) per call."""
+    res = _run(["valgrind", "--tool=callgrind", f"--toggle-collect={func}", f"--callgrind-out-file={tmp}/cg.out",
+                str(exe)], input=inputs)
+    m = re.search(r"Collected\s*:\s*(\d+)", res.stderr)
+    if m is None:
+        raise RuntimeError(f"no instruction count in callgrind output:\n{res.stderr}")
+    return int(m.group(1)) / N_STEPS
+
+
+def casadi_step_source(dd, tmp: Path) -> Path:
+    """CasADi SX function [x, e] -> [u; x_next] of the same step, generated as C (constants baked in)."""
+    x = ca.SX.sym("x", dd.order)
+    e = ca.SX.sym("e")
+    ops = StepOps(let=lambda _n, v: v, sat=lambda v, lo, hi: ca.fmin(ca.fmax(v, lo), hi))
+    out = step_program(dd, [x[i] for i in range(dd.order)], e, ops)
+    f = ca.Function("cas", [x, e], [ca.vertcat(out.u, *out.x)])
+    cg = ca.CodeGenerator("cas.c", {"with_header": True})
+    cg.add(f)
+    cg.generate(str(tmp) + "/")
+    return tmp / "cas.c"
+
+
+def main() -> int:
+    for tool in ("gcc", "valgrind"):
+        if shutil.which(tool) is None:
+            print(f"SKIP: {tool} not found on PATH")
+            return 0
+    rng = np.random.default_rng(1)
+    t = np.arange(N_STEPS) * 1e-3
+    errs = 0.012 * np.sin(2 * np.pi * 2.44 * t) + 0.006 * rng.standard_normal(N_STEPS)
+    inputs = "\n".join(repr(float(v)) for v in errs) + "\n"
+    designs = {"reso": Design().discretize(1e-3, u_max=2.0),
+               "gpio": as_design("gpio", wc=8, wo=150).discretize(1e-3, u_max=2.0)}
+    print(f"instructions per step, gcc -O2, callgrind, {N_STEPS} steps (goal <= {GOAL_INSTR} and "
+          f"<= {GOAL_RATIO}x CasADi)")
+    print(f"{'design':8s} {'precision':9s} {'eadrc':>8s} {'CasADi SX':>10s} {'ratio':>7s}")
+    ok = True
+    with tempfile.TemporaryDirectory() as d:
+        tmp = Path(d)
+        for key, dd in designs.items():
+            csrc = casadi_step_source(dd, tmp)
+            cmain = tmp / "cas_main.c"
+            cmain.write_text(CASADI_MAIN.replace("NSTEPS", str(N_STEPS)).replace("NX", str(dd.order)))
+            cexe = tmp / "cas_main"
+            _run(["gcc", "-O2", "-std=c99", "-o", str(cexe), str(cmain), str(csrc), "-lm"])  # CasADi calls fmin/fmax
+            n_cas = callgrind_per_step(cexe, "cas", inputs, tmp)
+            for precision in ("double", "float"):
+                name = f"{key}_{precision[0]}"
+                write(emit(dd, name=name, precision=precision), tmp)
+                main_c = tmp / f"{name}_main.c"
+                main_c.write_text(EADRC_MAIN.replace("NSTEPS", str(N_STEPS)).replace("NAME", name))
+                exe = tmp / f"{name}_main"
+                _run(["gcc", "-O2", "-std=c99", "-o", str(exe), str(main_c), str(tmp / f"{name}.c")])
+                n = callgrind_per_step(exe, f"{name}_step", inputs, tmp)
+                ratio = n / n_cas
+                ok &= n <= GOAL_INSTR and ratio <= GOAL_RATIO
+                print(f"{key:8s} {precision:9s} {n:8.1f} {n_cas:10.1f} {ratio:7.2f}")
+        print()
+        if shutil.which("arm-none-eabi-gcc") is None:
+            print("SKIP Cortex-M4F: arm-none-eabi-gcc not found on PATH")
+        else:
+            print("Cortex-M4F (" + " ".join(ARM_FLAGS) + ")")
+            print(f"{'design':8s} {'precision':9s} {'.text':>6s} {'.data':>6s} {'.bss':>5s}  double helpers")
+            for key, dd in designs.items():
+                for precision in ("float", "double"):
+                    name = f"arm_{key}_{precision[0]}"
+                    write(emit(dd, name=name, precision=precision), tmp)
+                    obj = tmp / f"{name}.o"
+                    _run(["arm-none-eabi-gcc", *ARM_FLAGS, "-Wall", "-Wextra", "-Wdouble-promotion", "-Werror",
+                          "-c", "-o", str(obj), str(tmp / f"{name}.c")])
+                    syms = _run(["arm-none-eabi-nm", str(obj)]).stdout
+                    helpers = sorted(set(re.findall(r"__aeabi_d\w+", syms)))
+                    size = _run(["arm-none-eabi-size", str(obj)]).stdout.splitlines()[1].split()
+                    text, data, bss = (int(v) for v in size[:3])
+                    if precision == "float":
+                        ok &= not helpers
+                    print(f"{key:8s} {precision:9s} {text:6d} {data:6d} {bss:5d}  "
+                          f"{', '.join(helpers) if helpers else 'none'}")
+    print()
+    print("goals met" if ok else "GOALS NOT MET (see table)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
