@@ -418,6 +418,10 @@ class MarginResult:
         Phase margin at ``w_gc`` [deg].
     w_gc : float or None
         The gain crossing with the smallest |phase margin| [rad/s].
+    gain_interval_db : tuple of float or None
+        The exact range (lo, hi) [dB] of a real loop-gain change that keeps the loop stable: the phase
+        crossings nearest to 0 dB on either side. It differs from (``gm_lower_db``, ``gm_upper_db``) when a
+        phase crossing other than the one the definitions pick is closer (several gain crossings).
     disk_margin : float or None
         Balanced (skew 0) disk margin α = 2 / max |S − T|.
     disk_gain_interval_db : tuple of float or None
@@ -444,6 +448,7 @@ class MarginResult:
     gm_lower_db: float | None = None
     pm_deg: float | None = None
     w_gc: float | None = None
+    gain_interval_db: tuple[float, float] | None = None
     disk_margin: float | None = None
     disk_gain_interval_db: tuple[float, float] | None = None
     disk_phase_deg: float | None = None
@@ -465,6 +470,7 @@ class MarginResult:
             "w_gc": fin(self.w_gc),
             "disk_margin": fin(self.disk_margin),
             "delay_margin_s": fin(self.delay_margin_s),
+            "gain_interval_db": None if self.gain_interval_db is None else [fin(x) for x in self.gain_interval_db],
             "stable": self.stable,
             "crossings": [c.to_dict() for c in self.crossings] if self.stable else None,
             "ts": self.ts,
@@ -543,12 +549,15 @@ def margins(design: Design, plant: Plant | None = None, ts: float | None = None)
         gm_lo = below[-1].value if below else -math.inf
     else:  # |W| never crosses 1: no phase margin, no delay can destabilise through a crossing
         delay = math.inf
+    interval_k = (max((c.value for c in phases if c.value < 0), default=-math.inf),
+                  min((c.value for c in phases if c.value > 0), default=math.inf))
     peak, wpeak = _disk(fac)
     alpha = 2.0 / peak
     lo_hi = ((1 - alpha / 2) / (1 + alpha / 2), (1 + alpha / 2) / (1 - alpha / 2) if alpha < 2 else math.inf)
     interval = (20 * math.log10(lo_hi[0]) if lo_hi[0] > 0 else -math.inf,
                 20 * math.log10(lo_hi[1]) if math.isfinite(lo_hi[1]) else math.inf)
-    return MarginResult(**base, gm_upper_db=gm_up, gm_lower_db=gm_lo, pm_deg=pm, w_gc=w_gc, disk_margin=alpha,
+    return MarginResult(**base, gm_upper_db=gm_up, gm_lower_db=gm_lo, pm_deg=pm, w_gc=w_gc,
+                        gain_interval_db=interval_k, disk_margin=alpha,
                         disk_gain_interval_db=interval, disk_phase_deg=math.degrees(2 * math.atan(alpha / 2)),
                         disk_omega=wpeak, delay_margin_s=delay, crossings=tuple(cr))
 

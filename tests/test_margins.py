@@ -1,0 +1,237 @@
+"""Margins of W = Gc·Gp: every margin confirmed by an independent closed-loop check.
+
+Independent checks used here (none reuses the crossing finder):
+
+* gain margins: eigenvalues of the closed loop around k·W for k = 10^((GM ± 0.1 dB)/20);
+* phase margin: eigenvalues of the closed loop around the *complex* constant e^{−jφ}·W. A root can reach the
+  imaginary axis (unit circle) only where 1 + e^{−jφ}W = 0, i.e. at a gain crossing rotated onto −1, so the loop
+  stays stable for |φ| < |PM| and loses stability just beyond the PM, on the side of its sign (Padé-free);
+* delay margin (sampled loop): an exact integer delay z^{−d} appended to the loop, d just below / above;
+* crossings: against python-control's ``stability_margins(returnall=True)`` (polynomial method);
+* disk margin: against python-control's ``disk_margins`` on a dense grid, and a closed loop with the
+  guaranteed gain / phase variation just inside the disk.
+"""
+
+import math
+
+import control
+import numpy as np
+import pytest
+from eadrc.analysis.margins import (
+    ROW_KEYS,
+    closed_loop_maps,
+    closed_loop_poles,
+    is_stable,
+    loop,
+    loop_response,
+    margins,
+    paper_grid,
+)
+from eadrc.design import Plant, as_design
+
+GRID = paper_grid(10) + paper_grid(20)
+IDS = [f"{d.observer.name}-wc{d.wc:g}-wo{d.wo:g}-wr{','.join(f'{w:g}' for w in d.wr)}" for d in GRID]
+SAMPLED = [(as_design("reso", wc=8, wo=150), 1e-3), (as_design("gpio", wc=10, wo=160), 1e-3),
+           (as_design("reso", wc=20, wo=480, wr=(32.0,)), 2e-3)]
+
+
+@pytest.fixture(scope="module")
+def results():
+    return [margins(d) for d in GRID]
+
+
+def _stable(design, ts, gain):
+    return is_stable(closed_loop_poles(design, ts=ts, gain=gain), ts)
+
+
+def _n_unstable(design, ts, gain):
+    p = closed_loop_poles(design, ts=ts, gain=gain)
+    return int(np.sum(np.abs(p) >= 1)) if ts is not None else int(np.sum(p.real >= 0))
+
+
+@pytest.mark.parametrize("i", range(len(GRID)), ids=IDS)
+def test_gain_margins_bracket_the_stability_change(results, i):
+    d, r = GRID[i], results[i]
+    assert r.stable and _stable(d, None, 1.0)
+    assert r.gm_upper_db is not None and math.isfinite(r.gm_upper_db) and r.gm_upper_db > 0
+    assert r.gm_lower_db is not None and math.isfinite(r.gm_lower_db) and r.gm_lower_db < 0
+    # the exact stable range of a real gain change: stable just inside, unstable just outside
+    lo, hi = r.gain_interval_db
+    assert _stable(d, None, 10 ** ((hi - 0.1) / 20)) and not _stable(d, None, 10 ** ((hi + 0.1) / 20))
+    assert _stable(d, None, 10 ** ((lo + 0.1) / 20)) and not _stable(d, None, 10 ** ((lo - 0.1) / 20))
+    # every phase crossing (so also +GM and −GM of the definitions) is where the closed loop changes: the number
+    # of unstable closed-loop poles differs on the two sides of k = 10^(GM/20)
+    vals = sorted(c.value for c in r.crossings if c.kind == "phase")
+    for v in vals:
+        if min((abs(v - u) for u in vals if u != v), default=1.0) < 0.25:
+            continue  # two crossings within the ±0.1 dB bracket
+        assert _n_unstable(d, None, 10 ** ((v - 0.1) / 20)) != _n_unstable(d, None, 10 ** ((v + 0.1) / 20)), v
+    assert r.gm_upper_db in vals and r.gm_lower_db in vals
+    assert r.gm_upper_db == hi  # on this grid the first crossing above ω_gc is always the nearest one
+
+
+@pytest.mark.parametrize("i", range(len(GRID)), ids=IDS)
+def test_phase_margin_by_complex_rotation(results, i):
+    d, r = GRID[i], results[i]
+    pm = r.pm_deg
+    assert 0 < abs(pm) < 180
+    sgn = math.copysign(1.0, pm)
+    inside = math.radians(abs(pm) - 0.1)
+    assert _stable(d, None, np.exp(-1j * inside)) and _stable(d, None, np.exp(1j * inside))
+    assert not _stable(d, None, np.exp(-1j * sgn * math.radians(abs(pm) + 0.1)))
+    # the gain crossing with the smallest |PM| is the one that reaches −1: W(jω_gc)·e^{−jPM} = −1
+    w = loop_response(d, [r.w_gc])[0] * np.exp(-1j * math.radians(pm))
+    assert abs(w + 1) < 1e-9
+
+
+@pytest.mark.parametrize("design,ts", SAMPLED, ids=["reso-1ms", "gpio-1ms", "reso-2ms"])
+def test_sampled_margins_confirmed_by_closed_loop(design, ts):
+    r = margins(design, ts=ts)
+    assert r.stable and r.ts == ts
+    assert all(abs(p) < 1 for p in r.closed_loop_poles)
+    (lo, up), pm = r.gain_interval_db, r.pm_deg
+    assert _stable(design, ts, 10 ** ((up - 0.1) / 20)) and not _stable(design, ts, 10 ** ((up + 0.1) / 20))
+    assert _stable(design, ts, 10 ** ((lo + 0.1) / 20)) and not _stable(design, ts, 10 ** ((lo - 0.1) / 20))
+    sgn = math.copysign(1.0, pm)
+    assert _stable(design, ts, np.exp(-1j * sgn * math.radians(abs(pm) - 0.1)))
+    assert not _stable(design, ts, np.exp(-1j * sgn * math.radians(abs(pm) + 0.1)))
+    # sampling costs margin against the continuous loop, but not much at these rates
+    rc = margins(design)
+    assert r.pm_deg < rc.pm_deg and rc.pm_deg - r.pm_deg < (2.5 if ts <= 1e-3 else 8.0)
+    assert r.gm_upper_db < rc.gm_upper_db
+
+
+def _stable_with_delay(design, ts, d_samples):
+    """Closed loop of W·z^{-d} (exact integer delay, a shift register after the controller)."""
+    L = loop(design, ts=ts)
+    W = L.W
+    if d_samples:
+        A = np.diag(np.ones(d_samples - 1), -1)
+        B = np.zeros((d_samples, 1))
+        B[0, 0] = 1.0
+        C = np.zeros((1, d_samples))
+        C[0, -1] = 1.0
+        W = control.series(control.ss(A, B, C, 0.0, ts), W)
+    A = W.A - W.B @ W.C / (1.0 + W.D[0, 0])
+    return bool(np.all(np.abs(np.linalg.eigvals(A)) < 1))
+
+
+def test_delay_margin_by_exact_sample_delays():
+    design, ts = as_design("reso", wc=8, wo=150), 2.4e-4
+    r = margins(design, ts=ts)
+    n = r.delay_margin_s / ts
+    assert 1.2 < n and abs(n - round(n)) > 0.1, n  # the check needs a delay margin away from an integer
+    assert _stable_with_delay(design, ts, math.floor(n))
+    assert not _stable_with_delay(design, ts, math.ceil(n))
+
+
+def test_crossings_agree_with_python_control(results):
+    for d, r in zip(GRID[:8], results[:8], strict=True):
+        gm, pm, _, wpc, wgc, _ = control.stability_margins(control.ss2tf(loop(d).W), returnall=True)
+        # beyond 1e4 rad/s: python-control's polynomial round-off; at ω_r: the phase jump through the jω-axis
+        # pole (|W| = ∞ there), which python-control lists and which is not a crossing of the Nyquist curve
+        ref_p = sorted(w for w in wpc if 1e-2 < w < 1e4 and all(abs(w - x) > 1e-6 * x for x in d.wr))
+        ref_g = sorted(w for w in wgc if 1e-2 < w < 1e4)
+        mine_p = [c.omega for c in r.crossings if c.kind == "phase"]
+        mine_g = [c.omega for c in r.crossings if c.kind == "gain"]
+        np.testing.assert_allclose(mine_p, ref_p, rtol=1e-6)
+        np.testing.assert_allclose(mine_g, ref_g, rtol=1e-6)
+        gm_ref = {round(w, 3): 20 * math.log10(g) for w, g in zip(wpc, gm, strict=True)}
+        for c in r.crossings:
+            if c.kind == "phase":
+                assert c.value == pytest.approx(gm_ref[round(c.omega, 3)], abs=1e-6)
+        assert r.pm_deg == pytest.approx(min(pm, key=abs), abs=1e-6)
+
+
+def test_factored_response_matches_state_space():
+    d = as_design("reso", wc=8, wo=150)
+    w = np.array([0.7, 3.3, 27.0, 60.0, 200.0, 1000.0, 2500.0])
+    for ts, tol in ((None, 1e-8), (1e-3, 1e-5)):
+        L = loop(d, ts=ts)
+        x = 1j * w if ts is None else np.exp(1j * w * ts)
+        ref = np.array([complex(L.W(xx)) for xx in x])
+        np.testing.assert_allclose(loop_response(d, w, ts=ts), ref, rtol=tol)
+        m = closed_loop_maps(d, w, ts=ts)
+        np.testing.assert_allclose(m.S + m.T, 1.0, atol=1e-12)
+        np.testing.assert_allclose(m.Gd, np.array([complex(L.Gd(xx)) for xx in x]), rtol=10 * tol)
+        np.testing.assert_allclose(m.Gn, np.array([complex(L.Gn(xx)) for xx in x]), rtol=10 * tol)
+        np.testing.assert_allclose(m.Ge, np.array([complex(L.S(xx)) for xx in x]), rtol=10 * tol)
+
+
+def test_closed_loop_poles_match_loop_sensitivity_and_paper_claims():
+    d = as_design("reso", wc=8, wo=150)
+    r = margins(d)
+    ref = np.sort_complex(control.poles(loop(d).S))  # feedback realisation: 11 states, no cancellation
+    mine = np.sort_complex(np.array(r.closed_loop_poles))
+    assert mine.size == 11 and ref.size == 11
+    np.testing.assert_allclose(mine, ref, rtol=1e-6, atol=1e-6)
+    # the resonant internal model: |S(jω_r)| ~ 0 (RESO cancels the reference at ω_r exactly)
+    assert abs(closed_loop_maps(d, [d.wr[0]]).S[0]) < 1e-12
+    # the lightly damped closed-loop poles near the antiresonances (decay ~0.57 1/s)
+    assert -0.7 < max(p.real for p in r.closed_loop_poles) < -0.4
+
+
+def test_disk_margin_against_python_control_and_closed_loop(results):
+    for d, r in list(zip(GRID, results, strict=True))[::8]:
+        omega = np.unique(np.concatenate([np.geomspace(1e-2, 1e4, 8000),
+                                          r.disk_omega * (1 + np.linspace(-1e-3, 1e-3, 201))]))
+        dm, _, dpm = control.disk_margins(loop(d).W, omega, skew=0.0)
+        assert r.disk_margin <= dm * (1 + 1e-9) and r.disk_margin == pytest.approx(dm, rel=1e-4)
+        assert r.disk_phase_deg == pytest.approx(dpm, rel=1e-4)
+        lo, hi = r.disk_gain_interval_db
+        assert _stable(d, None, 10 ** (0.99 * hi / 20)) and _stable(d, None, 10 ** (0.99 * lo / 20))
+        assert _stable(d, None, np.exp(1j * math.radians(0.99 * r.disk_phase_deg)))
+        # a disk margin never promises more than the classical margins
+        glo, ghi = r.gain_interval_db
+        assert hi <= ghi + 1e-9 and lo >= glo - 1e-9 and r.disk_phase_deg <= abs(r.pm_deg)
+
+
+def test_paper_trends(results):
+    """Tables 1–2 narrative: larger ω_r helps RESO against GPIO; larger ω_o helps both."""
+    by = {(d.observer.name, d.wc, d.wo, d.wr): r for d, r in zip(GRID, results, strict=True)}
+    for wc in (10.0, 20.0):
+        for f in (8, 16, 24):
+            g = by[("gpio", wc, f * wc, ())]
+            r4, r32 = by[("reso", wc, f * wc, (4.0,))], by[("reso", wc, f * wc, (32.0,))]
+            assert r4.pm_deg == pytest.approx(g.pm_deg, abs=0.1)  # low ω_r: RESO ≈ GPIO
+            assert r32.pm_deg > r4.pm_deg and r32.gm_upper_db > r4.gm_upper_db
+        pms = [by[("gpio", wc, f * wc, ())].pm_deg for f in (8, 16, 24)]
+        assert pms[0] < pms[1] < pms[2]
+
+
+def test_unstable_loop_reported_without_margins():
+    d = as_design("gpio", wc=10, wo=5)
+    r = margins(d)
+    assert not r.stable and r.unstable_poles and all(p.real >= 0 for p in r.unstable_poles)
+    assert r.pm_deg is None and r.gm_upper_db is None and r.disk_margin is None and r.crossings == ()
+    row = r.to_row()
+    assert set(ROW_KEYS) <= set(row) and row["stable"] is False and row["pm_deg"] is None
+    assert row["unstable_poles"]
+
+
+def test_plant_mismatch_changes_the_loop():
+    d = as_design("reso", wc=8, wo=150)
+    heavy = Plant(J1=0.0037 * 1.5)
+    r0, r1 = margins(d), margins(d, plant=heavy)
+    assert r1.stable and r1.gm_upper_db == pytest.approx(r0.gm_upper_db + 20 * math.log10(1.5), abs=1.5)
+
+
+def test_row_and_crossings_are_plain_data(results):
+    row = results[0].to_row()
+    assert set(ROW_KEYS) <= set(row)
+    assert all(set(c) == {"kind", "omega", "value"} for c in row["crossings"])
+    kinds = [c["kind"] for c in row["crossings"]]
+    assert "gain" in kinds and "phase" in kinds
+
+
+@pytest.mark.parametrize("ts", [0.0, -1e-3, float("nan"), "x"])
+def test_bad_ts(ts):
+    with pytest.raises(ValueError, match="ts must be"):
+        margins(as_design("reso"), ts=ts)
+
+
+def test_bad_design_and_omega():
+    with pytest.raises(ValueError, match="design must be"):
+        margins("reso")
+    with pytest.raises(ValueError, match="omega must"):
+        closed_loop_maps(as_design("reso"), [1.0, -2.0])
