@@ -730,23 +730,37 @@ def _infeasibility(prob: _Problem, w: np.ndarray, norm: dict, starts: list[np.nd
             t = xs[-1]
             best = t if best is None else (min(best, t) if group != "decay" else max(best, t))
         candidates.append((group, best))
+    failing = []  # (relative shortfall, exception)
     for group, best in candidates:
         name = _GROUP_NAMES[group]
+        if best is None:
+            continue  # the other constraints conflict among themselves: this one is not the binding one
         if group == "margin":
             alpha_req, name = req
             reach = None if best is None else 2 / 10**best
             if reach is None or reach < alpha_req:
-                return _infeasible_message(name, spec, reach, prob)
+                short = math.inf if reach is None else (alpha_req - reach) / alpha_req
+                failing.append((short, _infeasible_message(name, spec, reach, prob)))
         elif group == "noise_gain" and (best is None or best > spec.max_noise_gain_db):
-            return _infeasible_message(name, spec, best, prob)
+            short = math.inf if best is None else (10 ** ((best - spec.max_noise_gain_db) / 20) - 1)
+            failing.append((short, _infeasible_message(name, spec, best, prob)))
         elif group == "noise_rms":
             reach = None if best is None else 10**best
             if reach is None or reach > spec.max_noise_rms:
-                return _infeasible_message(name, spec, reach, prob)
-        elif group == "decay" and (best is None or best <= 0):
-            return _infeasible_message(name, spec, None, prob)
+                short = math.inf if reach is None else reach / spec.max_noise_rms - 1
+                failing.append((short, _infeasible_message(name, spec, reach, prob)))
+        elif group == "decay" and best <= 0:
+            failing.append((math.inf, _infeasible_message(name, spec, None, prob)))
+    if failing:
+        # the binding constraint: the one furthest (relatively) from its bound with the others imposed
+        failing.sort(key=lambda p: -p[0])
+        exc = failing[0][1]
+        others = [f[1].constraint for f in failing[1:]]
+        if others:
+            exc.args = (exc.args[0] + f"; also not reachable with the others imposed: {', '.join(others)}",)
+        return exc
     return InfeasibleSpec("combination", math.nan, math.nan,
-                          "no design meets all constraints together, though each one alone can be met")
+                          "no design meets the constraints: dropping any single one leaves the others in conflict")
 
 
 def _infeasible_message(name: str, spec: TuneSpec, reach: float | None, prob: _Problem) -> InfeasibleSpec:

@@ -1,0 +1,164 @@
+"""Tuning optimiser: NLP building blocks against independent paths, returned designs rechecked, infeasibility."""
+
+import json
+import math
+
+import control
+import numpy as np
+import pytest
+
+from eadrc.analysis import tune as T
+from eadrc.analysis.margins import margins
+from eadrc.cli import main
+from eadrc.design import Design, as_design, gpio
+
+
+@pytest.fixture(scope="module")
+def sampled():
+    spec = T.TuneSpec(ts=1e-3)
+    return spec, T.tune(spec, n_starts=3)
+
+
+def _sampled_loop(d, ts):
+    return d.discretize(ts).controller_ss() * control.c2d(d.plant.state_space(1), ts, "zoh")
+
+
+@pytest.mark.parametrize("obs,wc,wo,wr", [("reso", 8, 150, 15.33), ("reso", 12, 300, 9.0), ("gpio", 6, 90, None)])
+def test_casadi_controller_coefficients_match_state_space(obs, wc, wo, wr):
+    # the NLP's Gc(jω) (symbolic TF lambdified) against the numeric state space of the design stage
+    d = as_design(obs, wc=wc, wo=wo, wr=None if wr is None else (wr,))
+    prob = T._Problem(T.TuneSpec(free=("wo",)), d)
+    num, den = prob.gc_coeffs(prob.values([math.log(wo)]))
+    w = np.logspace(-1, 4, 50)
+    ours = np.polyval(np.array(num, float), 1j * w) / np.polyval(np.array(den, float), 1j * w)
+    ref = np.ravel(d.controller_ss()(1j * w))
+    np.testing.assert_allclose(ours, ref, rtol=1e-8)
+
+
+@pytest.mark.parametrize("wo,wr,sigma", [(150, 15.33, 0.2), (150, 15.33, 0.6), (40, 30.0, 0.1), (600, 5.0, 0.3)])
+def test_routh_column_sign_matches_roots(wo, wr, sigma):
+    d = Design(wo=wo, wr=(wr,))
+    prob = T._Problem(T.TuneSpec(), d)
+    cp = np.array(T._char_poly(prob, prob.values([math.log(wo), math.log(wr)])), float)
+    q = T._shift_scale_matrix(len(cp) - 1, sigma, 50.0) @ cp
+    col = np.array(T._routh_first_column(list(q / q[0])))
+    cl = control.feedback(d.controller_ss() * d.plant.state_space(1), 1)
+    decay = -np.max(np.linalg.eigvals(cl.A).real)
+    assert (np.min(col) > 0) == (decay > sigma)
+
+
+def test_evaluate_disk_margin_matches_margin_finder_and_python_control():
+    d = Design()
+    ev = T.evaluate(d, T.TuneSpec())
+    assert ev.disk_margin == pytest.approx(margins(d).disk_margin, rel=2e-3)
+    w = np.logspace(-2, 4, 20000)
+    dm, _, _ = control.disk_margins(d.controller_ss() * d.plant.state_space(1), w)
+    assert ev.disk_margin == pytest.approx(float(dm), rel=2e-3)
+
+
+def test_sampled_tune_constraints_hold_by_independent_paths(sampled):
+    spec, res = sampled
+    d = res.design
+    names = {c.name for c in res.constraints}
+    assert names == {"disk_margin", "noise_gain", "decay", "wo_ts"}
+    assert all(c.holds for c in res.constraints)
+    L = _sampled_loop(d, spec.ts)
+    w = np.logspace(-2, math.log10(math.pi / spec.ts) - 1e-6, 20000)
+    dm, _, _ = control.disk_margins(L, w)
+    assert float(dm) >= spec.min_disk_margin
+    gn = control.feedback(d.discretize(spec.ts).controller_ss(), control.c2d(d.plant.state_space(1), spec.ts))
+    wh = w[w >= spec.noise_corner]
+    peak = 20 * np.log10(np.max(np.abs(np.ravel(gn(np.exp(1j * wh * spec.ts))))))
+    assert peak <= spec.max_noise_gain_db + 1e-3
+    poles = control.feedback(L, 1).poles()
+    assert np.max(np.abs(poles)) < math.exp(-spec.min_decay * spec.ts)
+    assert d.wo * spec.ts <= spec.max_wo_ts
+    # the tuned design beats the hand tuning (objective 3 by construction) under the same constraints
+    assert res.baseline_objective == 3.0
+    assert res.objective < 0.7 * res.baseline_objective
+    assert all(c.holds for c in res.baseline_constraints)
+
+
+def test_sampled_tune_has_an_active_constraint(sampled):
+    _, res = sampled
+    assert any(c.active for c in res.constraints)
+
+
+def test_free_wc_keeps_constraints():
+    spec = T.TuneSpec(free=("wo", "wr", "wc"), min_disk_margin=0.4, max_noise_gain_db=45.0)
+    res = T.tune(spec, n_starts=2)
+    assert all(c.holds for c in res.constraints)
+    dm, _, _ = control.disk_margins(res.design.controller_ss() * res.design.plant.state_space(1),
+                                    np.logspace(-2, 4, 20000))
+    assert float(dm) >= 0.4 * (1 - 1e-3)
+    assert res.design.wc != 8.0
+
+
+def test_gpio_tunes_wo_only():
+    spec = T.TuneSpec(free=("wo", "wr"), min_disk_margin=0.3, max_noise_gain_db=40.0)
+    res = T.tune(spec, as_design("gpio"), n_starts=2)
+    assert res.design.observer == gpio() and res.design.wr == ()
+    assert all(c.holds for c in res.constraints)
+
+
+def test_grid_search_is_not_better_than_optimiser():
+    spec = T.TuneSpec()
+    res = T.tune(spec, n_starts=3)
+    _, f_grid = T.grid_search(spec, n=12)
+    assert res.objective <= f_grid * (1 + 1e-6)
+
+
+def test_infeasible_spec_names_binding_constraint():
+    with pytest.raises(T.InfeasibleSpec) as ei:
+        T.tune(T.TuneSpec(min_disk_margin=0.9), n_starts=1)
+    assert ei.value.constraint == "disk_margin"
+    assert 0.3 < ei.value.best < 0.9
+
+
+def test_cli_infeasible_exits_2_naming_constraint(capsys):
+    rc = main(["tune", "--min-pm-deg", "60", "--starts", "1", "--no-simulate"])
+    err = capsys.readouterr().err
+    assert rc == 2
+    assert "constraint pm" in err and "best reachable" in err and len(err.strip().splitlines()) == 1
+
+
+def test_cli_toml_and_json(tmp_path, capsys):
+    f = tmp_path / "spec.toml"
+    f.write_text('[design]\nwo = 150.0\n[constraints]\nmin_disk_margin = 0.4\nmax_noise_gain_db = 48.0\n'
+                 '[tune]\nfree = ["wo", "wr"]\nn_starts = 2\n')
+    rc = main(["tune", str(f), "--json", "--no-simulate"])
+    doc = json.loads(capsys.readouterr().out)
+    assert rc == 0
+    assert set(doc["design"]) >= {"wc", "wo", "wr", "b0", "ts"}
+    assert {c["name"] for c in doc["constraints"]} == {"disk_margin", "noise_gain", "decay"}
+    for c in doc["constraints"]:
+        assert set(c) >= {"name", "bound", "value", "active"}
+    ng = next(c for c in doc["constraints"] if c["name"] == "noise_gain")
+    assert ng["bound"] == 48.0 and ng["value"] <= 48.0 + 1e-6
+    assert doc["baseline"]["design"]["wo"] == 150.0
+    assert doc["margins"]["disk_margin"] >= 0.4
+
+
+@pytest.mark.parametrize("text,word", [("[constraints]\nmin_disk_margn = 0.4\n", "constraints.min_disk_margn"),
+                                       ("[tuning]\nts = 0.001\n", "[tuning]"),
+                                       ("[tune]\nobjective = \"fast\"\n", "objective")])
+def test_cli_rejects_bad_toml(tmp_path, capsys, text, word):
+    f = tmp_path / "bad.toml"
+    f.write_text(text)
+    assert main(["tune", str(f), "--no-simulate"]) == 2
+    assert word in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("kw,word", [({"min_disk_margin": 2.5}, "min_disk_margin"), ({"free": ("wo", "x")}, "free"),
+                                     ({"max_gm_lower_db": 3.0}, "max_gm_lower_db"), ({"ts": -1.0}, "ts"),
+                                     ({"wo_range": (100.0, 50.0)}, "wo_range"), ({"n_grid": 10}, "n_grid")])
+def test_spec_validation(kw, word):
+    with pytest.raises(ValueError, match=word):
+        T.TuneSpec(**kw)
+
+
+def test_required_disk_margin_from_gm_pm():
+    spec = T.TuneSpec(min_disk_margin=None, min_pm_deg=30.0, min_gm_db=6.0)
+    alpha, name = spec.required_disk_margin()
+    gl, gu, pm = T.disk_gm_db(alpha)
+    assert name == "gm_upper" and gu == pytest.approx(6.0) and pm > 30.0 and gl < -3.0
