@@ -78,9 +78,10 @@ def rhs(plant: Plant, x: Sequence, tau, load: Sequence, ops: ScalarOps) -> list:
     t = tau
     if p.torque_limit is not None:
         t = ops.clip(t, -p.torque_limit, p.torque_limit)
-    angle = p.cogging_harmonic * th1 + p.cogging_phase
+    sin_angle = ops.sin(p.cogging_harmonic * th1 + p.cogging_phase) if (
+        p.ripple_fraction or p.cogging_amplitude) else 0.0
     if p.ripple_fraction:
-        t = t * (1.0 + p.ripple_fraction * ops.sin(angle))
+        t = t * (1.0 + p.ripple_fraction * sin_angle)
     fc1, fc2, fc3 = p.coulomb
     s1 = p.kappa1 * (th1 - th2)
     s2 = p.kappa2 * (th2 - th3)
@@ -94,7 +95,7 @@ def rhs(plant: Plant, x: Sequence, tau, load: Sequence, ops: ScalarOps) -> list:
     if fc3:
         m3 = m3 - fc3 * ops.tanh(w3 / ws)
     if p.cogging_amplitude:
-        m1 = m1 - p.cogging_amplitude * ops.sin(angle)
+        m1 = m1 - p.cogging_amplitude * sin_angle
     return [w1, w2, w3, m1 / p.J1, m2 / p.J2, m3 / p.J3]
 
 

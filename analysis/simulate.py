@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 import sys
+import weakref
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
@@ -193,6 +194,25 @@ def loop_function(dd: DiscreteDesign, plant: Plant, n_steps: int, substeps: int 
     return step_function(dd, plant, substeps).mapaccum("loop", int(n_steps))
 
 
+_CACHE: weakref.WeakKeyDictionary[DiscreteDesign, dict] = weakref.WeakKeyDictionary()
+
+
+def _chunk_functions(dd: DiscreteDesign, plant: Plant, substeps: int, jit: bool) -> dict:
+    """Step function and its mapaccum per chunk length, built (and JIT-compiled) once per design and plant.
+
+    The design is immutable, so the cache lives as long as ``dd`` (a sweep over seeds or references reuses the
+    compiled code)."""
+    per_dd = _CACHE.setdefault(dd, {})
+    key = (plant, int(substeps), bool(jit))
+    if key not in per_dd:
+        f = step_function(dd, plant, substeps)
+        if jit:
+            f = ca.Function("loop_step_jit", f.sx_in(), f.call(f.sx_in()),
+                            {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O1"], "verbose": False}})
+        per_dd[key] = {"step": f}
+    return per_dd[key]
+
+
 def _samples_count(duration: float, ts: float) -> int:
     duration = float(duration)
     if not math.isfinite(duration) or duration <= 0:
@@ -262,10 +282,10 @@ def simulate(dd: DiscreteDesign, plant: Plant, reference, duration: float, *, se
     chunk : int
         Samples per ``mapaccum`` call. The run is evaluated chunk by chunk, carrying the state (the same
         arithmetic as the single graph of :func:`loop_function`, bit for bit; building one 20000-sample
-        graph costs more than evaluating it).
+        graph costs more than evaluating it). The built functions are cached per (design, plant).
     jit : bool
-        Compile the step function to C first (CasADi's JIT through the system C compiler, ~0.2 s; the
-        evaluation is then ~3x faster).
+        Compile the step function to C first (CasADi's JIT through the system C compiler, ~0.3 s once per
+        design and plant; the evaluation is then ~3x faster).
     """
     check_sampling(dd)
     n = _samples_count(duration, dd.ts)
@@ -275,17 +295,13 @@ def simulate(dd: DiscreteDesign, plant: Plant, reference, duration: float, *, se
     chunk = int(chunk)
     if chunk < 1:
         raise ValueError(f"chunk must be >= 1, got {chunk!r}")
-    fstep = step_function(dd, plant, substeps)
-    if jit:
-        fstep = ca.Function("loop_step_jit", fstep.sx_in(), fstep.call(fstep.sx_in()),
-                            {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O1"], "verbose": False}})
+    funcs = _chunk_functions(dd, plant, substeps, jit)
     Ys = []
     z = z0
-    funcs: dict[int, ca.Function] = {}
     for k0 in range(0, n, chunk):
         m = min(chunk, n - k0)
         if m not in funcs:
-            funcs[m] = fstep.mapaccum("loop", m, 1, {"base": 2})
+            funcs[m] = funcs["step"].mapaccum("loop", m, 1, {"base": 2})
         Z, Yk = funcs[m](z, W[:, k0:k0 + m])
         z = np.asarray(Z[:, -1]).ravel()
         Ys.append(np.asarray(Yk))

@@ -1,0 +1,73 @@
+"""Exp1–Exp4 scenarios, the Fig. 15 comparison in simulation, and the experiments notebook."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from eadrc.analysis.experiments import EXP3_LOAD, EXPERIMENTS, run_experiment
+from eadrc.design import Plant
+
+NOTEBOOK = Path(__file__).resolve().parents[1] / "notebooks" / "03_experiments.ipynb"
+
+
+@pytest.fixture(scope="module")
+def exp4():
+    return run_experiment("exp4", duration=10.0)
+
+
+def test_exp4_runs_and_bandwidths(exp4):
+    wo = [(r.design.observer.name, round(r.design.wo)) for r in exp4.runs]
+    assert wo == [("gpio", 99), ("gpio", 150), ("gpio", 200), ("reso", 99), ("reso", 150), ("reso", 200)]
+
+
+def test_exp4_fig15_claim_in_simulation(exp4):
+    """Fig. 15: RESO moderate beats GPIO aggressive in tracking error (steady state) with no more control
+    effort; RESO conservative beats GPIO moderate and aggressive in steady-state tracking."""
+    m = {r.label.split(" (")[0]: r.result.metrics for r in exp4.runs}
+    assert m["reso moderate"].rms_error_ss < 0.5 * m["gpio aggressive"].rms_error_ss
+    assert m["reso moderate"].control_noise_rms < m["gpio aggressive"].control_noise_rms
+    assert m["reso moderate"].energy < 1.05 * m["gpio aggressive"].energy
+    assert m["reso conservative"].rms_error_ss < m["gpio moderate"].rms_error_ss
+    assert m["reso conservative"].rms_error_ss < m["gpio aggressive"].rms_error_ss
+    # larger ω_o: better tracking, more control noise, for both observers
+    for obs in ("gpio", "reso"):
+        ss = [m[f"{obs} {k}"].rms_error_ss for k in ("conservative", "moderate", "aggressive")]
+        nz = [m[f"{obs} {k}"].control_noise_rms for k in ("conservative", "moderate", "aggressive")]
+        assert ss[0] > ss[1] > ss[2] and nz[0] < nz[1] < nz[2]
+
+
+def test_exp2_variations():
+    out = run_experiment("exp2", duration=3.0)
+    labels = [r.label for r in out.runs]
+    assert labels == ["reso nominal", "reso wr 90%", "reso wr 110%", "reso b0 75%", "reso b0 125%"]
+    b = Plant().b
+    assert [r.design.b0 / b for r in out.runs] == pytest.approx([1, 1, 1, 0.75, 1.25])
+    assert out.runs[1].design.wr[0] == pytest.approx(0.9 * 2 * np.pi * 2.44)
+    gp = run_experiment("exp2", observer="gpio", duration=1.0)
+    assert [r.label for r in gp.runs] == ["gpio nominal", "gpio b0 75%", "gpio b0 125%"]
+
+
+def test_exp3_bottom_load_hurts_most():
+    out = run_experiment("exp3", duration=6.0)
+    by = {r.label: r for r in out.runs}
+    assert by["reso load bottom"].loads[0].disc == 1
+    peak = {k: np.max(np.abs(r.result.e[(r.result.t >= 1.5) & (r.result.t < 2.0)])) for k, r in by.items()}
+    # the load steps in at 1.5 s: the bottom (driven) disc sees the largest error peak
+    assert peak["reso load bottom"] > peak["reso load middle"] > peak["reso no load"]
+    assert peak["reso load bottom"] > peak["reso load top"]
+    assert EXP3_LOAD > 0
+
+
+def test_unknown_experiment():
+    with pytest.raises(ValueError, match="experiment must be one of exp1"):
+        run_experiment("exp5")
+    assert set(EXPERIMENTS) == {"exp1", "exp2", "exp3", "exp4"}
+
+
+def test_notebook_runs_headless():
+    nbformat = pytest.importorskip("nbformat")
+    nbclient = pytest.importorskip("nbclient")
+    nb = nbformat.read(NOTEBOOK, as_version=4)
+    nbclient.NotebookClient(nb, timeout=90, kernel_name="python3").execute()
+    outputs = "".join(o.get("text", "") for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", []))
+    assert "dominant" in outputs and "reso moderate" in outputs
