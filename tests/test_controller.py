@@ -3,7 +3,6 @@
 import numpy as np
 import pytest
 import sympy as sp
-
 from eadrc.design import Design, ObserverStructure, as_design, controller_tf_symbolic, gpio, reso, theorem1_Hq
 from eadrc.design.observer import b_0, omega_c, omega_o, s
 
@@ -17,8 +16,8 @@ def _numeric_tf(structure, d):
 
 @pytest.mark.parametrize(
     "structure, wr",
-    [(reso(), (15.331,)), (gpio(), ()), (ObserverStructure(2, 2, 2), (12.0, 40.0)), (ObserverStructure(1, 1, 1), (9.0,)),
-     (ObserverStructure(3, 2, 1), (20.0,))],
+    [(reso(), (15.331,)), (gpio(), ()), (ObserverStructure(2, 2, 2), (12.0, 40.0)),
+     (ObserverStructure(1, 1, 1), (9.0,)), (ObserverStructure(3, 2, 1), (20.0,))],
 )
 def test_symbolic_gc_equals_state_space_at_20_frequencies(structure, wr):
     d = Design(observer=structure, wc=8.0, wo=150.0, wr=wr)

@@ -6,7 +6,6 @@ import control
 import numpy as np
 import pytest
 import scipy.linalg
-
 from eadrc.design import Design, ObserverStructure, as_design, initial_state, reset, step
 from eadrc.design.discrete import zoh
 from eadrc.design.step import STATUS_NONFINITE, STATUS_SATURATED, run

@@ -5,11 +5,10 @@ import math
 import numpy as np
 import pytest
 import sympy as sp
-from hypothesis import HealthCheck, given, settings
-from hypothesis import strategies as st
-
 from eadrc.design import Design, ObserverStructure, eso, gpio, reso
 from eadrc.design.observer import omega_c, omega_o, s
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 K2 = 2 * omega_c  # the paper's k2 from (s + ωc)^2
 

@@ -3,7 +3,6 @@
 import numpy as np
 import pytest
 import sympy as sp
-
 from eadrc.design import Plant
 from eadrc.design import plant as P
 
