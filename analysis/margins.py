@@ -27,6 +27,7 @@ Examples
 
 from __future__ import annotations
 
+import cmath
 import math
 import warnings
 from dataclasses import dataclass, field
@@ -154,18 +155,20 @@ def _zpk(A, B, C, D, ts: float | None) -> tuple[np.ndarray, np.ndarray, float]:
         warnings.simplefilter("ignore", signal.BadCoefficients)
         z1, p1, k1 = signal.ss2zpk(A, B, C, D)
     cands.append((np.asarray(z1, complex), np.asarray(p1, complex), float(np.real(k1))))
-    sys = control.ss(A, B, C, D) if ts is None else control.ss(A, B, C, D, ts)
-    z2 = np.asarray(sys.zeros(), dtype=complex)
-    z2 = z2[np.abs(z2) < 1e10 * scale]
-    x0 = (1.7 + 0.3j) if ts is not None else (0.61 + 1.3j) * scale
-    h0 = complex((C @ np.linalg.solve(x0 * np.eye(n) - A, B))[0, 0] + D[0, 0])
-    cands.append((z2, p, float((h0 * np.prod(x0 - p) / np.prod(x0 - z2)).real)))
 
     def err(c) -> float:
         z, pp, k = c
         h = k * np.prod(xt[:, None] - z, axis=1) / np.prod(xt[:, None] - pp, axis=1)
         return float(np.max(np.abs(h / href - 1.0)))
 
+    if err(cands[0]) < 1e-10:
+        return cands[0]
+    sys = control.ss(A, B, C, D) if ts is None else control.ss(A, B, C, D, ts)
+    z2 = np.asarray(sys.zeros(), dtype=complex)
+    z2 = z2[np.abs(z2) < 1e10 * scale]
+    x0 = (1.7 + 0.3j) if ts is not None else (0.61 + 1.3j) * scale
+    h0 = complex((C @ np.linalg.solve(x0 * np.eye(n) - A, B))[0, 0] + D[0, 0])
+    cands.append((z2, p, float((h0 * np.prod(x0 - p) / np.prod(x0 - z2)).real)))
     return min(cands, key=err)
 
 
@@ -232,6 +235,21 @@ class _Factored:
 
     def value(self, w):
         return np.exp(self.log_mag(w) + 1j * self.phase(w))
+
+    def _point1(self, w: float) -> complex:
+        return cmath.exp(1j * w * self.ts) if self.ts is not None else 1j * w
+
+    def log_mag1(self, w: float) -> float:
+        """Scalar ln |W| (plain Python: the root finders call it thousands of times)."""
+        x = self._point1(w)
+        return (math.log(abs(self.gain)) + sum(math.log(abs(x - z)) for z in self.zeros.tolist())
+                - sum(math.log(abs(x - p)) for p in self.poles.tolist()))
+
+    def phase1(self, w: float) -> float:
+        """Scalar arg W [rad], the same sum of factor angles as :meth:`phase`."""
+        x = self._point1(w)
+        return ((0.0 if self.gain > 0 else math.pi) + sum(cmath.phase(x - z) for z in self.zeros.tolist())
+                - sum(cmath.phase(x - p) for p in self.poles.tolist()))
 
     def w_max(self) -> float:
         return math.pi / self.ts if self.ts is not None else 1e3 * max(_mode_freqs(self)[0], 1.0)
@@ -326,8 +344,8 @@ def _crossings(fac: _Factored) -> list[Crossing]:
     out = []
     for g in _segments(fac):
         lm = fac.log_mag(g)
-        for w in _roots(lambda x: float(fac.log_mag(x)), g, lm):
-            ph = float(fac.phase(w))
+        for w in _roots(fac.log_mag1, g, lm):
+            ph = fac.phase1(w)
             pm = math.degrees((ph + math.pi) % (2 * math.pi))
             pm = pm - 360.0 if pm > 180.0 else pm
             out.append(Crossing("gain", w, pm))
@@ -336,8 +354,8 @@ def _crossings(fac: _Factored) -> list[Crossing]:
         q = (ph + math.pi) / (2 * math.pi)
         for m in range(int(math.floor(q.min())), int(math.ceil(q.max())) + 1):
             vals = q - m
-            for w in _roots(lambda x, m=m: float((fac.phase(x) + math.pi) / (2 * math.pi) - m), g, vals):
-                out.append(Crossing("phase", w, -20.0 * float(fac.log_mag(w)) / math.log(10.0)))
+            for w in _roots(lambda x, m=m: (fac.phase1(x) + math.pi) / (2 * math.pi) - m, g, vals):
+                out.append(Crossing("phase", w, -20.0 * fac.log_mag1(w) / math.log(10.0)))
     out.sort(key=lambda c: (c.omega, c.kind))
     return out
 
