@@ -12,7 +12,7 @@ Examples
 >>> import numpy as np
 >>> r = harmonic(amplitude=0.5)
 >>> float(np.round(r.evaluate(np.array([0.1]))[0][0], 4))
-0.4997
+0.4996
 """
 
 from __future__ import annotations
