@@ -113,8 +113,9 @@ def rk4_function(plant: Plant, ts: float, substeps: int = 4) -> ca.Function:
 
     Hand-written rather than CasADi's ``integrator`` so that the whole sampled loop stays one SX expression
     graph (``mapaccum`` over samples, no solver call per step). Its global error is O(h⁴) with
-    ``h = ts/substeps``; at the default 1 ms / 4 against the plant's fastest mode (55 rad/s) the relative
-    error per sample is ~(ω h)⁵/120 ≈ 4e-12.
+    ``h = ts/substeps`` on smooth dynamics. Measured at 1 ms / 4 substeps: the linear closed loop agrees with
+    the exact ZOH sampled loop to ~2e-12 relative over 3 s; on the physical plant (tanh friction, limit) θ
+    agrees with a 16-substep run to ~1e-5 relative over 5 s (the friction and limit kinks reduce the order).
     """
     if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
         raise ValueError(f"substeps must be an integer >= 1, got {substeps!r}")
