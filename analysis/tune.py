@@ -66,7 +66,7 @@ import control
 import numpy as np
 import scipy.linalg
 import sympy as sp
-from eadrc.design import PAPER_WR, Design, ObserverStructure, controller_tf_symbolic
+from eadrc.design import PAPER_WR, Design, ObserverStructure, Plant, controller_tf_symbolic
 from eadrc.design.observer import b_0, omega_c, omega_o, s
 
 __all__ = [
@@ -331,6 +331,28 @@ def _gc_coefficients(structure: ObserverStructure) -> Callable:
     return sp.lambdify(args, [num, den], modules=[{"sqrt": ca.sqrt}])
 
 
+@cache
+def _plant_polys(plant: Plant) -> tuple[np.ndarray, np.ndarray]:
+    """θ1/τ numerator and denominator coefficients (the plant's symbolic TF is slow to rebuild)."""
+    gp = plant.transfer_function(1)
+    return np.asarray(gp.num[0][0], float), np.asarray(gp.den[0][0], float)
+
+
+@cache
+def _plant_ss(plant: Plant) -> control.StateSpace:
+    return plant.state_space(1)
+
+
+def _peak_abs(sys: control.StateSpace, w: np.ndarray, to_s: Callable[[np.ndarray], np.ndarray]) -> float:
+    """max |G| over ``w``: a 600-point log scan, then a 400-point scan around the largest value."""
+    coarse = np.logspace(math.log10(w[0]), math.log10(w[-1]), 600)
+    mag = np.abs(np.ravel(sys(to_s(coarse))))
+    i = int(np.argmax(mag))
+    lo, hi = coarse[max(i - 1, 0)], coarse[min(i + 1, len(coarse) - 1)]
+    fine = np.linspace(lo, hi, 400)
+    return float(max(np.max(mag), np.max(np.abs(np.ravel(sys(to_s(fine)))))))
+
+
 def _powers_matrices(w: np.ndarray, deg: int) -> tuple[np.ndarray, np.ndarray]:
     """Real/imag parts of (jω)^k for coefficient vectors ordered highest power first (k = deg … 0)."""
     k = np.arange(deg, -1, -1)
@@ -348,9 +370,7 @@ class _Problem:
         self.free = tuple(f for f in spec.free if not (f == "wr" and st.n_resonances == 0))
         if st.n_resonances > 1 and "wr" in self.free:
             raise ValueError("free wr is supported for one resonance only")
-        gp = base.plant.transfer_function(1)
-        self.np_ = np.asarray(gp.num[0][0], float)
-        self.dp_ = np.asarray(gp.den[0][0], float)
+        self.np_, self.dp_ = _plant_polys(base.plant)
 
     # parameter vector ↔ design
     def values(self, x) -> dict:
@@ -645,7 +665,7 @@ def _feasible(nlp: _Nlp, x: np.ndarray, tol: float = 1e-6) -> bool:
 
 def _sampled_loop(design: Design, ts: float):
     dd = design.discretize(ts)
-    gp = control.c2d(design.plant.state_space(1), ts, "zoh")
+    gp = control.c2d(_plant_ss(design.plant), ts, "zoh")
     return dd.controller_ss(), gp
 
 
@@ -669,12 +689,10 @@ def constraint_values(design: Design, spec: TuneSpec, margins_result=None, tol_a
 
     if spec.ts:
         gc, gp = _sampled_loop(design, spec.ts)
-        w = np.logspace(math.log10(spec.noise_corner), math.log10(math.pi / spec.ts), 4000)
-        z = np.exp(1j * w * spec.ts)
+        w = np.array([spec.noise_corner, math.pi / spec.ts])
     else:
-        gc, gp = design.controller_ss(), design.plant.state_space(1)
-        w = np.logspace(math.log10(spec.noise_corner), math.log10(spec.grid()[-1]), 4000)
-        z = 1j * w
+        gc, gp = design.controller_ss(), _plant_ss(design.plant)
+        w = np.array([spec.noise_corner, spec.grid()[-1]])
     gn = control.feedback(gc, gp)  # sensor noise → torque: Gc/(1 + Gc Gp)
     cl = control.feedback(gc * gp, 1)
     eig = np.linalg.eigvals(cl.A)
@@ -689,8 +707,8 @@ def constraint_values(design: Design, spec: TuneSpec, margins_result=None, tol_a
     if spec.min_pm_deg is not None:
         add("pm", spec.min_pm_deg, m.pm_deg, "min")
     if spec.max_noise_gain_db is not None:
-        mag = np.abs(np.ravel(gn(z)))
-        add("noise_gain", spec.max_noise_gain_db, 20 * math.log10(float(np.max(mag))), "max")
+        to_s = (lambda x: np.exp(1j * x * spec.ts)) if spec.ts else (lambda x: 1j * x)
+        add("noise_gain", spec.max_noise_gain_db, 20 * math.log10(_peak_abs(gn, w, to_s)), "max")
     if spec.noise_std is not None:
         if spec.ts:
             P = scipy.linalg.solve_discrete_lyapunov(gn.A, gn.B @ gn.B.T)
