@@ -112,12 +112,13 @@ EXPERIMENTS: dict[str, tuple[str, Callable]] = {
 def run_experiment(name: str, observer: str = "reso", wc: float = 8.0, wo: float = 150.0,
                    wr: float | None = None, duration: float | None = None, seed: int = 0, *,
                    b0: float | None = None, plant: Plant | None = None, ts: float = 1e-3, method: str = "zoh",
+                   law: str | None = None,
                    progress: bool | None = None, jit: bool = False) -> ExperimentResult:
     """Run experiment ``name`` (``exp1`` … ``exp4``) and return its runs.
 
-    ``method`` is the discretisation (``zoh`` or ``euler``, see the design stage). ``wr`` defaults to the
-    paper's 2π·2.44 rad/s (ignored by GPIO), ``b0`` to 1/J1, ``plant`` to
-    :data:`ECP205A_PHYSICAL`, ``duration`` to :data:`DEFAULT_DURATION`. Every run uses the same noise ``seed``.
+    ``method`` and ``law`` are the discretisation (see the design stage; ``law`` None = its default). ``wr``
+    defaults to the paper's 2π·2.44 rad/s (ignored by GPIO), ``b0`` to 1/J1, ``plant`` to :data:`ECP205A_PHYSICAL`,
+    ``duration`` to :data:`DEFAULT_DURATION`. Every run uses the same noise ``seed``.
     """
     if name not in EXPERIMENTS:
         raise ValueError(f"experiment must be one of {', '.join(EXPERIMENTS)}, got {name!r}")
@@ -134,7 +135,7 @@ def run_experiment(name: str, observer: str = "reso", wc: float = 8.0, wo: float
     for sp in specs:  # validate every design before the first (long) run
         d = as_design(sp.observer, wc=sp.wc, wo=sp.wo, wr=(sp.wr,) if sp.observer == "reso" else (), b0=sp.b0,
                       plant=plant)
-        dd = d.discretize(ts, method=method)
+        dd = d.discretize(ts, method=method, law=law)
         check_sampling(dd)
         designs.append((d, dd))
     runs = []

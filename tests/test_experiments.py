@@ -36,6 +36,19 @@ def test_exp4_fig15_claim_in_simulation(exp4):
         assert ss[0] > ss[1] > ss[2] and nz[0] < nz[1] < nz[2]
 
 
+def test_fig15_claim_also_against_gpio_with_the_naive_law(exp4):
+    """On a harmonic reference GPIO tracks better with the continuous (naive) law than with the Francis
+    feedforward; RESO (Francis) still beats it."""
+    naive = run_experiment("exp4", duration=10.0, law="naive")
+    g = {r.label.split(" (")[0]: r.result.metrics for r in naive.runs if r.design.observer.name == "gpio"}
+    m = {r.label.split(" (")[0]: r.result.metrics for r in exp4.runs}
+    assert g["gpio aggressive"].rms_error_ss < m["gpio aggressive"].rms_error_ss
+    assert m["reso moderate"].rms_error_ss < 0.5 * g["gpio aggressive"].rms_error_ss
+    assert m["reso conservative"].rms_error_ss < g["gpio moderate"].rms_error_ss
+    assert m["reso moderate"].control_noise_rms < g["gpio aggressive"].control_noise_rms
+    assert m["reso moderate"].energy < g["gpio aggressive"].energy
+
+
 def test_exp2_variations():
     out = run_experiment("exp2", duration=3.0)
     labels = [r.label for r in out.runs]

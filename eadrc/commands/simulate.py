@@ -16,6 +16,8 @@ def register(sub) -> None:
     add_design_flags(p)
     p.add_argument("--ts", type=float, default=1e-3, help="sampling time [s] (default 0.001)")
     p.add_argument("--method", choices=("zoh", "euler"), default="zoh", help="observer discretisation")
+    p.add_argument("--law", choices=("francis", "naive"), default=None,
+                   help="discrete control law (default: the design stage's, francis for zoh)")
     p.add_argument("--duration", type=float, default=None, help="run length [s] (default 20)")
     p.add_argument("--seed", type=int, default=0, help="sensor-noise seed (default 0)")
     p.add_argument("--json", action="store_true", help="print the metrics as JSON")
@@ -43,7 +45,8 @@ def run(args) -> int:
         wr = wrs[0]
     b0 = parse_float_list("--b0", args.b0)[0] if args.b0 is not None else None
     out = run_experiment(args.experiment, observer=args.observer, wc=wc, wo=wo, wr=wr, duration=args.duration,
-                         seed=args.seed, b0=b0, ts=args.ts, method=args.method)
+                         seed=args.seed, b0=b0, ts=args.ts, method=args.method,
+                         law=args.law)
     if args.csv:
         _write_csv(args.csv, out)
     if args.plot:
