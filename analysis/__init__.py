@@ -1,0 +1,37 @@
+"""eadrc.analysis — margins and sensitivities, closed-loop simulation, experiments, PSD, tuning, LMI gains.
+
+Modules (import them directly; the names below are also reachable here, loaded on first use so that
+``import eadrc.analysis`` stays cheap)::
+
+    margins       loop(), margins(), closed-loop maps Ge/Gd/Gn/S/T, the paper's Tables 1–2 grid
+    physical      the CasADi physical plant (friction, cogging, ripple)
+    simulate      the sampled loop as one CasADi graph; metrics
+    references    harmonic, polynomial and user references
+    experiments   Exp1–Exp4 of the paper as named scenarios
+    psd           Welch PSD identification (Fig. 9)
+    tune          the CasADi/IPOPT tuning optimiser
+    lmi           cvxpy LMI observer gains
+    plot_*        figures (never imported by the computation modules)
+"""
+
+from __future__ import annotations
+
+import importlib
+
+_EXPORTS = {
+    "margins": ("loop", "margins", "Loop", "MarginResult", "Crossing", "closed_loop_maps", "paper_grid"),
+    "simulate": ("simulate", "SimResult", "Metrics", "Load", "step_load"),
+    "references": ("Reference", "harmonic", "polynomial", "samples"),
+    "experiments": ("run_experiment", "EXPERIMENTS", "ExperimentResult", "Run"),
+    "psd": ("welch_psd", "PSDResult"),
+    "tune": ("tune", "TuneSpec", "TuneResult", "InfeasibleSpec", "VerificationError"),
+    "lmi": ("lmi_observer", "LmiResult", "compare_observers"),
+}
+_WHERE = {name: mod for mod, names in _EXPORTS.items() for name in names}
+__all__ = sorted(_WHERE)
+
+
+def __getattr__(name: str):
+    if name in _WHERE:
+        return getattr(importlib.import_module(f"{__name__}.{_WHERE[name]}"), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
