@@ -121,11 +121,18 @@ def rk4_function(plant: Plant, ts: float, substeps: int = 4) -> ca.Function:
         raise ValueError(f"substeps must be an integer >= 1, got {substeps!r}")
     if not (math.isfinite(ts) and ts > 0):
         raise ValueError(f"ts must be > 0, got {ts!r}")
+    h = ts / substeps
+    # RK4 is stable for |h·λ| up to ~2.8 on the real axis; the smoothed friction has λ = fc/(ω_s·J)
+    lam = max([fc / (COULOMB_SMOOTHING * J) for fc, J in zip(plant.coulomb, (plant.J1, plant.J2, plant.J3),
+                                                           strict=True)] + [max(plant.modes().frequencies)])
+    if h * lam > 2.5:
+        need = math.ceil(ts * lam / 2.5)
+        raise ValueError(f"substeps must be >= {need} for this plant at ts={ts:g} s (RK4 stability with the "
+                         f"friction slope {lam:.3g} 1/s), got {substeps}")
     f = dynamics_function(plant)
     x = ca.SX.sym("x", 6)
     tau = ca.SX.sym("tau")
     load = ca.SX.sym("load", 3)
-    h = ts / substeps
     xk = x
     for _ in range(substeps):
         k1 = f(xk, tau, load)

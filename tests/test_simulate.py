@@ -45,7 +45,8 @@ def test_linear_loop_equals_python_control(observer):
 
 
 def test_energy_conserved_to_integrator_order():
-    """τ = 0, no friction: energy drift of RK4 is O(h^4) per unit time -> halving h divides it by ~16-32."""
+    """τ = 0, no friction: RK4's energy error on an oscillator is O(h^5) per unit time (|R(jωh)| = 1 − (ωh)^6/144
+    per step), so halving h divides the drift by ~32 (measured: 1.9e-6 at h = 1 ms, 6.0e-8 at 0.5 ms over 5 s)."""
     plant = Plant(c1=0.0, c2=0.0, c3=0.0)
     x0 = np.array([0.2, -0.1, 0.3, 1.0, -2.0, 0.5])
     n = 5000  # 5 s
@@ -181,6 +182,10 @@ def test_library_bad_input():
         simulate(Design(wo=150).discretize(0.2), Plant(), harmonic(), 1.0)
     with pytest.raises(ValueError, match="disc"):
         step_load(4, 0.1, 0.0)
+    stiff = Plant(coulomb=(0.0, 0.05, 0.0))  # friction slope 0.05/(0.01·0.0011) ≈ 4545 1/s
+    with pytest.raises(ValueError, match="substeps must be >= 2"):
+        rk4_function(stiff, TS, 1)
+    rk4_function(stiff, TS, 2)
 
 
 def test_cli_simulate_json(capsys):
