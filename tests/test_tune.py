@@ -6,11 +6,11 @@ import math
 import control
 import numpy as np
 import pytest
-
 from eadrc.analysis import tune as T
 from eadrc.analysis.margins import margins
-from eadrc.cli import main
 from eadrc.design import Design, as_design, gpio
+
+from eadrc.cli import main
 
 
 @pytest.fixture(scope="module")
@@ -162,3 +162,17 @@ def test_required_disk_margin_from_gm_pm():
     alpha, name = spec.required_disk_margin()
     gl, gu, pm = T.disk_gm_db(alpha)
     assert name == "gm_upper" and gu == pytest.approx(6.0) and pm > 30.0 and gl < -3.0
+
+
+def test_demo_writes_json_figure_and_c(tmp_path, capsys):
+    out = tmp_path / "demo"
+    assert main(["demo", "--out", str(out), "--no-simulate"]) == 0
+    text = capsys.readouterr().out
+    assert "natural frequencies [rad/s]: 0.00, 26.01, 55.12" in text and "controller gains k: 64, 16" in text
+    doc = json.loads((out / "tune.json").read_text())
+    assert doc["design"]["ts"] == 1e-3 and all(c["value"] is not None for c in doc["constraints"])
+    assert (out / "tuning.png").read_bytes()[:4] == b"\x89PNG"
+    assert "eadrc_tuned_step" in (out / "eadrc_tuned.h").read_text()
+    lmi = json.loads((out / "lmi.json").read_text())
+    rows = {r["label"]: r for r in lmi["comparison"]}
+    assert rows["lmi"]["noise_rms"] < rows["placement"]["noise_rms"]

@@ -1,18 +1,32 @@
-"""``eadrc demo``: the main job on the default plant (for now: the design summary of the paper's tuning)."""
+"""``eadrc demo``: the main job on the default plant — ``eadrc tune`` with the default constraints at Ts = 1 ms.
+
+Writes ``build/demo/`` (``tune.json``, ``tuning.png``, the tuned controller's C code, ``lmi.json``) and prints
+the plant modes, the hand-tuned design's gains and a short report of the tuned design against it.
+"""
 
 from __future__ import annotations
 
-import numpy as np
+import json
+from pathlib import Path
 
 from eadrc.design import Design
 
 
 def register(sub) -> None:
-    p = sub.add_parser("demo", help="design summary of the default plant (ECP 205a, the paper's tuning)")
+    p = sub.add_parser("demo", help="tune the default plant (ECP 205a) at Ts = 1 ms and write build/demo/")
+    p.add_argument("--out", default="build/demo", help="output directory (default build/demo)")
+    p.add_argument("--no-simulate", action="store_true", help="skip the simulated Exp1 comparison")
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
+    from eadrc.analysis.lmi import compare_observers, lmi_observer
+    from eadrc.analysis.plot_tuning import plot_tuning
+    from eadrc.analysis.tune import TuneSpec, tune
+    from eadrc.codegen import emit, write
+    from eadrc.commands.tune import report_lines, result_dict, simulate_exp1
+
+    out = Path(args.out)
     d = Design()
     modes = d.plant.modes()
     p = d.plant
@@ -20,14 +34,29 @@ def run(args) -> int:
           f"kappa2={p.kappa2:g} N m/rad)")
     print("natural frequencies [rad/s]: " + ", ".join(f"{w:.2f}" for w in modes.frequencies))
     print("theta1/tau antiresonances [rad/s]: " + ", ".join(f"{w:.2f}" for w in modes.antiresonances))
-    print(f"design: {d.observer.name}, wc={d.wc:g}, wo={d.wo:g}, wr={d.wr[0]:.4f} rad/s, b0={d.b0:.4f}")
+    print(f"hand tuning: {d.observer.name}, wc={d.wc:g}, wo={d.wo:g}, wr={d.wr[0]:.4f} rad/s, b0={d.b0:.4f}")
     print("controller gains k: " + ", ".join(f"{k:.6g}" for k in d.controller_gains))
     print("observer gains L:   " + ", ".join(f"{x:.6g}" for x in d.observer_gains))
-    gc = d.controller_tf()
-    fmt = lambda zs: ", ".join(f"{z.real:.4g}{z.imag:+.4g}j" for z in sorted(zs, key=lambda z: (z.real, z.imag)))  # noqa: E731
-    print("Gc poles: " + fmt(np.atleast_1d(gc.poles())))
-    print("Gc zeros: " + fmt(np.atleast_1d(gc.zeros())))
-    dd = d.discretize(1e-3)
-    print("discrete (Ts=1 ms, ZOH current observer, Francis feedforward): Kw*b0 = "
-          + ", ".join(f"{x:.6g}" for x in dd.Kw[d.observer.n:] * d.b0))
+
+    spec = TuneSpec(ts=1e-3)
+    res = tune(spec, d)
+    exp1 = None if args.no_simulate else simulate_exp1(res)
+    doc = result_dict(res, exp1)
+    out.mkdir(parents=True, exist_ok=True)
+    files = emit(res.design.discretize(spec.ts), name="eadrc_tuned", command="eadrc demo")
+    write(files, out)
+    doc["emitted"] = sorted(files)
+    plot_tuning(res, out / "tuning.png")
+    (out / "tune.json").write_text(json.dumps(doc, indent=2) + "\n")
+    lmi = lmi_observer(Design(wo=res.design.wo, wr=res.design.wr))
+    rows = compare_observers({"lmi": lmi.design, "placement": res.design}, ts=spec.ts)
+    (out / "lmi.json").write_text(json.dumps({"gains": list(lmi.gains), "poles": [[z.real, z.imag] for z in lmi.poles],
+                                              "comparison": [r.__dict__ for r in rows]}, indent=2) + "\n")
+    print("tuned observer gains L: " + ", ".join(f"{x:.6g}" for x in res.design.observer_gains))
+    print("\n".join(report_lines(doc)))
+    for r in rows:
+        print(f"observer {r.label:9s} at wo={res.design.wo:.4g}: noise->F H-inf {r.hinf_noise_to_f:.4g}, "
+              f"control-noise RMS {r.noise_rms:.3g} N m (1e-4 rad sensor noise), mean|S|^2 near w_ref "
+              f"{r.s_ref:.3g}, disk margin {r.disk_margin:.3f}")
+    print(f"wrote {out}/: tune.json, lmi.json, tuning.png, " + ", ".join(sorted(files)))
     return 0
