@@ -7,8 +7,10 @@ Per sample ``k`` (``t_k = k·Ts``)::
     u_k  = step_program(dd, x̄, e_m)       the design stage's one step definition, on CasADi symbols
     x(t_{k+1}) = RK4(x(t_k), u_k, l_k)     physical plant (limit, ripple, friction, cogging, loads) over Ts
 
-The step function is ``mapaccum``-ed over the samples, so the whole run is one CasADi graph (fast, and
-differentiable through :func:`loop_function`). Load torques are sampled at ``t_k`` and held over the sample.
+The step function is ``mapaccum``-ed over the samples: :func:`loop_function` is the whole run as one CasADi
+graph (differentiable); :func:`simulate` evaluates the same graph in chunks of samples, carrying the state
+(bit-identical, cheaper to build, and it can report progress).
+Load torques are sampled at ``t_k`` and held over the sample.
 
 Metrics (:class:`Metrics`) use the true error ``e = r − θ1`` (not the measured one). The steady-state window
 is the second half of the run unless ``ss_start`` is given; the control-noise RMS is the RMS, over the
@@ -289,6 +291,8 @@ def simulate(dd: DiscreteDesign, plant: Plant, reference, duration: float, *, se
     """
     check_sampling(dd)
     n = _samples_count(duration, dd.ts)
+    if ss_start is not None and not 0 <= float(ss_start) < (n - 1) * dd.ts:
+        raise ValueError(f"ss_start must be in [0, {(n - 1) * dd.ts:g}) s, got {ss_start!r}")
     t, W = _inputs(dd, plant, reference, loads, n, seed)
     z0 = np.concatenate([np.zeros(6), reset(dd, W[0, 0], 0.0).x])
     show = _progress_wanted(progress)
