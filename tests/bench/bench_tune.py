@@ -8,7 +8,9 @@ of repeats), objectives and their ratios, measured in this one run.
 import statistics
 import time
 
-from eadrc.analysis.tune import TuneSpec, grid_search, tune
+import numpy as np
+from eadrc.analysis.tune import TuneSpec, constraint_values, grid_search, tune
+from eadrc.design import Design
 
 
 def _median_time(fn, repeats):
@@ -32,6 +34,16 @@ def main() -> None:
     print(f"grid 50x50: {t_grid:.2f} s, objective {f_grid:.6g}, wo={d_grid.wo:.5g}, wr={d_grid.wr[0]:.5g}")
     print(f"ratio objective optimiser/grid: {res.objective / f_grid:.4f} (goal <= 1)")
     print(f"ratio wall time grid/optimiser: {t_grid / t_opt:.1f}x (goal >= 10)")
+    # a grid search that checks each point by the exact path (margin finder + state-space recheck), as one
+    # would without the compiled NLP functions: timed on 20 points, the 2500-point cost extrapolated
+    pts = [Design(wo=wo, wr=(wr,)) for wo, wr in zip(np.geomspace(40, 600, 20), np.geomspace(6, 35, 20),
+                                                      strict=True)]
+    t0 = time.perf_counter()
+    for d in pts:
+        constraint_values(d, spec)
+    per = (time.perf_counter() - t0) / len(pts)
+    print(f"exact-path check: {per * 1e3:.1f} ms per point (20 timed) -> 50x50 extrapolated {per * 2500:.0f} s, "
+          f"{per * 2500 / t_opt:.0f}x the optimiser (extrapolated, not run)")
 
 
 if __name__ == "__main__":
