@@ -604,7 +604,7 @@ def _build_nlp(prob: _Problem, w: np.ndarray, norm: dict, *, drop: str | None = 
     if spec.noise_std is not None:
         wts = _noise_weights(spec, w)
         var = ca.dot(ca.DM(wts), gn) * spec.noise_std**2
-        values["noise_rms"] = (0.5 * ca.log10(var), "max", math.log10(spec.max_noise_rms))
+        values["noise_rms"] = (0.5 * ca.log10(var), "max", math.log10(targets.get("noise_rms", spec.max_noise_rms)))
     cp = _char_poly(prob, v)
     deg = len(cp) - 1
     M = _shift_scale_matrix(deg, decay, 50.0)
@@ -838,7 +838,8 @@ def tune(spec: TuneSpec | None = None, design: Design | None = None, *, n_starts
     w = spec.grid()
     starts = _starts(prob, n_starts)
     req = spec.required_disk_margin()
-    targets = {"alpha": req[0] if req else None, "noise_db": spec.max_noise_gain_db, "decay": spec.min_decay}
+    targets = {"alpha": req[0] if req else None, "noise_db": spec.max_noise_gain_db, "decay": spec.min_decay,
+               "noise_rms": spec.max_noise_rms}
     history: list[dict] = []
     for _refine in range(max_refine + 1):
         nlp = _build_nlp(prob, w, norm, targets=targets)
@@ -885,6 +886,9 @@ def tune(spec: TuneSpec | None = None, design: Design | None = None, *, n_starts
                 tightened.append(c.name)
             elif c.name == "noise_gain":
                 targets["noise_db"] -= c.value - c.bound + 0.02
+                tightened.append(c.name)
+            elif c.name == "noise_rms":
+                targets["noise_rms"] *= c.bound / c.value * 0.998
                 tightened.append(c.name)
             elif c.name == "decay":
                 targets["decay"] += c.bound - c.value + 0.01

@@ -176,3 +176,24 @@ def test_demo_writes_json_figure_and_c(tmp_path, capsys):
     lmi = json.loads((out / "lmi.json").read_text())
     rows = {r["label"]: r for r in lmi["comparison"]}
     assert rows["lmi"]["noise_rms"] < rows["placement"]["noise_rms"]
+
+
+def test_noise_rms_constraint_holds_in_a_noise_simulation():
+    spec = T.TuneSpec(ts=1e-3, noise_std=1e-4, max_noise_rms=0.012, max_noise_gain_db=None, min_disk_margin=0.4)
+    res = T.tune(spec, n_starts=2)
+    c = next(c for c in res.constraints if c.name == "noise_rms")
+    assert c.holds and c.active  # the bound binds (the paper's tuning gives 0.0121 N m)
+    gn = control.feedback(res.design.discretize(1e-3).controller_ss(),
+                          control.c2d(res.design.plant.state_space(1), 1e-3))
+    n = np.random.default_rng(1).normal(0.0, 1e-4, 200_000)
+    u = control.forced_response(gn, U=n).outputs
+    assert np.std(u[1000:]) == pytest.approx(c.value, rel=0.02)
+    assert np.std(u[1000:]) <= 0.012 * 1.02
+
+
+def test_gm_pm_constraints_through_the_disk_hold_exactly():
+    spec = T.TuneSpec(min_disk_margin=None, min_pm_deg=25.0, max_gm_lower_db=-3.0, ts=1e-3)
+    res = T.tune(spec, n_starts=2)
+    m = margins(res.design, ts=1e-3)
+    assert m.pm_deg >= 25.0 and m.gm_lower_db <= -3.0
+    assert {c.name for c in res.constraints} >= {"pm", "gm_lower"}
