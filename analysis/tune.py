@@ -45,6 +45,9 @@ Objectives (``objective=``; all normalised so that the paper's hand tuning score
     load to θ1), ``m_lf`` the mean of ``|S|²`` over ``[ω_lf/10, ω_lf]`` (low-frequency sensitivity).
 ``tracking``
     ``m_ref`` only.
+``ise``
+    ISE of the continuous linear closed loop (CasADi) for ``r = 0.5 sin(ω_ref t)`` from rest over 4.1 s
+    (:func:`ise`), relative to the hand tuning.
 
 Verification (:func:`verify`): the optimum's margins are recomputed by the exact margin finder (all crossings)
 and every constraint is re-evaluated on a dense grid and with the closed-loop eigenvalues. A violated
@@ -66,7 +69,14 @@ import control
 import numpy as np
 import scipy.linalg
 import sympy as sp
-from eadrc.design import PAPER_WR, Design, ObserverStructure, Plant, controller_tf_symbolic
+from eadrc.design import (
+    PAPER_WR,
+    Design,
+    ObserverStructure,
+    Plant,
+    controller_state_space_symbolic,
+    controller_tf_symbolic,
+)
 from eadrc.design.observer import b_0, omega_c, omega_o, s
 
 __all__ = [
@@ -80,12 +90,13 @@ __all__ = [
     "evaluate",
     "verify",
     "grid_search",
+    "ise",
     "FREE_NAMES",
     "OBJECTIVES",
 ]
 
 FREE_NAMES = ("wo", "wr", "wc", "b0")
-OBJECTIVES = ("rejection", "tracking")
+OBJECTIVES = ("rejection", "tracking", "ise")
 
 
 class InfeasibleSpec(ValueError):
@@ -506,7 +517,78 @@ def _objective_grids(spec: TuneSpec) -> dict[str, np.ndarray]:
     }
 
 
+ISE_DT = 2.5e-4
+"""RK4 step of the ISE objective [s]."""
+ISE_DOUBLINGS = 14
+"""The ISE horizon is ``2**ISE_DOUBLINGS`` RK4 steps (4.1 s)."""
+ISE_AMPLITUDE = 0.5
+"""Reference amplitude of the ISE objective [rad] (the paper's)."""
+
+
+@cache
+def _ise_function(structure: ObserverStructure, plant: Plant, w_ref: float) -> ca.Function:
+    """ISE ∫_0^T e² dt of the continuous linear closed loop for ``r = A sin(ω_ref t)`` from rest, as a CasADi
+    function of (ω_c, ω_o, ω_r…, b_0).
+
+    The loop with the reference's exosystem is autonomous, ``z' = M z``, ``e = h z``. One RK4 step is the
+    matrix ``Φ = Σ_{k<=4} (M dt)^k/k!``; the rectangle sum ``Σ_k (h Φ^k z_0)² dt`` over ``2^m`` steps is built
+    by doubling (``Q ← Q + Φᵀ Q Φ``, ``Φ ← Φ²``), so the graph has m matrix products, not 16384 steps, and
+    IPOPT gets its exact gradient. The controller states are scaled by ``ω_o^(1−i)`` (Theorem 1) so that the
+    matrix entries stay within a few decades.
+    """
+    Ac, Bc, Cc, Dc = controller_state_space_symbolic(structure, structure.gains())
+    N = structure.order
+    args = (omega_c, omega_o, *structure.omega_r, b_0)
+    f = sp.lambdify(args, list(Ac) + list(Bc) + list(Cc) + [Dc], modules=[{"sqrt": ca.sqrt}])
+    sym = [ca.SX.sym(str(a)) for a in args]
+    ent = [ca.SX(e) if not isinstance(e, ca.SX) else e for e in f(*sym)]
+    A_c = ca.reshape(ca.vertcat(*ent[: N * N]), N, N).T
+    B_c = ca.vertcat(*ent[N * N: N * N + N])
+    C_c = ca.horzcat(*ent[N * N + N: N * N + 2 * N])
+    D_c = ent[-1]
+    scale = ca.vertcat(*[sym[1] ** (-i) for i in range(N)])  # x̃ = T x, T = diag(ω_o^(−i))
+    A_c = (scale @ (1 / scale).T) * A_c  # T A T⁻¹ elementwise: A_ij · t_i / t_j
+    B_c = scale * B_c
+    C_c = C_c * (1 / scale).T
+    Ap, Bp, Cp = plant.matrices()
+    Cp = Cp.reshape(1, -1)
+    n_p = Ap.shape[0]
+    W = np.array([[0.0, w_ref], [-w_ref, 0.0]])
+    ra = np.zeros((1, 2))
+    ra[0, 0] = ISE_AMPLITUDE
+    M = ca.vertcat(
+        ca.horzcat(Ap - Bp @ Cp * D_c, Bp @ C_c, Bp @ ra * D_c),
+        ca.horzcat(-B_c @ Cp, A_c, B_c @ ra),
+        ca.horzcat(ca.DM.zeros(2, n_p + N), W),
+    )
+    h = ca.horzcat(-Cp, ca.DM.zeros(1, N), ra)
+    n = n_p + N + 2
+    X = M * ISE_DT
+    X2 = X @ X
+    Phi = ca.DM.eye(n) + X + X2 / 2 + X2 @ X / 6 + X2 @ X2 / 24
+    Q = h.T @ h * ISE_DT
+    for _ in range(ISE_DOUBLINGS):
+        Q = Q + Phi.T @ Q @ Phi
+        Phi = Phi @ Phi
+    z0 = np.zeros(n)
+    z0[-1] = 1.0  # w = (sin, cos)(ω t) at t = 0
+    return ca.Function("ise", sym, [ca.bilin(Q, z0, z0)])
+
+
+def ise(design: Design, w_ref: float = PAPER_WR) -> float:
+    """The ISE objective's value for ``design`` (closed-form gains): ∫_0^T e² dt [rad² s], T = 4.1 s."""
+    if design.poles is not None:
+        raise ValueError("design.poles must be None for ise (closed-form gains)")
+    fn = _ise_function(design.observer, design.plant, float(w_ref))
+    return float(fn(design.wc, design.wo, *design.wr, design.b0))
+
+
 def _objective_terms(prob: _Problem, v: dict, lib) -> dict:
+    if prob.spec.objective == "ise":
+        fn = _ise_function(prob.structure, prob.base.plant, float(prob.spec.w_ref))
+        wr = (v["wr"],) if prob.structure.n_resonances == 1 else tuple(prob.base.wr)
+        val = fn(v["wc"], v["wo"], *wr, v["b0"])
+        return {"ise": val if lib is ca else float(val)}
     g = _objective_grids(prob.spec)
     mean = (lambda x: ca.sum1(x) / x.shape[0]) if lib is ca else np.mean
     _, _, s_ref, _ = _quantities(prob, v, g["ref"], lib)
@@ -632,6 +714,8 @@ def _build_nlp(prob: _Problem, w: np.ndarray, norm: dict, *, drop: str | None = 
     G = ca.vertcat(*g)
     opts = {"ipopt.print_level": 5 if verbose else 0, "ipopt.sb": "yes", "print_time": False, "ipopt.max_iter": 300,
             "ipopt.tol": 1e-8, "ipopt.acceptable_tol": 1e-6}
+    if spec.objective == "ise":  # the doubling graph's exact Hessian costs more than it saves
+        opts["ipopt.hessian_approximation"] = "limited-memory"
     solver = ca.nlpsol("tune", "ipopt", {"x": x, "f": f, "g": G}, opts)
     lbx, ubx = prob.bounds()
     if maximise is not None:

@@ -197,3 +197,20 @@ def test_gm_pm_constraints_through_the_disk_hold_exactly():
     m = margins(res.design, ts=1e-3)
     assert m.pm_deg >= 25.0 and m.gm_lower_db <= -3.0
     assert {c.name for c in res.constraints} >= {"pm", "gm_lower"}
+
+
+@pytest.mark.parametrize("wo,wr", [(150.0, 15.331), (60.0, 20.0), (900.0, 8.0)])
+def test_ise_objective_matches_python_control_forced_response(wo, wr):
+    d = Design(wo=wo, wr=(wr,))
+    t = np.arange(2**T.ISE_DOUBLINGS) * T.ISE_DT
+    r = T.ISE_AMPLITUDE * np.sin(T.PAPER_WR * t)
+    y = control.forced_response(control.feedback(d.controller_ss() * d.plant.state_space(1), 1), T=t, U=r).outputs
+    assert T.ise(d) == pytest.approx(np.sum((r - y) ** 2) * T.ISE_DT, rel=1e-3)
+
+
+def test_tune_ise_objective():
+    spec = T.TuneSpec(objective="ise")
+    res = T.tune(spec, n_starts=2)
+    assert all(c.holds for c in res.constraints)
+    assert res.objective == pytest.approx(T.ise(res.design) / T.ise(Design()), rel=1e-6)
+    assert res.objective < 0.8

@@ -43,7 +43,7 @@ def register(sub) -> None:
     p.add_argument("--min-decay", type=float, default=None, help="closed-loop pole-decay margin [1/s] (0.2)")
     p.add_argument("--ts", type=float, default=None, help="sampling time [s]: verify on the sampled loop")
     p.add_argument("--free", default=None, help="free parameters, comma list of wo,wr,wc,b0 (default wo,wr)")
-    p.add_argument("--objective", default=None, help="rejection (default) or tracking")
+    p.add_argument("--objective", default=None, help="rejection (default), tracking or ise")
     p.add_argument("--starts", type=int, default=None, help="multi-start runs (default 4)")
     p.add_argument("--no-simulate", action="store_true", help="skip the simulated Exp1 comparison")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
