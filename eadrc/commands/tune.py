@@ -177,7 +177,7 @@ def report_lines(doc: dict) -> list[str]:
 
 
 def run(args) -> int:
-    from eadrc.analysis.tune import InfeasibleSpec, tune
+    from eadrc.analysis.tune import InfeasibleSpec, VerificationError, tune
 
     spec, design, n_starts = build(args)
     tty = sys.stderr.isatty()
@@ -186,6 +186,9 @@ def run(args) -> int:
         res = tune(spec, design, n_starts=n_starts, progress=progress)
     except InfeasibleSpec as exc:
         raise CliError(str(exc)) from None
+    except VerificationError as exc:  # never a result: report it, no output document
+        print(f"eadrc: tune: verification failed: {exc}", file=sys.stderr)
+        return 1
     exp1 = None
     if not args.no_simulate:
         if tty:
