@@ -156,7 +156,7 @@ def emit(dd: DiscreteDesign, name: str = "eadrc_ctrl", precision: str = "double"
     d = dd.design
 
     # -- the step body: the design stage's step program, traced ------------------------------------------
-    tr = Tracer(precision, real, f"{M}_U_MIN", f"{M}_U_MAX")
+    tr = Tracer(precision, real, f"{M}_U_MIN", f"{M}_U_MAX", f"{M}_STATUS_SATURATED")
     xs = [tr.ref(f"s->x[{i}]") for i in range(N)]
     out = step_program(dd, xs, tr.ref("e"), StepOps(let=tr.let, sat=tr.sat))
     body = list(tr.lines)
@@ -166,7 +166,9 @@ def emit(dd: DiscreteDesign, name: str = "eadrc_ctrl", precision: str = "double"
     limited = not (math.isinf(p.lo) and math.isinf(p.hi))
     u_name = tr.to_expr(out.u).text
     body.append(f"s->u = {u_name};")
-    if limited:
+    if tr.status_var is not None:
+        body.append(f"s->status = {tr.status_var};")
+    elif limited:
         body.append(f"s->status = ({u_name} != {tr.to_expr(out.v).text}) ? {M}_STATUS_SATURATED : 0u;")
     else:
         body.append("s->status = 0u;")
@@ -220,7 +222,9 @@ def emit(dd: DiscreteDesign, name: str = "eadrc_ctrl", precision: str = "double"
 
     # -- source ----------------------------------------------------------------------------------------------
     zero = fmt(0.0)
+    big = "FLT_MAX" if precision == "float" else "DBL_MAX"
     c = [_block_comment(comment[:1] + ["", f"Design and regenerating command: see {name}.h."])]
+    c.append(f"#include <float.h> /* {big}: the finite check of the sample */")
     c.append(f'#include "{name}.h"\n')
     c.append(f"void {name}_init({name}_state *s)\n{{")
     c.append("    int i;")
@@ -233,9 +237,10 @@ def emit(dd: DiscreteDesign, name: str = "eadrc_ctrl", precision: str = "double"
     c.append(f"    s->x[{iF}] = (u0 - {fmt(p.kx)} * e0) / {fmt(kF)};")
     c.append("    s->u = u0;\n}\n")
     c.append(f"{real} {name}_step({name}_state *s, {real} e)\n{{")
-    c.append("    /* Finite check without libm: a NaN compares unequal to itself, and e - e is NaN for +-inf.")
+    c.append(f"    /* Finite check without libm: a NaN fails every ordered comparison, +-inf lies beyond {big}.")
+    c.append("     * (`e > MAX` after `e >= -MAX` has excluded a NaN: two compares against constants.)")
     c.append("     * Valid ISO C99 as long as the compiler is not told to assume finite math (no -ffast-math). */")
-    c.append(f"    if (!(e == e && e - e == {zero})) {{")
+    c.append(f"    if (!(e >= -{big}) || e > {big}) {{")
     c.append(f"        s->status = {M}_STATUS_NONFINITE;")
     c.append("        return s->u;\n    }")
     c.append("    {")

@@ -154,11 +154,14 @@ class Tracer:
         Names of the limit macros used by the clamp.
     """
 
-    def __init__(self, precision: str, real: str, lo_macro: str, hi_macro: str) -> None:
+    def __init__(self, precision: str, real: str, lo_macro: str, hi_macro: str,
+                 saturated_macro: str = "1u") -> None:
         self.fmt = ConstantFormat(precision)
         self.real = real
         self.lo_macro, self.hi_macro = lo_macro, hi_macro
+        self.saturated_macro = saturated_macro
         self.lines: list[str] = []
+        self.status_var: str | None = None
 
     def ref(self, text: str) -> CExpr:
         """An atom (a variable or struct member) as a traced value."""
@@ -169,12 +172,38 @@ class Tracer:
         return value if isinstance(value, CExpr) else self.ref("0")._lift(value)
 
     def let(self, name: str, value) -> CExpr:
-        """Emit ``const REAL name = value;`` and return a reference to ``name``."""
+        """Emit ``const REAL name = value;`` and return a reference to ``name``.
+
+        A clamp (the result of :meth:`sat`) is emitted as a branch instead, which also sets the status
+        variable ``status`` (:attr:`status_var`): ``u = v; status = 0`` inside the limits, else the clamp
+        expression and ``status = saturated_macro``. That is ``status = (u != v) ? saturated : 0`` without
+        the second comparison: inside the limits ``v`` is a number and ``u == v``; outside, or for a NaN
+        ``v``, ``u != v``.
+        """
+        if isinstance(value, _Clamp):
+            if self.status_var is not None:
+                raise ValueError("the traced step saturates more than once; one clamp per step is supported")
+            self.status_var = "status"
+            self.lines += [
+                f"{self.real} {name};",
+                "unsigned int status;",
+                f"if ({value.inside}) {{",
+                f"    {name} = {value.v};",
+                "    status = 0u;",
+                "} else {",
+                f"    {name} = {value.text};",
+                f"    status = {self.saturated_macro};",
+                "}",
+            ]
+            return self.ref(name)
         self.lines.append(f"const {self.real} {name} = {self.to_expr(value).text};")
         return self.ref(name)
 
     def sat(self, value, lo: float, hi: float) -> CExpr:
-        """The clamp of ``value`` to ``[lo, hi]``; an infinite side is left out (same as ``min(max(v, lo), hi)``)."""
+        """The clamp of ``value`` to ``[lo, hi]``; an infinite side is left out (same as ``min(max(v, lo), hi)``).
+
+        The result prints as the conditional expression; :meth:`let` prints it as a branch (see there).
+        """
         v = self.to_expr(value)._wrap(_ATOM)
         text = v
         if not math.isinf(hi):
@@ -182,4 +211,20 @@ class Tracer:
         if not math.isinf(lo):
             inner = text if text == v else f"({text})"
             text = f"{v} < {self.lo_macro} ? {self.lo_macro} : {inner}"
-        return CExpr(text, _SUM - 1 if text != v else _ATOM, self.fmt)
+        # The within-limits test is false for a NaN v. With both limits, `!(v > hi)` after `v >= lo` (v is a
+        # number there) is `v <= hi` and lets x86 compare against the constant in memory (one load fewer).
+        if math.isinf(lo):
+            inside = f"{v} <= {self.hi_macro}" if not math.isinf(hi) else "1"
+        elif math.isinf(hi):
+            inside = f"{v} >= {self.lo_macro}"
+        else:
+            inside = f"{v} >= {self.lo_macro} && !({v} > {self.hi_macro})"
+        return _Clamp(text, _SUM - 1 if text != v else _ATOM, self.fmt, v=v, inside=inside)
+
+
+@dataclass(frozen=True)
+class _Clamp(CExpr):
+    """A traced clamp: the conditional expression (``text``), its operand ``v`` and the within-limits test."""
+
+    v: str = ""
+    inside: str = ""

@@ -11,7 +11,7 @@ from pathlib import Path
 import control
 import numpy as np
 import pytest
-from eadrc.codegen import C_FLAGS, ConstantFormat, emit, write
+from eadrc.codegen import C_FLAGS, ConstantFormat, Tracer, emit, write
 from eadrc.design import Design, Plant, StepOps, as_design, initial_state, reset, step, step_program
 
 GCC = shutil.which("gcc")
@@ -186,6 +186,65 @@ def test_reset_is_bumpless_and_matches_python(tmp_path, observer):
     assert abs(u_c[0] - u0) <= 1e-12 * abs(u0)
     assert np.max(np.abs(u_c - u_py)) <= 1e-12 * UMAX
     np.testing.assert_allclose(x_c, x_py, rtol=1e-12, atol=1e-12 * np.max(np.abs(x_py)))
+
+
+@needs_gcc
+@pytest.mark.parametrize("precision, big", [("double", 1.7976931348623157e308), ("float", 3.4028234663852886e38)])
+def test_largest_finite_sample_is_a_sample(tmp_path, precision, big):
+    """The finite check accepts +-REAL_MAX and the smallest subnormal (only NaN and +-inf are held)."""
+    dd = DESIGNS["reso"]()
+    exe = build(tmp_path, dd, "ctl", precision)
+    tiny = 5e-324 if precision == "double" else 1e-45
+    for last in (big, -big, tiny, -0.0):
+        errs = list(error_sequence(10)) + [last]
+        u_c, st_c, x_c, _ = run_c(exe, errs)
+        assert not st_c[-1] & 1, (last, st_c[-1])
+        if precision == "double":  # same IEEE overflow to inf/NaN as the Python step
+            u_py, st_py, x_py = python_trajectory(dd, errs)
+            np.testing.assert_array_equal(u_c, u_py)
+            np.testing.assert_array_equal(st_c, st_py)
+            np.testing.assert_array_equal(x_c, x_py)
+
+
+CLAMP = r"""
+#include <stdio.h>
+#define LO (LO_VALUE)
+#define HI (HI_VALUE)
+#define SAT 2u
+int main(void)
+{
+    double v;
+    while (scanf("%lf", &v) == 1) {
+        BODY
+        printf("%.17g %u\n", u, status);
+    }
+    return 0;
+}
+"""
+
+
+@needs_gcc
+@pytest.mark.parametrize("lo, hi", [(-2.0, 2.0), (-math.inf, 2.0), (-0.5, math.inf)])
+def test_clamp_branch_is_min_max_and_sets_status(tmp_path, lo, hi):
+    """The printed clamp branch equals ``min(max(v, lo), hi)`` with ``status = (u != v)``, NaN and -0 included."""
+    tr = Tracer("double", "double", "LO", "HI", "SAT")
+    tr.let("u", tr.sat(tr.ref("v"), lo, hi))
+    assert tr.status_var == "status"
+    src = (CLAMP.replace("LO_VALUE", repr(lo) if math.isfinite(lo) else "-1e300")
+           .replace("HI_VALUE", repr(hi) if math.isfinite(hi) else "1e300")
+           .replace("BODY", "\n        ".join(tr.lines)))
+    (tmp_path / "clamp.c").write_text(src)
+    exe = tmp_path / "clamp"
+    res = subprocess.run([GCC, *WARN, "-O2", "-o", str(exe), str(tmp_path / "clamp.c")], capture_output=True, text=True)
+    assert res.returncode == 0 and res.stderr == "", res.stderr
+    vs = [-3.0, -2.0000000000000004, -2.0, -1.0, -0.5000000000000001, -0.5, -0.0, 0.0, 1.9999999999999998, 2.0,
+          2.0000000000000004, 3.0, 1e300, math.inf, -math.inf, math.nan]
+    u_c, st_c, _, _ = run_c(exe, vs)
+    u_py = np.array([min(max(v, lo), hi) for v in vs])
+    st_py = np.array([2 if u != v else 0 for u, v in zip(u_py, vs, strict=True)])
+    np.testing.assert_array_equal(u_c, u_py)
+    np.testing.assert_array_equal(np.signbit(u_c), np.signbit(u_py))
+    np.testing.assert_array_equal(st_c, st_py)
 
 
 def test_emit_is_deterministic_and_structure_aware():
