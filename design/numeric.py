@@ -7,7 +7,7 @@ Examples
 --------
 >>> d = Design()                      # RESO, ω_c = 8, ω_o = 150, ω_r = 2π·2.44, b_0 = 1/J1
 >>> [round(x) for x in d.observer_gains[:2]]
-[734, 217065]
+[734, 213021]
 """
 
 from __future__ import annotations

@@ -13,7 +13,7 @@ Examples
 >>> dd = Design().discretize(1e-3)
 >>> st = step(dd, initial_state(dd), 0.01)
 >>> round(st.u, 6)
-0.001234
+0.903067
 """
 
 from __future__ import annotations

@@ -1,0 +1,26 @@
+"""The examples in the docstrings run and print what they claim."""
+
+import doctest
+import importlib
+
+import pytest
+
+MODULES = [
+    "eadrc",
+    "eadrc.design.plant",
+    "eadrc.design.observer",
+    "eadrc.design.controller",
+    "eadrc.design.numeric",
+    "eadrc.design.discrete",
+    "eadrc.design.step",
+    "eadrc.codegen.printer",
+    "eadrc.codegen.emit",
+    "eadrc.analysis.margins",
+    "eadrc.analysis.references",
+]
+
+
+@pytest.mark.parametrize("name", MODULES)
+def test_docstring_examples(name):
+    result = doctest.testmod(importlib.import_module(name), optionflags=doctest.NORMALIZE_WHITESPACE)
+    assert result.failed == 0
