@@ -28,13 +28,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-import control
 import numpy as np
 import scipy.linalg
 
 from ._validate import choice, finite, positive
 from .numeric import Design
+
+if TYPE_CHECKING:  # python-control is imported where it is used: it costs seconds at start-up
+    import control
 
 __all__ = ["DiscreteDesign", "zoh", "place_observer_delta", "francis_feedforward", "METHODS", "LAWS"]
 
@@ -82,6 +85,7 @@ def place_observer_delta(Ad: np.ndarray, C: np.ndarray, z_poles: np.ndarray, ts:
     Ackermann's formula (``control.acker``, which accepts repeated poles, unlike ``scipy.signal.place_poles``)
     well conditioned although ``Ad → I`` as Ts → 0. ``C`` must be ``e_1ᵀ`` (level 0).
     """
+    import control
     N = Ad.shape[0]
     dvec = np.array([scale**k for k in levels], dtype=float)
     At = ((Ad - np.eye(N)) / ts) * (1.0 / dvec)[:, None] * dvec[None, :] / scale
@@ -211,6 +215,7 @@ class DiscreteDesign:
 
     def controller_ss(self) -> control.StateSpace:
         """The linear (unsaturated) discrete controller e → τ on the predicted state, dt = Ts."""
+        import control
         N = self.order
         C = np.zeros((1, N))
         C[0, 0] = 1.0

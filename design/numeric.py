@@ -17,14 +17,17 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cache
+from typing import TYPE_CHECKING
 
-import control
 import numpy as np
 import sympy as sp
 
 from ._validate import distinct_positive, finite, positive
 from .observer import ObserverStructure, b_0, controller_gains, omega_c, reso
 from .plant import Plant
+
+if TYPE_CHECKING:  # python-control is imported where it is used: it costs seconds at start-up
+    import control
 
 __all__ = ["Design", "PAPER_WR", "as_design"]
 
@@ -158,6 +161,7 @@ class Design:
 
     def controller_ss(self) -> control.StateSpace:
         """Continuous controller Gc from e to τ as a python-control ``StateSpace``."""
+        import control
         N, iF = self.observer.order, self.observer.disturbance_index
         k1 = self.controller_gains[0]
         Kx = np.zeros((1, N))
@@ -168,6 +172,7 @@ class Design:
 
     def controller_tf(self) -> control.TransferFunction:
         """Continuous controller Gc(s) as a python-control ``TransferFunction``."""
+        import control
         return control.ss2tf(self.controller_ss())
 
     def describe(self) -> dict:

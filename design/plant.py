@@ -26,12 +26,15 @@ import dataclasses
 import math
 from dataclasses import dataclass
 from functools import cache
+from typing import TYPE_CHECKING
 
-import control
 import numpy as np
 import sympy as sp
 
 from ._validate import finite, nonnegative, positive
+
+if TYPE_CHECKING:  # python-control is imported where it is used: it costs seconds at start-up
+    import control
 
 __all__ = [
     "Plant",
@@ -166,6 +169,7 @@ class Plant:
 
     def state_space(self, output: int = 1) -> control.StateSpace:
         """The linear model as a python-control ``StateSpace`` from τ to θ_output (1, 2 or 3)."""
+        import control
         if output not in (1, 2, 3):
             raise ValueError(f"output must be 1, 2 or 3, got {output!r}")
         A, B, _ = self.matrices()
@@ -175,6 +179,7 @@ class Plant:
 
     def transfer_function(self, output: int = 1) -> control.TransferFunction:
         """θ_output/τ as a python-control ``TransferFunction`` built from the SymPy coefficients."""
+        import control
         if output not in (1, 2, 3):
             raise ValueError(f"output must be 1, 2 or 3, got {output!r}")
         tf = symbolic_transfer_functions()[output - 1].subs(self.substitutions())
