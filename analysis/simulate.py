@@ -8,8 +8,10 @@ Per sample ``k`` (``t_k = k·Ts``)::
     x(t_{k+1}) = RK4(x(t_k), u_k, l_k)     physical plant (limit, ripple, friction, cogging, loads) over Ts
 
 The step function is ``mapaccum``-ed over the samples: :func:`loop_function` is the whole run as one CasADi
-graph (differentiable); :func:`simulate` evaluates the same graph in chunks of samples, carrying the state
-(bit-identical, cheaper to build, and it can report progress).
+graph (differentiable); :func:`simulate` evaluates the same arithmetic (bit-identical) with :data:`BLOCK`
+samples unrolled per SX function (:func:`block_function`, run by CasADi's SX virtual machine; no compiler
+needed), in chunks of samples, carrying the state (cheaper to build than one long graph, and it can report
+progress). Arrays go in and out through CasADi's buffer interface, without conversion.
 Load torques are sampled at ``t_k`` and held over the sample.
 
 Metrics (:class:`Metrics`) use the true error ``e = r − θ1`` (not the measured one). The steady-state window
@@ -22,6 +24,7 @@ from __future__ import annotations
 import math
 import sys
 import weakref
+from collections import OrderedDict
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
@@ -41,7 +44,10 @@ __all__ = [
     "step_load",
     "Metrics",
     "SimResult",
+    "BLOCK",
     "check_sampling",
+    "step_function",
+    "block_function",
     "loop_function",
     "simulate",
     "simulate_plain",
@@ -188,7 +194,9 @@ def step_function(dd: DiscreteDesign, plant: Plant, substeps: int = 4) -> ca.Fun
     xhat = lambda i: xc[i] + float(dd.Lc[i]) * out.nu  # noqa: E731  (the step's correction, read back)
     sat = ca.if_else(out.u != out.v, 1.0, 0.0)
     y = ca.vertcat(xp, e_m, u, F_true, xhat(iF), xhat(0), sat)
-    return ca.Function("loop_step", [z, w], [ca.vertcat(xnext, *out.x), y], ["z", "w"], ["z_next", "y"])
+    # merge the subexpressions the RK4 stages repeat (e.g. the limited torque): ~5 % fewer VM instructions
+    outs = ca.cse([ca.vertcat(xnext, *out.x), y])
+    return ca.Function("loop_step", [z, w], outs, ["z", "w"], ["z_next", "y"])
 
 
 def loop_function(dd: DiscreteDesign, plant: Plant, n_steps: int, substeps: int = 4) -> ca.Function:
@@ -196,23 +204,80 @@ def loop_function(dd: DiscreteDesign, plant: Plant, n_steps: int, substeps: int 
     return step_function(dd, plant, substeps).mapaccum("loop", int(n_steps))
 
 
-_CACHE: weakref.WeakKeyDictionary[DiscreteDesign, dict] = weakref.WeakKeyDictionary()
+BLOCK = 10
+"""Samples per evaluation of the interpreted step block (see :func:`block_function`)."""
+_MAX_KEYS_PER_DESIGN = 8
+_MAX_CHUNK_FUNCTIONS = 16
+
+_CACHE: weakref.WeakKeyDictionary[DiscreteDesign, OrderedDict] = weakref.WeakKeyDictionary()
+
+
+def block_function(dd: DiscreteDesign, plant: Plant, substeps: int = 4, block: int = BLOCK) -> ca.Function:
+    """``block`` samples of :func:`step_function` unrolled into one SX function ``g(z, w[7·block]) -> (z⁺,
+    y[12·block])`` (samples stacked one after the other).
+
+    Each sample is the same arithmetic as :func:`step_function` (the results are identical bit for bit); the
+    SX virtual machine then runs ``block`` samples per call, which divides the per-call cost of the
+    ``mapaccum`` around it by ``block``."""
+    if isinstance(block, bool) or not isinstance(block, int) or block < 1:
+        raise ValueError(f"block must be an integer >= 1, got {block!r}")
+    f = step_function(dd, plant, substeps)
+    z = ca.SX.sym("z", f.size1_in(0))
+    w = ca.SX.sym("w", 7 * block)
+    zk, ys = z, []
+    for k in range(block):
+        zk, y = f(zk, w[7 * k:7 * k + 7])
+        ys.append(y)
+    return ca.Function("loop_block", [z, w], [zk, ca.vertcat(*ys)], ["z", "w"], ["z_next", "y"])
 
 
 def _chunk_functions(dd: DiscreteDesign, plant: Plant, substeps: int, jit: bool) -> dict:
-    """Step function and its mapaccum per chunk length, built (and JIT-compiled) once per design and plant.
+    """Block function and its ``mapaccum`` per length, built (and JIT-compiled) once per design and plant.
 
-    The design is immutable, so the cache lives as long as ``dd`` (a sweep over seeds or references reuses the
-    compiled code)."""
-    per_dd = _CACHE.setdefault(dd, {})
+    The design is immutable, so the cache lives as long as ``dd`` (a sweep over seeds, references or loads
+    reuses the built functions). It is bounded: at most :data:`_MAX_KEYS_PER_DESIGN` (plant, substeps, jit)
+    entries per design and :data:`_MAX_CHUNK_FUNCTIONS` mapaccum lengths per entry, least recently used
+    dropped first."""
+    per_dd = _CACHE.setdefault(dd, OrderedDict())
     key = (plant, int(substeps), bool(jit))
-    if key not in per_dd:
-        f = step_function(dd, plant, substeps)
-        if jit:
-            f = ca.Function("loop_step_jit", f.sx_in(), f.call(f.sx_in()),
-                            {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O1"], "verbose": False}})
-        per_dd[key] = {"step": f}
-    return per_dd[key]
+    if key in per_dd:
+        per_dd.move_to_end(key)
+        return per_dd[key]
+    if jit:
+        # compile one sample: the C compiler's time grows with the code, the compiled call overhead is small
+        f = block_function(dd, plant, substeps, 1)
+        f = ca.Function("loop_block_jit", f.sx_in(), f.call(f.sx_in()),
+                        {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O1"], "verbose": False}})
+        entry = {"block": f, "size": 1, "maps": OrderedDict()}
+    else:
+        entry = {"block": block_function(dd, plant, substeps, BLOCK), "size": BLOCK, "maps": OrderedDict()}
+    per_dd[key] = entry
+    while len(per_dd) > _MAX_KEYS_PER_DESIGN:
+        per_dd.popitem(last=False)
+    return entry
+
+
+def _mapaccum(entry: dict, blocks: int) -> ca.Function:
+    maps = entry["maps"]
+    if blocks in maps:
+        maps.move_to_end(blocks)
+    else:
+        maps[blocks] = entry["block"].mapaccum("loop", blocks, 1, {"base": 2})
+        while len(maps) > _MAX_CHUNK_FUNCTIONS:
+            maps.popitem(last=False)
+    return maps[blocks]
+
+
+def _calls(n_blocks: int, chunk_blocks: int) -> list[int]:
+    """Lengths (in blocks) of the successive calls: full chunks, then the rest in decreasing powers of two
+    (so that any run length needs at most 1 + log2(chunk) distinct mapaccum functions)."""
+    sizes = [chunk_blocks] * (n_blocks // chunk_blocks)
+    rest = n_blocks % chunk_blocks
+    while rest:
+        p = 1 << (rest.bit_length() - 1)
+        sizes.append(p)
+        rest -= p
+    return sizes
 
 
 def _samples_count(duration: float, ts: float) -> int:
@@ -282,12 +347,13 @@ def simulate(dd: DiscreteDesign, plant: Plant, reference, duration: float, *, se
     progress : bool or None
         Progress on stderr; None = only when stderr is a terminal.
     chunk : int
-        Samples per ``mapaccum`` call. The run is evaluated chunk by chunk, carrying the state (the same
-        arithmetic as the single graph of :func:`loop_function`, bit for bit; building one 20000-sample
-        graph costs more than evaluating it). The built functions are cached per (design, plant).
+        Samples per ``mapaccum`` call (rounded down to a multiple of :data:`BLOCK`). The run is evaluated
+        chunk by chunk, carrying the state (the same arithmetic as the single graph of :func:`loop_function`,
+        bit for bit; building one 20000-sample graph costs more than evaluating it, and fewer calls measured
+        no faster). The built functions are cached per (design, plant), bounded.
     jit : bool
         Compile the step function to C first (CasADi's JIT through the system C compiler, ~0.3 s once per
-        design and plant; the evaluation is then ~3x faster).
+        design and plant; the evaluation is then ~2-3x faster). Needs a C compiler; the default does not.
     """
     check_sampling(dd)
     n = _samples_count(duration, dd.ts)
@@ -299,21 +365,34 @@ def simulate(dd: DiscreteDesign, plant: Plant, reference, duration: float, *, se
     chunk = int(chunk)
     if chunk < 1:
         raise ValueError(f"chunk must be >= 1, got {chunk!r}")
-    funcs = _chunk_functions(dd, plant, substeps, jit)
-    Ys = []
-    z = z0
-    for k0 in range(0, n, chunk):
-        m = min(chunk, n - k0)
-        if m not in funcs:
-            funcs[m] = funcs["step"].mapaccum("loop", m, 1, {"base": 2})
-        Z, Yk = funcs[m](z, W[:, k0:k0 + m])
-        z = np.asarray(Z[:, -1]).ravel()
-        Ys.append(np.asarray(Yk))
+    entry = _chunk_functions(dd, plant, substeps, jit)
+    K = entry["size"]
+    n_blocks = -(-n // K)
+    # column-major flat buffers: the samples of a chunk are one contiguous slice of W and of Y, passed to
+    # CasADi's buffer interface without conversion (the last block is padded with copies of the last sample)
+    Wf = np.empty(7 * n_blocks * K)
+    Wf[:7 * n] = W.T.ravel()
+    Wf[7 * n:] = np.tile(W[:, -1], n_blocks * K - n)
+    Yf = np.empty(12 * n_blocks * K)
+    z = np.array(z0, dtype=float)
+    done = 0
+    for m in _calls(n_blocks, max(1, chunk // K)):
+        F = _mapaccum(entry, m)
+        Zbuf = np.empty(z.size * m)
+        buf, evaluate = F.buffer()
+        buf.set_arg(0, memoryview(z))
+        buf.set_arg(1, memoryview(Wf[7 * K * done:7 * K * (done + m)]))
+        buf.set_res(0, memoryview(Zbuf))
+        buf.set_res(1, memoryview(Yf[12 * K * done:12 * K * (done + m)]))
+        evaluate()
+        z = Zbuf[-z.size:].copy()
+        done += m
         if show:
-            print(f"\rsimulate: {100 * (k0 + m) / n:5.1f} % ({(k0 + m) * dd.ts:.1f} s)", end="", file=sys.stderr)
+            k = min(done * K, n)
+            print(f"\rsimulate: {100 * k / n:5.1f} % ({k * dd.ts:.1f} s)", end="", file=sys.stderr)
     if show:
         print(file=sys.stderr)
-    Y = np.hstack(Ys)
+    Y = Yf.reshape(-1, 12).T[:, :n]
     return _result(dd, t, W[0], Y, ss_start)
 
 

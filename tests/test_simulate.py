@@ -1,5 +1,6 @@
 """Closed-loop simulation: cross-checks against python-control and a plain Python loop, physics, seeds."""
 
+import importlib
 import math
 
 import casadi as ca
@@ -8,12 +9,21 @@ import numpy as np
 import pytest
 from eadrc.analysis.physical import ECP205A_PHYSICAL, energy, rk4_function
 from eadrc.analysis.references import harmonic, polynomial, samples
-from eadrc.analysis.simulate import loop_function, simulate, simulate_plain, step_load
+from eadrc.analysis.simulate import (
+    BLOCK,
+    block_function,
+    loop_function,
+    simulate,
+    simulate_plain,
+    step_function,
+    step_load,
+)
 from eadrc.design import Design, Plant, as_design, reset
 
 from eadrc.cli import main
 
 TS = 1e-3
+simulate_module = importlib.import_module("eadrc.analysis.simulate")
 
 
 @pytest.fixture(scope="module")
@@ -94,6 +104,63 @@ def test_single_graph_equals_chunked_run():
     Zs, _ = F(z, W)
     J = ca.Function("J", [z], [ca.jacobian(Zs[0, -1], z)])(z0)
     assert np.all(np.isfinite(np.asarray(J)))
+
+
+def test_block_function_is_the_step_repeated_bit_for_bit():
+    """The unrolled block the simulator evaluates does exactly the arithmetic of BLOCK successive steps."""
+    plant = ECP205A_PHYSICAL
+    dd = as_design("reso", plant=plant).discretize(TS)
+    f = step_function(dd, plant)
+    g = block_function(dd, plant, block=BLOCK)
+    rng = np.random.default_rng(7)
+    z0 = np.concatenate([rng.normal(0, 0.3, 6), rng.normal(0, 0.1, dd.order)])
+    W = np.vstack([rng.normal(0, 0.5, (3, BLOCK)), rng.normal(0, 1e-4, (1, BLOCK)), rng.normal(0, 0.1, (3, BLOCK))])
+    z, ys = z0, []
+    for k in range(BLOCK):
+        z, y = f(z, W[:, k])
+        ys.append(np.asarray(y).ravel())
+    zb, yb = g(z0, W.T.ravel())
+    assert np.array_equal(np.asarray(zb).ravel(), np.asarray(z).ravel())
+    assert np.array_equal(np.asarray(yb).ravel(), np.concatenate(ys))
+    assert not np.array_equal(np.asarray(zb).ravel(), z0)  # the state moved
+    with pytest.raises(ValueError, match="block"):
+        block_function(dd, plant, block=0)
+
+
+@pytest.mark.parametrize("n, chunk", [(604, 2000), (1237, 130), (3, 2000)])
+def test_run_length_not_a_multiple_of_the_block(n, chunk):
+    """Padded last block and power-of-two remainder calls: the same samples as the one-graph loop."""
+    plant = ECP205A_PHYSICAL
+    dd = as_design("reso", plant=plant).discretize(TS)
+    ref = harmonic(fade_in=0.5)
+    res = simulate(dd, plant, ref, n * TS, seed=2, progress=False, chunk=chunk)
+    assert res.u.shape == (n,) and res.theta.shape == (n, 3)
+    t = np.arange(n) * TS
+    r, rd, rdd = ref.evaluate(t)
+    noise = np.random.default_rng(2).normal(0.0, plant.noise_std, n)
+    W = np.vstack([r, rd, rdd, noise, np.zeros((3, n))])
+    z0 = np.concatenate([np.zeros(6), reset(dd, r[0], 0.0).x])
+    Z, Y = loop_function(dd, plant, n)(z0, W)
+    assert np.array_equal(np.asarray(Y)[7], res.u)
+    assert np.array_equal(np.asarray(Y)[0:3].T, res.theta)
+
+
+def test_remainder_calls_and_cache_are_bounded():
+    calls = simulate_module._calls
+    for n_blocks in (1, 7, 199, 200, 201, 2000, 2047, 12345):
+        sizes = calls(n_blocks, 200)
+        assert sum(sizes) == n_blocks
+        assert len(set(sizes)) <= 1 + int(math.log2(200))
+    plant = Plant()
+    dd = Design().discretize(TS)
+    for chunk in range(10, 400, 10):  # 39 chunk lengths, several remainders each
+        simulate(dd, plant, harmonic(), 0.5, progress=False, chunk=chunk)
+    per_dd = simulate_module._CACHE[dd]
+    assert len(per_dd) == 1
+    assert len(next(iter(per_dd.values()))["maps"]) == simulate_module._MAX_CHUNK_FUNCTIONS
+    for k in range(simulate_module._MAX_KEYS_PER_DESIGN + 3):
+        simulate(dd, Plant(c1=0.002 + 1e-4 * k), harmonic(), 0.02, progress=False)
+    assert len(simulate_module._CACHE[dd]) == simulate_module._MAX_KEYS_PER_DESIGN
 
 
 def test_casadi_loop_matches_plain_python_loop():
