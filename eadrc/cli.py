@@ -13,7 +13,7 @@ import math
 import sys
 from collections.abc import Sequence
 
-__all__ = ["main", "CliError", "parse_float_list", "add_design_flags", "designs_from_args"]
+__all__ = ["main", "CliError", "parse_float_list", "parse_one", "add_design_flags", "designs_from_args"]
 
 # subcommand modules under eadrc.commands, in the order --help lists them
 COMMANDS = ("derive", "margins", "simulate", "identify", "codegen", "tune", "demo")
@@ -48,6 +48,14 @@ def parse_float_list(name: str, text: str, *, positive: bool = True) -> list[flo
     return out
 
 
+def parse_one(name: str, text: str, *, positive: bool = True) -> float:
+    """Parse exactly one finite number (``> 0`` when ``positive``); ``name`` is the flag."""
+    values = parse_float_list(name, text, positive=positive)
+    if len(values) != 1:
+        raise CliError(f"{name} takes one value here, got {len(values)}: {text!r}")
+    return values[0]
+
+
 def add_design_flags(p: argparse.ArgumentParser, *, lists: bool = False) -> None:
     """The design flags shared by every command: ``--observer --wc --wo --wr --b0``.
 
@@ -72,10 +80,11 @@ def designs_from_args(args: argparse.Namespace, *, lists: bool = False, plant=No
     wrs = parse_float_list("--wr", args.wr) if args.wr is not None else [PAPER_WR]
     b0 = None
     if args.b0 is not None:
-        (b0,) = parse_float_list("--b0", args.b0)
+        b0 = parse_one("--b0", args.b0)
     if not lists:
-        if len(wcs) != 1 or len(wos) != 1:
-            raise CliError("--wc and --wo take one value each here")
+        for name, vals in (("--wc", wcs), ("--wo", wos)):
+            if len(vals) != 1:
+                raise CliError(f"{name} takes one value here, got {len(vals)}")
         wr = tuple(wrs) if args.observer == "reso" else ()
         if args.observer == "reso" and len(wr) != 1:
             raise CliError(f"--wr must have 1 value for reso, got {len(wr)}")
@@ -110,6 +119,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (CliError, ValueError) as exc:
         msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         print(f"eadrc: error: {msg}", file=sys.stderr)
+        return 2
+    except OSError as exc:
+        if isinstance(exc, BrokenPipeError):  # output piped into e.g. `head`: not an error of ours
+            sys.stderr.close()
+            return 0
+        where = f": {exc.filename}" if exc.filename else ""
+        print(f"eadrc: error: {exc.strerror or exc}{where}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("eadrc: interrupted", file=sys.stderr)

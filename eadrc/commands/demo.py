@@ -13,6 +13,7 @@ from eadrc.design import Design
 
 
 def register(sub) -> None:
+    """Add the ``demo`` subcommand to ``sub``."""
     p = sub.add_parser("demo", help="tune the default plant (ECP 205a) at Ts = 1 ms and write build/demo/")
     p.add_argument("--out", default="build/demo", help="output directory (default build/demo)")
     p.add_argument("--no-simulate", action="store_true", help="skip the simulated Exp1 comparison")
@@ -20,7 +21,9 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    """Run the default tuning job and write its files; returns the exit code."""
     from eadrc.analysis.lmi import compare_observers, lmi_observer
+    from eadrc.analysis.physical import ECP205A_PHYSICAL
     from eadrc.analysis.plot_tuning import plot_tuning
     from eadrc.analysis.tune import TuneSpec, tune
     from eadrc.codegen import emit, write
@@ -43,7 +46,9 @@ def run(args) -> int:
     exp1 = None if args.no_simulate else simulate_exp1(res)
     doc = result_dict(res, exp1)
     out.mkdir(parents=True, exist_ok=True)
-    files = emit(res.design.discretize(spec.ts), name="eadrc_tuned", command="eadrc demo")
+    # the controller that Exp1 simulated: the physical plant's torque limits (anti-windup) are part of it
+    dd = res.design.replace(plant=ECP205A_PHYSICAL).discretize(spec.ts)
+    files = emit(dd, name="eadrc_tuned", command="eadrc demo")
     write(files, out)
     doc["emitted"] = sorted(files)
     plot_tuning(res, out / "tuning.png")

@@ -6,7 +6,7 @@ import json
 import sys
 
 from eadrc.analysis.margins import format_table, margins
-from eadrc.cli import CliError, add_design_flags, designs_from_args, parse_float_list
+from eadrc.cli import CliError, add_design_flags, designs_from_args, parse_float_list, parse_one
 
 
 def register(sub) -> None:
@@ -24,7 +24,7 @@ def run(args) -> int:
     designs = designs_from_args(args, lists=True)
     ts = None
     if args.ts is not None:
-        (ts,) = parse_float_list("--ts", args.ts)
+        ts = parse_one("--ts", args.ts)
     for d in designs:
         if d.wo <= d.wc:
             print(f"eadrc: warning: wo = {d.wo:g} <= wc = {d.wc:g}: the observer is not faster than the loop",

@@ -7,7 +7,10 @@ import json
 import math
 import sys
 
-from eadrc.cli import CliError, add_design_flags, parse_float_list
+from eadrc.cli import CliError, add_design_flags, parse_one
+
+MAX_SAMPLES = 10_000_000
+"""Longest run the command accepts, in samples (about 1 GB of recorded signals)."""
 
 
 def register(sub) -> None:
@@ -35,15 +38,14 @@ def run(args) -> int:
         raise CliError(f"--ts must be > 0 s, got {args.ts!r}")
     if args.duration is not None and not (math.isfinite(args.duration) and args.duration > 0):
         raise CliError(f"--duration must be > 0 s, got {args.duration!r}")
-    (wc,) = parse_float_list("--wc", args.wc)
-    (wo,) = parse_float_list("--wo", args.wo)
-    wr = None
-    if args.wr is not None:
-        wrs = parse_float_list("--wr", args.wr)
-        if len(wrs) != 1:
-            raise CliError(f"--wr takes one value here, got {len(wrs)}")
-        wr = wrs[0]
-    b0 = parse_float_list("--b0", args.b0)[0] if args.b0 is not None else None
+    if args.duration is not None and args.duration / args.ts > MAX_SAMPLES:
+        raise CliError(f"--duration must be <= {MAX_SAMPLES * args.ts:g} s at --ts {args.ts:g} "
+                       f"({MAX_SAMPLES:.0e} samples), got {args.duration:g}")
+    if args.seed < 0:
+        raise CliError(f"--seed must be an integer >= 0, got {args.seed}")
+    wc, wo = parse_one("--wc", args.wc), parse_one("--wo", args.wo)
+    wr = parse_one("--wr", args.wr) if args.wr is not None else None
+    b0 = parse_one("--b0", args.b0) if args.b0 is not None else None
     out = run_experiment(args.experiment, observer=args.observer, wc=wc, wo=wo, wr=wr, duration=args.duration,
                          seed=args.seed, b0=b0, ts=args.ts, method=args.method,
                          law=args.law)
