@@ -64,6 +64,9 @@ def main() -> None:
     run(dd_jit, True)
     t_vm = timed(lambda: run(dd_vm, False), 5)
     t_jit = timed(lambda: run(dd_jit, True), 5)
+    dd_s2 = fresh()
+    simulate(dd_s2, plant, ref, DURATION, progress=False, substeps=2)
+    t_s2 = timed(lambda: simulate(dd_s2, plant, ref, DURATION, progress=False, substeps=2), 5)
     t_old_first = timed(lambda: one_sample_per_call(fresh(), plant, ref), 3)
     t_py = timed(lambda: simulate_plain(fresh(), plant, ref, DURATION), 1)
     print(f"20 s at 1 kHz, physical plant, RESO (wc 8, wo 150): {int(DURATION * 1000)} samples")
@@ -72,6 +75,7 @@ def main() -> None:
     print(f"  {'':44s} {'wall':>8s}   {'ratio':>6s}    {'us/sample':>9s}   {'cpu':>7s}   {'ratio':>6s}")
     print(f"  {'plain Python loop (step + solve_ivp)':44s} {t_py[0]:8.3f} s {'':19s} {t_py[1]:7.3f} s")
     for name, t in (("CasADi VM, first run (default)", t_vm_first), ("CasADi VM, cached (default)", t_vm),
+                    ("CasADi VM, cached, substeps=2 (less accurate)", t_s2),
                     ("VM one sample per call, first run (earlier)", t_old_first),
                     ("CasADi JIT, first run (compile incl.)", t_jit_first), ("CasADi JIT, cached", t_jit)):
         print(f"  {name:44s} {t[0]:8.3f} s {t_py[0] / t[0]:6.1f}x {1e6 * t[0] / (DURATION * 1000):9.1f}"
