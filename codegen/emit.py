@@ -23,7 +23,7 @@ import re
 
 from eadrc.design import Plant, StepOps, step_program
 from eadrc.design.discrete import DiscreteDesign
-from eadrc.design.step import STATUS_NONFINITE, STATUS_SATURATED, plan
+from eadrc.design.step import STATUS_NONFINITE, STATUS_SATURATED, plan, reset_program
 
 from .printer import PRECISIONS, ConstantFormat, Tracer
 
@@ -185,7 +185,6 @@ def emit(dd: DiscreteDesign, name: str = "eadrc_ctrl", precision: str = "double"
 
     needs_math = math.isinf(dd.u_min) or math.isinf(dd.u_max)
     iF = d.observer.disturbance_index
-    kF = dict(p.Kw)[iF]
     state_doc = ", ".join(f"x[{i}] = {s}" for i, s in enumerate(d.observer.state_names))
     h = [_block_comment(comment)]
     h.append(f"#ifndef {M}_H\n#define {M}_H\n")
@@ -232,9 +231,10 @@ def emit(dd: DiscreteDesign, name: str = "eadrc_ctrl", precision: str = "double"
     c.append(f"    s->u = {zero};\n    s->status = 0u;\n}}\n")
     c.append(f"void {name}_reset({name}_state *s, {real} e0, {real} u0)\n{{")
     c.append(f"    {name}_init(s);")
-    c.append("    s->x[0] = e0;")
-    c.append(f"    /* disturbance estimate that makes the law return u0: (u0 - kx*e0)/Kw[{iF}] */")
-    c.append(f"    s->x[{iF}] = (u0 - {fmt(p.kx)} * e0) / {fmt(kF)};")
+    c.append(f"    /* bumpless: x[{iF}] is the disturbance estimate that makes the law return u0 */")
+    for i, v in enumerate(reset_program(dd, tr.ref("e0"), tr.ref("u0"))):
+        if not isinstance(v, float):  # traced (nonzero) entries; init() zeroed the rest
+            c.append(f"    s->x[{i}] = {v.text};")
     c.append("    s->u = u0;\n}\n")
     c.append(f"{real} {name}_step({name}_state *s, {real} e)\n{{")
     c.append(f"    /* Finite check without libm: a NaN fails every ordered comparison, +-inf lies beyond {big}.")
@@ -271,8 +271,9 @@ def emit(dd: DiscreteDesign, name: str = "eadrc_ctrl", precision: str = "double"
     ])
     mk = "\n".join([
         f"# {name}: generated controller (include this fragment from a Makefile).",
-        "# -std=c99 keeps floating-point contraction off, so results match the Python reference.",
-        f"{M}_CFLAGS ?= -std=c99 -O2 -Wall -Wextra",
+        "# -ffp-contract=off: no fused multiply-add, so results match the Python reference bit for bit",
+        "# (GCC's ISO mode implies it, Clang's default does not).",
+        f"{M}_CFLAGS ?= -std=c99 -O2 -ffp-contract=off -Wall -Wextra",
         f"{M}_SRCS = {name}.c",
         "",
         f"{name}.o: {name}.c {name}.h",

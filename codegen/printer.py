@@ -138,6 +138,12 @@ class CExpr:
         a = self._lift(other)
         return NotImplemented if a is NotImplemented else a * self
 
+    def __truediv__(self, other) -> CExpr:
+        b = self._lift(other)
+        if b is NotImplemented:
+            return NotImplemented
+        return CExpr(f"{self._wrap(_PRODUCT)} / {b._wrap(_ATOM)}", _PRODUCT, self.fmt)
+
     def __str__(self) -> str:
         return self.text
 

@@ -38,6 +38,7 @@ __all__ = [
     "STATUS_NONFINITE",
     "STATUS_SATURATED",
     "plan",
+    "reset_program",
     "run",
 ]
 
@@ -180,19 +181,28 @@ def initial_state(dd: DiscreteDesign) -> ControllerState:
     return ControllerState(x=(0.0,) * dd.order)
 
 
+def reset_program(dd: DiscreteDesign, e0: T, u0: T) -> tuple[T, ...]:
+    """The bumpless-start state for a measured error ``e0`` and the applied command ``u0`` (scalar arithmetic).
+
+    ``x̄ = [e0, 0, …, F̂0, 0, …]`` with ``F̂0 = (u0 − k_x·e0)/Kw_F``, so that the law gives ``u0`` back: the
+    first step with ``e = e0`` has zero innovation and returns ``u0`` (within the limits). Like
+    :func:`step_program`, written once for every back end (the C printer traces it for ``NAME_reset``).
+    """
+    p = plan(dd)
+    iF = dd.design.observer.disturbance_index
+    x: list = [0.0] * p.n_states
+    x[0] = e0
+    x[iF] = (u0 - _term(p.kx, e0)) / dict(p.Kw)[iF]
+    return tuple(x)
+
+
 def reset(dd: DiscreteDesign, e0: float, u0: float) -> ControllerState:
     """Bumpless start from a measured error ``e0`` and the command ``u0`` being applied.
 
-    Sets ``x̄ = [e0, 0, …, F̂0, 0, …]`` with ``F̂0`` such that the law gives ``u0`` back: the first step with
-    ``e = e0`` has zero innovation and returns exactly ``u0`` (within the limits).
+    The state is :func:`reset_program`'s: the first step with ``e = e0`` returns ``u0`` (within the limits).
     """
-    p = plan(dd)
-    x = [0.0] * p.n_states
-    x[0] = float(e0)
-    iF = dd.design.observer.disturbance_index
-    kF = dict(p.Kw)[iF]
-    x[iF] = (float(u0) - p.kx * float(e0)) / kF
-    return ControllerState(x=tuple(x), u=float(u0), status=0)
+    x = reset_program(dd, float(e0), float(u0))
+    return ControllerState(x=tuple(float(v) for v in x), u=float(u0), status=0)
 
 
 def step(dd: DiscreteDesign, state: ControllerState, e: float) -> ControllerState:
