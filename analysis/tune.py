@@ -13,9 +13,33 @@ Constraints (each one named; see :class:`TuneSpec`)
     Balanced disk margin α >= α_min, sampled as ``|S(jω) − T(jω)| <= 2/α`` on the frequency grid
     (``S − T = (Dc Dp − Nc Np)/(Dc Dp + Nc Np)``, no division in the NLP).
 ``gm_upper``, ``gm_lower``, ``pm``
-    +GM, −GM and PM minima are imposed through the disk margin that guarantees them (a disk margin α
-    guarantees gains in ``[(1 − α/2)/(1 + α/2), (1 + α/2)/(1 − α/2)]`` and phase ``2·atan(α/2)``). This is a
-    sufficient condition; the exact +GM, −GM, PM of the result are recomputed by the margin finder.
+    Exact gain- and phase-margin minima, imposed on ``Z = S − T = (1 − W)/(1 + W)`` (bounded for a stable
+    loop; no division by the loop's poles on the axis). The Möbius map sends ``W = −1/k`` to the real point
+    ``(k + 1)/(k − 1)`` and the unit circle to the imaginary axis, ``W = −e^{jφ}`` to ``j·cot(φ/2)``. Hence
+
+    * ``k·W`` stable for every ``k`` in ``[1, k_hi]`` (given nominal stability) ⇔ ``Z(jω)`` never meets the ray
+      ``Re Z >= (k_hi + 1)/(k_hi − 1)``, ``Im Z = 0`` (``gm_upper``);
+    * for every ``k`` in ``[k_lo, 1]`` ⇔ ``Z`` never meets ``Re Z <= −(1 + k_lo)/(1 − k_lo)`` (``gm_lower``);
+    * every gain crossing has a phase margin ``>= PM`` ⇔ ``Z`` never meets ``|Im Z| >= cot(PM/2)``, ``Re Z = 0``
+      (``pm``; this is exactly the smallest-PM definition of the margin finder).
+
+    Each ray is a constraint on every point of a dedicated margin grid (:func:`margin_grid`: log points, a dense
+    crossover band and clusters around the plant's modes and antiresonances): the squared distance of
+    ``Z(jω_i)`` to the ray (a C¹ function, ``y² + max(0, ·)²``) must exceed ``κ (L_{i−1}² + L_i²)`` with
+    ``L_i`` the chord ``|Z(jω_{i+1}) − Z(jω_i)|``.
+    With ``κ = 0.3 > 1/4`` both ends of every chord are farther from the ray than half its length, so a curve
+    that is straight between grid points cannot cross it (a restriction); ``κ = 0`` is the plain sampled
+    constraint, which a ray (a set of measure zero) almost never catches, so only the restriction is used. The
+    infeasibility report maximises each GM/PM on the restriction and reports the exact margin-finder value of the
+    best design found (a reachable value; the restriction's conservatism bounds how much better the true optimum
+    can be).
+
+    Which gain margin: the constraint is the *stable-gain range* (``MarginResult.gain_interval_db``, the phase
+    crossings nearest 0 dB on either side), a guarantee for every gain in the range. The paper's −GM (the last
+    phase crossing below ω_gc) and +GM (the first above) are implied whenever −GM < 0 < +GM, but not the
+    converse: the hand tuning has −GM = −9.89 dB (Ts = 1 ms) while it turns unstable at −8.39 dB (the crossing at
+    53 rad/s). The verified value of ``gm_lower`` is therefore the larger of the two (``gm_upper``: the smaller),
+    so a returned design meets the bound by both readings; ``pm`` is verified by the margin finder's PM.
 ``noise_gain``
     ``|Gn(jω)| = |Gc S|`` (sensor noise to torque) <= the bound for every grid ω >= the noise corner.
 ``noise_rms``
@@ -227,25 +251,47 @@ class TuneSpec:
         return dataclasses.replace(self, **changes)
 
     def required_disk_margin(self) -> tuple[float, str] | None:
-        """The disk margin the spec imposes and the constraint that sets it (``None``: no margin constraint)."""
-        req: list[tuple[float, str]] = []
-        if self.min_disk_margin is not None:
-            req.append((self.min_disk_margin, "disk_margin"))
-        if self.min_gm_db is not None:
-            g = 10 ** (self.min_gm_db / 20)
-            req.append((2 * (g - 1) / (g + 1), "gm_upper"))
-        if self.max_gm_lower_db is not None:
-            g = 10 ** (self.max_gm_lower_db / 20)
-            req.append((2 * (1 - g) / (1 + g), "gm_lower"))
-        if self.min_pm_deg is not None:
-            req.append((2 * math.tan(math.radians(self.min_pm_deg) / 2), "pm"))
-        return max(req) if req else None
+        """The disk margin the spec imposes and its constraint name (``None``: no disk-margin constraint).
+
+        +GM, −GM and PM minima are separate, exact constraints (:meth:`margin_rays`), not disk margins."""
+        return None if self.min_disk_margin is None else (self.min_disk_margin, "disk_margin")
+
+    def margin_rays(self) -> dict[str, float]:
+        """The ray start ``c`` of each GM/PM constraint in the ``Z = S − T`` plane (see the module docstring)."""
+        return _ray_starts({"gm_upper": self.min_gm_db, "gm_lower": self.max_gm_lower_db, "pm": self.min_pm_deg})
 
     def grid(self) -> np.ndarray:
         """The frequency grid [rad/s]: log spaced from 0.1·min(ω_lf, ω_d) to the Nyquist frequency (or 1e4)."""
         hi = math.pi / self.ts if self.ts else 1e4
         lo = 0.1 * min(self.w_lf / 10, self.w_d)
         return np.logspace(math.log10(lo), math.log10(hi), int(self.n_grid))
+
+
+RAY_NAMES = ("gm_upper", "gm_lower", "pm")
+RAY_KAPPA = 0.3
+"""Grid-spacing factor κ of the GM/PM ray constraints (> 1/4: a restriction for chord-straight curves)."""
+
+
+def ray_start(name: str, value: float) -> float:
+    """Ray start ``c`` in the ``Z = S − T`` plane for a +GM [dB] > 0, −GM [dB] < 0 or PM [deg] bound."""
+    if name == "pm":
+        return 1.0 / math.tan(math.radians(value) / 2)
+    k = 10 ** (value / 20)
+    return (k + 1) / (k - 1) if name == "gm_upper" else (1 + k) / (1 - k)
+
+
+def ray_value(name: str, c: float) -> float:
+    """Inverse of :func:`ray_start`: the +GM/−GM [dB] or PM [deg] that the ray start ``c`` stands for."""
+    if name == "pm":
+        return math.degrees(2 * math.atan(1 / c)) if c > 0 else 180.0
+    if c <= 1:
+        return math.inf if name == "gm_upper" else -math.inf
+    k = (c + 1) / (c - 1)
+    return 20 * math.log10(k) if name == "gm_upper" else -20 * math.log10(k)
+
+
+def _ray_starts(bounds: dict) -> dict[str, float]:
+    return {n: ray_start(n, float(b)) for n, b in bounds.items() if b is not None}
 
 
 def disk_gm_db(alpha: float) -> tuple[float, float, float]:
@@ -504,6 +550,59 @@ def _quantities(prob: _Problem, v: dict, w: np.ndarray, lib):
     return st, gn, sens, gd
 
 
+def _z_plane(prob: _Problem, v: dict, w: np.ndarray, lib):
+    """Re, Im of ``Z = S − T = (Dc Dp − Nc Np)/(Dc Dp + Nc Np)`` on ``w`` (CasADi vectors or numpy arrays)."""
+    ncr, nci, dcr, dci, Np, Dp = _loop_terms(prob, v, w, None, lib)
+    ar, ai = _cmul(ncr, nci, Np)  # N = Nc Np
+    br, bi = _cmul(dcr, dci, Dp)  # D = Dc Dp
+    chi = (br + ar) * (br + ar) + (bi + ai) * (bi + ai)
+    # (D − N)·conj(D + N) = |D|² − |N|² + 2j (Re N Im D − Im N Re D)
+    return (br * br + bi * bi - ar * ar - ai * ai) / chi, 2 * (ar * bi - ai * br) / chi
+
+
+@cache
+def _margin_grid_cached(lo: float, hi: float, n: int, modes: tuple[float, ...]) -> np.ndarray:
+    base = np.logspace(math.log10(lo), math.log10(hi), n)
+    band = np.logspace(math.log10(max(lo, 30.0)), math.log10(min(hi, 1000.0)), 2 * n // 3)
+    base = np.union1d(base, band)
+    clusters = [m * (1 + np.linspace(-0.12, 0.12, 121)) for m in modes if m > 0]
+    w = np.union1d(base, np.concatenate(clusters)) if clusters else base
+    return w[(w >= lo) & (w <= hi)]
+
+
+def margin_grid(spec: TuneSpec, plant: Plant) -> np.ndarray:
+    """The GM/PM ray constraints' grid: ``3·n_grid`` log points over :meth:`TuneSpec.grid`'s range, ``2·n_grid``
+    more over the crossover band 30–1000 rad/s and 121 points within ±12 % of each plant mode and antiresonance
+    (where the Nyquist curve moves fastest). On the hand tuning the restriction (κ = 0.3) then costs <= 0.3 dB
+    of stable-gain range and <= 0.3 deg of phase margin (tests/test_tune.py)."""
+    g = spec.grid()
+    m = plant.modes()
+    return _margin_grid_cached(float(g[0]), float(g[-1]), 3 * int(spec.n_grid),
+                               tuple(float(x) for x in (*m.frequencies, *m.antiresonances)))
+
+
+def _ray_gap(name: str, zr, zi, c, kappa: float, lib):
+    """``dist²(Z_i, ray_c) − κ (L_{i−1}² + L_i²)`` per grid point (>= 0 required); ``c`` float or CasADi."""
+    fmax = ca.fmax if lib is ca else np.maximum
+    absf = ca.fabs if lib is ca else np.abs
+    if name == "gm_upper":  # ray Re Z >= c on the real axis
+        d2 = zi * zi + fmax(0, c - zr) ** 2
+    elif name == "gm_lower":  # ray Re Z <= −c
+        d2 = zi * zi + fmax(0, zr + c) ** 2
+    else:  # pm: rays |Im Z| >= c on the imaginary axis
+        d2 = zr * zr + fmax(0, c - absf(zi)) ** 2
+    if not kappa:
+        return d2
+    n = zr.shape[0]
+    if lib is ca:
+        dr, di = zr[1:] - zr[: n - 1], zi[1:] - zi[: n - 1]
+        L2 = dr * dr + di * di
+        z = ca.DM.zeros(1, 1)
+        return d2 - kappa * (ca.vertcat(z, L2) + ca.vertcat(L2, z))
+    L2 = np.diff(zr) ** 2 + np.diff(zi) ** 2
+    return d2 - kappa * (np.concatenate([[0.0], L2]) + np.concatenate([L2, [0.0]]))
+
+
 def _char_poly(prob: _Problem, v: dict) -> list:
     num, den = prob.gc_coeffs(v)
     return _poly_add(_poly_mul(list(den), prob.dp_), _poly_mul(list(num), prob.np_))
@@ -678,7 +777,7 @@ def _build_nlp(prob: _Problem, w: np.ndarray, norm: dict, *, drop: str | None = 
     if req is not None:
         # log10 |S − T| <= log10(2/α)  ⇔  α_grid := 2/|S − T| >= α
         lg = 0.5 * ca.log10(st)
-        values["margin"] = (lg, "max", math.log10(2 / req[0]))
+        values["disk_margin"] = (lg, "max", math.log10(2 / req[0]))
     if spec.max_noise_gain_db is not None:
         hi = w >= spec.noise_corner
         if np.any(hi):
@@ -687,6 +786,15 @@ def _build_nlp(prob: _Problem, w: np.ndarray, norm: dict, *, drop: str | None = 
         wts = _noise_weights(spec, w)
         var = ca.dot(ca.DM(wts), gn) * spec.noise_std**2
         values["noise_rms"] = (0.5 * ca.log10(var), "max", math.log10(targets.get("noise_rms", spec.max_noise_rms)))
+    rays = {n: c for n, c in _ray_starts({"gm_upper": targets.get("gm_upper", spec.min_gm_db),
+                                          "gm_lower": targets.get("gm_lower", spec.max_gm_lower_db),
+                                          "pm": targets.get("pm", spec.min_pm_deg)}).items()}
+    kappa = targets.get("kappa", RAY_KAPPA)
+    if rays or maximise in RAY_NAMES:
+        wm = margin_grid(spec, prob.base.plant)
+        zr, zi = _z_plane(prob, v, wm, ca)
+    for name, c in rays.items():
+        values[name] = (_ray_gap(name, zr, zi, c, kappa, ca), "min", 0.0)
     cp = _char_poly(prob, v)
     deg = len(cp) - 1
     M = _shift_scale_matrix(deg, decay, 50.0)
@@ -704,7 +812,14 @@ def _build_nlp(prob: _Problem, w: np.ndarray, norm: dict, *, drop: str | None = 
             add(name, expr, bound if name != "decay" else 1e-12, ca.inf)
     terms = _objective_terms(prob, v, ca)
     f = sum(terms[k] / norm[k] for k in terms)
-    if maximise is not None:
+    t_bounds = (-1e6, 1e6)
+    if maximise in RAY_NAMES:  # the smallest ray start c that Z can avoid: the largest GM or PM
+        t = ca.SX.sym("t")
+        x = ca.vertcat(x, t)
+        add("slack", _ray_gap(maximise, zr, zi, t, kappa, ca), 0.0, ca.inf)
+        f = t
+        t_bounds = (1e-3, 1e3) if maximise == "pm" else (1.0 + 1e-9, 1e3)
+    elif maximise is not None:
         expr, kind, bound = values[maximise]
         t = ca.SX.sym("t")
         x = ca.vertcat(x, t)
@@ -719,7 +834,7 @@ def _build_nlp(prob: _Problem, w: np.ndarray, norm: dict, *, drop: str | None = 
     solver = ca.nlpsol("tune", "ipopt", {"x": x, "f": f, "g": G}, opts)
     lbx, ubx = prob.bounds()
     if maximise is not None:
-        lbx, ubx = np.append(lbx, -1e6), np.append(ubx, 1e6)
+        lbx, ubx = np.append(lbx, t_bounds[0]), np.append(ubx, t_bounds[1])
     return _Nlp(solver=solver, lbg=np.array(lbg), ubg=np.array(ubg), groups=groups, lbx=lbx, ubx=ubx,
                 gfun=ca.Function("g", [x], [G]), ffun=ca.Function("f", [x], [f]))
 
@@ -785,11 +900,11 @@ def constraint_values(design: Design, spec: TuneSpec, margins_result=None, tol_a
     if spec.min_disk_margin is not None:
         add("disk_margin", spec.min_disk_margin, m.disk_margin if m.stable else 0.0, "min")
     if spec.min_gm_db is not None:
-        add("gm_upper", spec.min_gm_db, m.gm_upper_db, "min")
+        add("gm_upper", spec.min_gm_db, _verified_margin("gm_upper", m), "min")
     if spec.max_gm_lower_db is not None:
-        add("gm_lower", spec.max_gm_lower_db, m.gm_lower_db, "max")
+        add("gm_lower", spec.max_gm_lower_db, _verified_margin("gm_lower", m), "max")
     if spec.min_pm_deg is not None:
-        add("pm", spec.min_pm_deg, m.pm_deg, "min")
+        add("pm", spec.min_pm_deg, _verified_margin("pm", m), "min")
     if spec.max_noise_gain_db is not None:
         to_s = (lambda x: np.exp(1j * x * spec.ts)) if spec.ts else (lambda x: 1j * x)
         add("noise_gain", spec.max_noise_gain_db, 20 * math.log10(_peak_abs(gn, w, to_s)), "max")
@@ -806,53 +921,58 @@ def constraint_values(design: Design, spec: TuneSpec, margins_result=None, tol_a
     return tuple(out)
 
 
-_GROUP_NAMES = {"margin": "disk_margin", "noise_gain": "noise_gain", "noise_rms": "noise_rms", "decay": "decay"}
-
-
 def _infeasibility(prob: _Problem, w: np.ndarray, norm: dict, starts: list[np.ndarray], targets: dict
                    ) -> InfeasibleSpec:
-    """Find the binding constraint: for each group, the best value reachable with the others imposed."""
+    """Find the binding constraint: for each one, the best value reachable with the others imposed.
+
+    A GM/PM constraint is maximised on its grid restriction; the best design found is then rechecked by the exact
+    margin finder and that value is the one reported (and compared with the bound)."""
+    from .margins import margins as exact_margins
+
     spec = prob.spec
-    req = spec.required_disk_margin()
-    candidates = []
-    for group in ("margin", "noise_gain", "noise_rms", "decay"):
-        if group == "margin" and req is None:
-            continue
-        if group == "noise_gain" and spec.max_noise_gain_db is None:
-            continue
-        if group == "noise_rms" and spec.noise_std is None:
-            continue
+    groups = [g for g, on in (("disk_margin", spec.min_disk_margin is not None),
+                              ("gm_upper", spec.min_gm_db is not None),
+                              ("gm_lower", spec.max_gm_lower_db is not None),
+                              ("pm", spec.min_pm_deg is not None),
+                              ("noise_gain", spec.max_noise_gain_db is not None),
+                              ("noise_rms", spec.noise_std is not None),
+                              ("decay", True)) if on]
+    failing = []  # (relative shortfall, exception)
+    for group in groups:
         nlp = _build_nlp(prob, w, norm, drop=group, maximise=group, targets=targets)
-        best = None
+        t0 = 100.0 if group in RAY_NAMES else 0.0
+        best, best_x = None, None
         for x0 in starts:
-            sol = nlp.solver(x0=np.append(x0, 0.0), lbx=nlp.lbx, ubx=nlp.ubx, lbg=nlp.lbg, ubg=nlp.ubg)
+            sol = nlp.solver(x0=np.append(x0, t0), lbx=nlp.lbx, ubx=nlp.ubx, lbg=nlp.lbg, ubg=nlp.ubg)
             xs = np.asarray(sol["x"]).ravel()
             if not _feasible(nlp, xs, 1e-5):
                 continue
             t = xs[-1]
-            best = t if best is None else (min(best, t) if group != "decay" else max(best, t))
-        candidates.append((group, best))
-    failing = []  # (relative shortfall, exception)
-    for group, best in candidates:
-        name = _GROUP_NAMES[group]
+            better = best is None or (t > best if group == "decay" else t < best)
+            if better:
+                best, best_x = t, xs[:-1]
         if best is None:
             continue  # the other constraints conflict among themselves: this one is not the binding one
-        if group == "margin":
-            alpha_req, name = req
-            reach = None if best is None else 2 / 10**best
-            if reach is None or reach < alpha_req:
-                short = math.inf if reach is None else (alpha_req - reach) / alpha_req
-                failing.append((short, _infeasible_message(name, spec, reach, prob)))
-        elif group == "noise_gain" and (best is None or best > spec.max_noise_gain_db):
-            short = math.inf if best is None else (10 ** ((best - spec.max_noise_gain_db) / 20) - 1)
-            failing.append((short, _infeasible_message(name, spec, best, prob)))
+        bound = _bound(spec, group)
+        if group == "disk_margin":
+            reach = 2 / 10**best
+            short = (bound - reach) / bound
+        elif group in RAY_NAMES:  # the exact value of the best design found (at least the restriction's)
+            reach = _verified_margin(group, exact_margins(prob.design(best_x), ts=spec.ts))
+            if not math.isfinite(reach):
+                reach = ray_value(group, best)
+            short = (bound - reach) / bound if group != "gm_lower" else (reach - bound) / -bound
+        elif group == "noise_gain":
+            reach = best
+            short = 10 ** ((best - bound) / 20) - 1
         elif group == "noise_rms":
-            reach = None if best is None else 10**best
-            if reach is None or reach > spec.max_noise_rms:
-                short = math.inf if reach is None else reach / spec.max_noise_rms - 1
-                failing.append((short, _infeasible_message(name, spec, reach, prob)))
-        elif group == "decay" and best <= 0:
-            failing.append((math.inf, _infeasible_message(name, spec, None, prob)))
+            reach = 10**best
+            short = reach / bound - 1
+        else:
+            reach = None
+            short = math.inf if best <= 0 else -1.0
+        if short > 1e-6:
+            failing.append((short, _infeasible_message(group, spec, reach, prob)))
     if failing:
         # the binding constraint: the one furthest (relatively) from its bound with the others imposed
         failing.sort(key=lambda p: -p[0])
@@ -865,23 +985,43 @@ def _infeasibility(prob: _Problem, w: np.ndarray, norm: dict, starts: list[np.nd
                           "no design meets the constraints: dropping any single one leaves the others in conflict")
 
 
+def _bound(spec: TuneSpec, name: str) -> float:
+    return float({"disk_margin": spec.min_disk_margin, "gm_upper": spec.min_gm_db, "gm_lower": spec.max_gm_lower_db,
+                  "pm": spec.min_pm_deg, "noise_gain": spec.max_noise_gain_db, "noise_rms": spec.max_noise_rms,
+                  "decay": spec.min_decay}[name])
+
+
+def _verified_margin(name: str, m) -> float:
+    """The verified value of a GM/PM constraint from a margin-finder result (see the module docstring):
+    +GM the smaller of the paper's +GM and the stable-gain range's upper end, −GM the larger of −GM and the
+    lower end, PM the margin finder's PM (nan when the loop is unstable)."""
+    if not m.stable or m.pm_deg is None and name == "pm":
+        return math.nan
+    lo, hi = m.gain_interval_db
+    if name == "gm_upper":
+        return min(hi, m.gm_upper_db if m.gm_upper_db is not None else math.inf)
+    if name == "gm_lower":
+        return max(lo, m.gm_lower_db if m.gm_lower_db is not None else -math.inf)
+    return m.pm_deg
+
+
+_UNITS = {"disk_margin": "", "gm_upper": " dB", "gm_lower": " dB", "pm": " deg", "noise_gain": " dB",
+          "noise_rms": " N m", "decay": " 1/s"}
+
+
 def _infeasible_message(name: str, spec: TuneSpec, reach: float | None, prob: _Problem) -> InfeasibleSpec:
-    bound = {"disk_margin": spec.min_disk_margin, "gm_upper": spec.min_gm_db, "gm_lower": spec.max_gm_lower_db,
-             "pm": spec.min_pm_deg, "noise_gain": spec.max_noise_gain_db, "noise_rms": spec.max_noise_rms,
-             "decay": spec.min_decay}[name]
+    bound = _bound(spec, name)
     best = math.nan if reach is None else reach
-    if name in ("gm_upper", "gm_lower", "pm") and reach is not None:
-        gl, gu, pm = disk_gm_db(reach)
-        best = {"gm_upper": gu, "gm_lower": gl, "pm": pm}[name]
-    unit = {"disk_margin": "", "gm_upper": " dB", "gm_lower": " dB", "pm": " deg", "noise_gain": " dB",
-            "noise_rms": " N m", "decay": " 1/s"}[name]
+    unit = _UNITS[name]
     free = ",".join(prob.free)
     reach_txt = "no design with the other constraints met" if reach is None else f"best reachable {best:.4g}{unit}"
     msg = (f"infeasible: constraint {name} (bound {bound:g}{unit}) cannot be met over free {free} "
            f"with the other constraints imposed; {reach_txt}")
-    if name in ("gm_upper", "gm_lower", "pm"):
-        msg += " (through the disk margin that guarantees it)"
-    return InfeasibleSpec(name, float(bound), float(best), msg)
+    if name in RAY_NAMES and reach is not None:
+        what = {"gm_upper": "stable-gain range upper end", "gm_lower": "stable-gain range lower end",
+                "pm": "smallest phase margin"}[name]
+        msg += f" ({what}, by the margin finder)"
+    return InfeasibleSpec(name, bound, float(best), msg)
 
 
 def tune(spec: TuneSpec | None = None, design: Design | None = None, *, n_starts: int = 4,
@@ -923,7 +1063,8 @@ def tune(spec: TuneSpec | None = None, design: Design | None = None, *, n_starts
     starts = _starts(prob, n_starts)
     req = spec.required_disk_margin()
     targets = {"alpha": req[0] if req else None, "noise_db": spec.max_noise_gain_db, "decay": spec.min_decay,
-               "noise_rms": spec.max_noise_rms}
+               "noise_rms": spec.max_noise_rms, "gm_upper": spec.min_gm_db, "gm_lower": spec.max_gm_lower_db,
+               "pm": spec.min_pm_deg, "kappa": RAY_KAPPA}
     history: list[dict] = []
     for _refine in range(max_refine + 1):
         nlp = _build_nlp(prob, w, norm, targets=targets)
@@ -942,7 +1083,7 @@ def tune(spec: TuneSpec | None = None, design: Design | None = None, *, n_starts
                 best_x, best_f = xs, f
         if best_x is None:
             say("no feasible start: looking for the binding constraint")
-            raise _infeasibility(prob, w, norm, starts, targets)
+            raise _infeasibility(prob, w, norm, _starts(prob, n_starts), targets)
         d = prob.design(best_x)
         # 1. the NLP grid may miss a peak: add the dense-grid worst frequencies
         ev = evaluate(d, spec)
@@ -962,11 +1103,16 @@ def tune(spec: TuneSpec | None = None, design: Design | None = None, *, n_starts
         for c in cons.values():
             if c.holds:
                 continue
-            if c.name in ("disk_margin", "gm_upper", "gm_lower", "pm") and req is not None:
-                if c.name == "disk_margin":
-                    targets["alpha"] *= c.bound / max(c.value, 1e-6) * 1.002
-                else:
-                    targets["alpha"] *= 1.01
+            if c.name == "disk_margin":
+                targets["alpha"] *= c.bound / max(c.value, 1e-6) * 1.002
+                tightened.append(c.name)
+            elif c.name in ("gm_upper", "pm"):
+                gap = c.bound - c.value if math.isfinite(c.value) else 1.0
+                targets[c.name] += gap + 0.02
+                tightened.append(c.name)
+            elif c.name == "gm_lower":
+                gap = c.value - c.bound if math.isfinite(c.value) else 1.0
+                targets[c.name] -= gap + 0.02
                 tightened.append(c.name)
             elif c.name == "noise_gain":
                 targets["noise_db"] -= c.value - c.bound + 0.02

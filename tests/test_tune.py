@@ -157,11 +157,76 @@ def test_spec_validation(kw, word):
         T.TuneSpec(**kw)
 
 
-def test_required_disk_margin_from_gm_pm():
+def test_required_disk_margin_is_the_disk_constraint_only():
     spec = T.TuneSpec(min_disk_margin=None, min_pm_deg=30.0, min_gm_db=6.0)
-    alpha, name = spec.required_disk_margin()
-    gl, gu, pm = T.disk_gm_db(alpha)
-    assert name == "gm_upper" and gu == pytest.approx(6.0) and pm > 30.0 and gl < -3.0
+    assert spec.required_disk_margin() is None
+    assert set(spec.margin_rays()) == {"pm", "gm_upper"}
+    for name, val in (("gm_upper", 6.0), ("gm_lower", -9.0), ("pm", 30.0)):
+        assert T.ray_value(name, T.ray_start(name, val)) == pytest.approx(val, rel=1e-12)
+
+
+@pytest.mark.parametrize("ts", [None, 1e-3])
+def test_ray_constraints_match_the_margin_finder(ts):
+    # the NLP's Z = S − T ray distances (numpy path of the same formulas) change sign where the margin finder's
+    # stable-gain range ends and at its phase margin (continuous loop: exactly; the sampled loop differs little)
+    d = Design()
+    m = margins(d, ts=ts)
+    spec = T.TuneSpec()
+    prob = T._Problem(spec.replace(free=("wo",)), d)
+    wm = T.margin_grid(spec, d.plant)
+    zr, zi = T._z_plane(prob, prob.values([math.log(d.wo)]), wm, np)
+    lo, hi = m.gain_interval_db
+    tol = 0.3 if ts is None else 0.6
+    for name, inside, outside in (("gm_lower", lo + tol, lo - tol), ("gm_upper", hi - tol, hi + tol),
+                                  ("pm", m.pm_deg - tol, m.pm_deg + tol)):
+        ok = np.min(T._ray_gap(name, zr, zi, T.ray_start(name, inside), T.RAY_KAPPA, np))
+        bad = np.min(T._ray_gap(name, zr, zi, T.ray_start(name, outside), T.RAY_KAPPA, np))
+        assert ok > 0 > bad, name
+    # Z from the NLP formulas against python-control's S − T
+    L = d.controller_ss() * d.plant.state_space(1)
+    S = np.ravel(control.feedback(1, L)(1j * wm[::50]))
+    np.testing.assert_allclose(zr[::50] + 1j * zi[::50], 2 * S - 1, rtol=1e-7, atol=1e-9)
+
+
+def test_gm_lower_of_the_hand_tuning_is_reachable_exactly():
+    # the disk-margin path called -9 dB infeasible (best -4.16 dB); the hand tuning has -GM = -9.89 dB (Ts 1 ms)
+    spec = T.TuneSpec(ts=1e-3, max_gm_lower_db=-9.0)
+    res = T.tune(spec, n_starts=2)
+    m = margins(res.design, ts=1e-3)
+    assert m.stable and m.gm_lower_db <= -9.0 and m.gain_interval_db[0] <= -9.0
+    c = next(c for c in res.constraints if c.name == "gm_lower")
+    assert c.holds and c.value == pytest.approx(max(m.gm_lower_db, m.gain_interval_db[0]))
+    assert all(c.holds for c in res.constraints)
+
+
+def _coarse_feasible_grid(spec, n=6):
+    out = []
+    for wo in np.geomspace(60.0, 600.0, n):
+        for wr in np.geomspace(8.0, 40.0, n):
+            d = Design(wo=float(wo), wr=(float(wr),))
+            ev = T.evaluate(d, spec)
+            m = margins(d)
+            if m.stable and ev.disk_margin >= spec.min_disk_margin and ev.noise_gain_db <= spec.max_noise_gain_db:
+                out.append(m)
+    return out
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("kw,name", [({"min_pm_deg": 60.0}, "pm"), ({"max_gm_lower_db": -40.0}, "gm_lower")])
+def test_infeasible_gm_pm_best_is_not_beaten(kw, name):
+    spec = T.TuneSpec(**kw)
+    with pytest.raises(T.InfeasibleSpec) as ei:
+        T.tune(spec, n_starts=1)
+    e = ei.value
+    assert e.constraint == name and f"constraint {name}" in str(e)
+    pick = {"pm": lambda m: m.pm_deg, "gm_lower": lambda m: -m.gain_interval_db[0]}[name]
+    best = e.best if name == "pm" else -e.best
+    assert best < (60.0 if name == "pm" else 40.0)
+    # neither the hand tuning nor a coarse grid under the same other constraints beats the reported best
+    assert pick(margins(Design())) <= best + 1e-6
+    grid = _coarse_feasible_grid(spec)
+    assert len(grid) >= 2
+    assert max(pick(m) for m in grid) <= best + 0.05 * abs(best)
 
 
 def test_demo_writes_json_figure_and_c(tmp_path, capsys):
@@ -191,12 +256,13 @@ def test_noise_rms_constraint_holds_in_a_noise_simulation():
     assert np.std(u[1000:]) <= 0.012 * 1.02
 
 
-def test_gm_pm_constraints_through_the_disk_hold_exactly():
+def test_gm_pm_constraints_hold_by_the_margin_finder():
     spec = T.TuneSpec(min_disk_margin=None, min_pm_deg=25.0, max_gm_lower_db=-3.0, ts=1e-3)
     res = T.tune(spec, n_starts=2)
     m = margins(res.design, ts=1e-3)
-    assert m.pm_deg >= 25.0 and m.gm_lower_db <= -3.0
+    assert m.pm_deg >= 25.0 and m.gm_lower_db <= -3.0 and m.gain_interval_db[0] <= -3.0
     assert {c.name for c in res.constraints} >= {"pm", "gm_lower"}
+    assert all(c.holds for c in res.constraints)
 
 
 @pytest.mark.parametrize("wo,wr", [(150.0, 15.331), (60.0, 20.0), (900.0, 8.0)])
