@@ -33,6 +33,7 @@ import numpy as np
 import scipy.integrate
 import scipy.signal
 from eadrc.design import DiscreteDesign, Plant, StepOps, reset, step, step_program
+from eadrc.design.step import STATUS_SATURATED
 
 from .physical import accel_numpy, dynamics_function, rk4_function
 from .references import Reference, samples
@@ -191,9 +192,8 @@ def step_function(dd: DiscreteDesign, plant: Plant, substeps: int = 4) -> ca.Fun
     k2 = float(des.controller_gains[1])
     F_true = (rdd - acc) + k2 * (rd - xp[3]) + des.b0 * u
     iF = des.observer.disturbance_index
-    xhat = lambda i: xc[i] + float(dd.Lc[i]) * out.nu  # noqa: E731  (the step's correction, read back)
     sat = ca.if_else(out.u != out.v, 1.0, 0.0)
-    y = ca.vertcat(xp, e_m, u, F_true, xhat(iF), xhat(0), sat)
+    y = ca.vertcat(xp, e_m, u, F_true, out.xhat[iF], out.xhat[0], sat)
     # merge the subexpressions the RK4 stages repeat (e.g. the limited torque): ~5 % fewer VM instructions
     outs = ca.cse([ca.vertcat(xnext, *out.x), y])
     return ca.Function("loop_step", [z, w], outs, ["z", "w"], ["z_next", "y"])
@@ -449,17 +449,15 @@ def simulate_plain(dd: DiscreteDesign, plant: Plant, reference, duration: float,
         load = (W[4, k], W[5, k], W[6, k])
         th1m = q * math.floor(x[0] / q + 0.5) if q is not None else x[0]
         e_m = r - (th1m + nz)
-        xbar = st.x  # predicted state before the step; the corrected estimates are read back from it
-        nu = e_m - xbar[0]
         st = step(dd, st, e_m)
         u = st.u
         acc = accel_numpy(plant, x, u, load)[3]
         Y[:6, k] = x
         Y[6, k], Y[7, k] = e_m, u
         Y[8, k] = (rdd - acc) + k2 * (rd - x[3]) + des.b0 * u
-        Y[9, k] = xbar[iF] + float(dd.Lc[iF]) * nu
-        Y[10, k] = xbar[0] + float(dd.Lc[0]) * nu
-        Y[11, k] = float(st.status & 2 != 0)
+        Y[9, k] = st.xhat[iF]
+        Y[10, k] = st.xhat[0]
+        Y[11, k] = float(st.status & STATUS_SATURATED != 0)
         sol = scipy.integrate.solve_ivp(lambda _t, xx, u=u, load=load: accel_numpy(plant, xx, u, load), (0.0, dd.ts), x,
                                         rtol=rtol, atol=atol)
         x = sol.y[:, -1]

@@ -71,12 +71,14 @@ FLOAT_OPS = StepOps(let=lambda _name, v: v, sat=lambda v, lo, hi: min(max(v, lo)
 
 @dataclass(frozen=True)
 class StepOutput(Generic[T]):
-    """What one step computes: command ``u``, next predicted state ``x``, innovation ``nu``, raw command ``v``."""
+    """What one step computes: command ``u``, next predicted state ``x``, innovation ``nu``, raw command ``v``
+    and the corrected estimate ``xhat`` of this sample (``x̂ = x̄ + Lc·ν``: ê, F̂, …)."""
 
     u: T
     x: tuple[T, ...]
     nu: T
     v: T
+    xhat: tuple[T, ...]
 
 
 @dataclass(frozen=True)
@@ -163,17 +165,22 @@ def step_program(dd: DiscreteDesign, x: Sequence[T], e: T, ops: StepOps = FLOAT_
         if p.Lp[i] != 0.0:
             terms.append((p.Lp[i], nu))
         nxt.append(_lin(terms))
-    return StepOutput(u=u, x=tuple(nxt), nu=nu, v=v)
+    return StepOutput(u=u, x=tuple(nxt), nu=nu, v=v, xhat=tuple(xhat))
 
 
 # -- Python reference ------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class ControllerState:
-    """Controller state owned by the caller: predicted observer state, last command, status bits."""
+    """Controller state owned by the caller: predicted observer state, last command, status bits.
+
+    ``xhat`` is the corrected estimate of the last sample (ê, ê', F̂, …), for inspection; None before the
+    first step.
+    """
 
     x: tuple[float, ...]
     u: float = 0.0
     status: int = 0
+    xhat: tuple[float, ...] | None = None
 
 
 def initial_state(dd: DiscreteDesign) -> ControllerState:
@@ -212,10 +219,10 @@ def step(dd: DiscreteDesign, state: ControllerState, e: float) -> ControllerStat
     :data:`STATUS_NONFINITE`.
     """
     if not math.isfinite(e):
-        return ControllerState(x=state.x, u=state.u, status=STATUS_NONFINITE)
+        return ControllerState(x=state.x, u=state.u, status=STATUS_NONFINITE, xhat=state.xhat)
     out = step_program(dd, state.x, float(e))
     status = STATUS_SATURATED if out.u != out.v else 0
-    return ControllerState(x=out.x, u=out.u, status=status)
+    return ControllerState(x=out.x, u=out.u, status=status, xhat=out.xhat)
 
 
 def run(dd: DiscreteDesign, errors: Sequence[float], state: ControllerState | None = None) -> list[float]:
