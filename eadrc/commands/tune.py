@@ -34,9 +34,10 @@ def register(sub) -> None:
     p = sub.add_parser("tune", help="tune wo, wr (optionally wc, b0) under margin, noise and decay constraints")
     p.add_argument("file", nargs="?", default=None, help="TOML specification (see the README, section Tuning)")
     p.add_argument("--min-disk-margin", type=float, default=None, help="balanced disk margin minimum (0.45)")
-    p.add_argument("--min-gm-db", type=float, default=None, help="+GM minimum [dB]")
-    p.add_argument("--max-gm-lower-db", type=float, default=None, help="-GM maximum [dB] (< 0)")
-    p.add_argument("--min-pm-deg", type=float, default=None, help="PM minimum [deg]")
+    p.add_argument("--min-gm-db", type=float, default=None, help="+GM minimum [dB]: stable for gains up to X dB")
+    p.add_argument("--max-gm-lower-db", type=float, default=None,
+                   help="-GM maximum [dB] (< 0): stable for gains down to Y dB")
+    p.add_argument("--min-pm-deg", type=float, default=None, help="PM minimum [deg] at every gain crossing")
     p.add_argument("--noise-std", type=float, default=None, help="sensor-noise std [rad] (control-noise RMS bound)")
     p.add_argument("--max-noise-rms", type=float, default=None, help="control-noise RMS bound [N m] (0.05)")
     p.add_argument("--max-noise-gain-db", type=float, default=None, help="|Gn| bound above the noise corner (50)")
