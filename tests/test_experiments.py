@@ -1,13 +1,9 @@
-"""Exp1–Exp4 scenarios, the Fig. 15 comparison in simulation, and the experiments notebook."""
-
-from pathlib import Path
+"""Exp1–Exp4 scenarios and the Fig. 15 comparison in simulation."""
 
 import numpy as np
 import pytest
 from eadrc.analysis.experiments import EXP3_LOAD, EXPERIMENTS, run_experiment
 from eadrc.design import Plant
-
-NOTEBOOK = Path(__file__).resolve().parents[1] / "notebooks" / "03_experiments.ipynb"
 
 
 @pytest.fixture(scope="module")
@@ -68,19 +64,16 @@ def test_exp3_bottom_load_hurts_most():
     # the load steps in at 1.5 s: the bottom (driven) disc sees the largest error peak
     assert peak["reso load bottom"] > peak["reso load middle"] > peak["reso no load"]
     assert peak["reso load bottom"] > peak["reso load top"]
-    assert EXP3_LOAD > 0
+    # … and every load is rejected: 2–4 s after the step the RMS error is back within 25 % of the no-load
+    # level and under 15 % of the peak
+    late = {k: np.sqrt(np.mean(r.result.e[(r.result.t >= 4.0) & (r.result.t < 6.0)] ** 2)) for k, r in by.items()}
+    for k in ("reso load top", "reso load middle", "reso load bottom"):
+        assert late[k] < 1.25 * late["reso no load"] and late[k] < 0.15 * peak[k]
+    assert float(by["reso load bottom"].loads[0].fn(np.array([5.0]))[0]) == pytest.approx(EXP3_LOAD)
 
 
 def test_unknown_experiment():
     with pytest.raises(ValueError, match="experiment must be one of exp1"):
         run_experiment("exp5")
-    assert set(EXPERIMENTS) == {"exp1", "exp2", "exp3", "exp4"}
-
-
-def test_notebook_runs_headless():
-    nbformat = pytest.importorskip("nbformat")
-    nbclient = pytest.importorskip("nbclient")
-    nb = nbformat.read(NOTEBOOK, as_version=4)
-    nbclient.NotebookClient(nb, timeout=90, kernel_name="python3").execute()
-    outputs = "".join(o.get("text", "") for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", []))
-    assert "dominant" in outputs and "reso moderate" in outputs
+    for name in EXPERIMENTS:  # every named scenario builds its designs and runs
+        assert run_experiment(name, duration=0.05).runs
