@@ -644,17 +644,23 @@ def _fmt(x: float | None, spec: str = ".2f") -> str:
 
 
 def format_table(results: list[MarginResult]) -> str:
-    """One line per loop: observer, ωc, ωo, ωr, +GM, −GM, PM, ω_gc, disk margin, delay margin, verdict."""
+    """One line per loop: observer, ωc, ωo, ωr, +GM, −GM, PM, ω_gc, disk margin, delay margin, the stable gain
+    range [dB] around the nominal loop, verdict.
+
+    The stable range is shown because the defined −GM (last phase crossing below ω_gc) is not always where a
+    gain reduction destabilises the loop: a loop that crosses 0 dB several times can lose stability sooner.
+    """
     head = (f"{'observer':8} {'wc':>6} {'wo':>7} {'wr':>8} {'+GM[dB]':>8} {'-GM[dB]':>8} {'PM[deg]':>8} "
-            f"{'w_gc':>8} {'disk':>6} {'delay[ms]':>9}  stable")
+            f"{'w_gc':>8} {'disk':>6} {'delay[ms]':>9} {'stable gain [dB]':>17}  stable")
     lines = [head]
     for r in results:
         wr = ",".join(f"{w:.4g}" for w in r.wr) or "-"
         dm = None if r.delay_margin_s is None else 1e3 * r.delay_margin_s
         verdict = "yes" if r.stable else "NO: " + " ".join(f"{p.real:.4g}{p.imag:+.4g}j" for p in r.unstable_poles)
+        gi = "-" if r.gain_interval_db is None else f"{_fmt(r.gain_interval_db[0])}..{_fmt(r.gain_interval_db[1])}"
         lines.append(f"{r.observer:8} {r.wc:6.4g} {r.wo:7.4g} {wr:>8} {_fmt(r.gm_upper_db):>8} "
                      f"{_fmt(r.gm_lower_db):>8} {_fmt(r.pm_deg):>8} {_fmt(r.w_gc, '.4g'):>8} "
-                     f"{_fmt(r.disk_margin, '.3f'):>6} {_fmt(dm, '.3f'):>9}  {verdict}")
+                     f"{_fmt(r.disk_margin, '.3f'):>6} {_fmt(dm, '.3f'):>9} {gi:>17}  {verdict}")
     return "\n".join(lines)
 
 
