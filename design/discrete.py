@@ -168,6 +168,8 @@ class DiscreteDesign:
         choice("law", law, LAWS if method == "zoh" else ("naive",))
         lim = design.plant.torque_limit
         hi = (lim if lim is not None else math.inf) if u_max is None else finite("u_max", u_max)
+        if u_max is not None and u_min is None and not hi > 0:
+            raise ValueError(f"u_max must be > 0 when u_min is not given (u_min defaults to -u_max), got {hi!r}")
         lo = (-hi if u_max is not None or lim is not None else -math.inf) if u_min is None else finite(
             "u_min", u_min)
         if not lo < hi:

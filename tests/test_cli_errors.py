@@ -23,3 +23,21 @@ def test_one_line_exit_2(capsys, argv, word):
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith("eadrc: error:") and word in err and "Traceback" not in err
+
+
+def test_codegen_config_accepts_design_and_codegen_tables(tmp_path, capsys):
+    cfg = tmp_path / "c.toml"
+    cfg.write_text('[design]\nobserver = "gpio"\nwc = 10.0\nwo = 80.0\n[codegen]\numax = 2.0\nname = "g"\n')
+    assert main(["codegen", "--config", str(cfg), "--out", str(tmp_path)]) == 0
+    header = (tmp_path / "g.h").read_text()
+    assert "#define G_WO 80.0" in header and "#define G_U_MAX ((g_real)2.0)" in header
+    cfg.write_text('[design]\nts = 1e-3\n')  # ts is not a design key
+    assert main(["codegen", "--config", str(cfg)]) == 2
+    assert "design.'ts'" in capsys.readouterr().err
+
+
+def test_codegen_negative_umax_alone_is_named():
+    from eadrc.design import Design
+
+    with pytest.raises(ValueError, match="u_max must be > 0 when u_min is not given"):
+        Design().discretize(1e-3, u_max=-1.0)

@@ -2,7 +2,8 @@
 
 Flags given on the command line override the values of ``--config FILE.toml``, whose keys are the flag
 names without dashes (``observer``, ``wc``, ``wo``, ``wr``, ``b0``, ``ts``, ``method``, ``law``, ``umax``,
-``umin``, ``precision``, ``name``, ``out``); an unknown key is an error.
+``umin``, ``precision``, ``name``, ``out``), at the top level or in a ``[design]`` table (the design keys, as in
+``eadrc tune``'s files) or a ``[codegen]`` table; an unknown key or table is an error.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ DEFAULTS = {"observer": "reso", "wc": "8", "wo": "150", "wr": None, "b0": None, 
 
 
 def register(sub) -> None:
+    """Add the ``codegen`` subcommand to ``sub``."""
     p = sub.add_parser("codegen", help="C99 code of the discrete controller step")
     add_design_flags(p)
     p.add_argument("--ts", type=float, default=None, help="sampling time [s] (default 0.001)")
@@ -41,6 +43,18 @@ def _config(path: str) -> dict:
         raise CliError(f"--config: cannot read {path!r}: {exc.strerror}") from None
     except tomllib.TOMLDecodeError as exc:
         raise CliError(f"--config: {path!r} is not valid TOML: {exc}") from None
+    flat = {k: v for k, v in data.items() if k not in ("design", "codegen")}
+    for table, allowed in (("design", ("observer", "wc", "wo", "wr", "b0")), ("codegen", tuple(DEFAULTS))):
+        sub = data.get(table, {})
+        if not isinstance(sub, dict):
+            raise CliError(f"--config: {table} must be a table, got {sub!r}")
+        for key, v in sub.items():
+            if key not in allowed:
+                raise CliError(f"--config: unknown key {table}.{key!r} (allowed: {', '.join(allowed)})")
+            if key in flat:
+                raise CliError(f"--config: {key!r} is given twice (top level and [{table}])")
+            flat[key] = v
+    data = flat
     for key in data:
         if key not in DEFAULTS:
             raise CliError(f"--config: unknown key {key!r} (allowed: {', '.join(DEFAULTS)})")
@@ -67,6 +81,7 @@ def settings(args: argparse.Namespace) -> dict:
 
 
 def run(args) -> int:
+    """Emit and write the C files; returns the exit code."""
     from eadrc.codegen import default_command, emit, write
 
     s = settings(args)
