@@ -19,7 +19,16 @@ from eadrc.design import Plant
 
 from .physical import ECP205A_PHYSICAL, rk4_function
 
-__all__ = ["PSDResult", "welch_psd", "read_csv_column", "open_loop_run"]
+__all__ = ["PSDResult", "OpenLoopRun", "welch_psd", "read_csv_column", "open_loop_run"]
+
+
+@dataclass(frozen=True, eq=False)
+class OpenLoopRun:
+    """An open-loop run of the physical plant: time [s], applied torque τ [N·m], measured θ1 [rad]."""
+
+    t: np.ndarray
+    tau: np.ndarray
+    theta1: np.ndarray
 
 
 @dataclass(frozen=True, eq=False)
@@ -88,8 +97,8 @@ def read_csv_column(path: str | Path, column: str) -> np.ndarray:
 
 
 def open_loop_run(plant: Plant = ECP205A_PHYSICAL, freq_hz: float = 2.44, amplitude: float = 0.3,
-                  duration: float = 20.0, ts: float = 1e-3, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
-    """Open-loop run: τ = amplitude·sin(2π f t) on the physical plant; returns ``(t, θ1_measured)``.
+                  duration: float = 20.0, ts: float = 1e-3, seed: int = 0) -> OpenLoopRun:
+    """Open-loop run: τ = amplitude·sin(2π f t) on the physical plant (θ1 as measured).
 
     The measurement is quantised and noisy like in the closed loop (``plant.encoder_counts``, ``noise_std``).
     """
@@ -107,4 +116,4 @@ def open_loop_run(plant: Plant = ECP205A_PHYSICAL, freq_hz: float = 2.44, amplit
     rng = np.random.default_rng(seed)
     if plant.noise_std > 0:
         th1 = th1 + rng.normal(0.0, plant.noise_std, n)
-    return t, th1
+    return OpenLoopRun(t=t, tau=tau, theta1=th1)

@@ -22,8 +22,9 @@ def test_dominant_frequency_of_noisy_sine_within_resolution():
 
 
 def test_open_loop_run_identifies_the_paper_frequency():
-    t, th1 = open_loop_run(duration=20.0)
-    res = welch_psd(th1, 1000.0)
+    run = open_loop_run(duration=20.0)
+    assert run.t.shape == run.theta1.shape == run.tau.shape
+    res = welch_psd(run.theta1, 1000.0)
     assert abs(res.dominant_hz - 2.44) <= res.resolution_hz / 2 + 1e-12
 
 

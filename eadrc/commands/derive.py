@@ -12,6 +12,7 @@ PRESETS = {"reso": (2, 1, 1, "error"), "gpio": (2, 3, 0, "error"), "eso": (2, 1,
 
 
 def register(sub) -> None:
+    """Add the ``derive`` subcommand to ``sub``."""
     p = sub.add_parser("derive", help="symbolic observer matrices, char. polynomial and gains")
     p.add_argument("--observer", choices=tuple(PRESETS), default="reso", help="family preset (default reso)")
     p.add_argument("--plant-order", type=int, default=None, metavar="N", help="plant order n >= 1")
@@ -75,6 +76,7 @@ def _to_json(d: dict) -> dict:
 
 
 def run(args) -> int:
+    """Print the symbolic derivation of the chosen observer; returns the exit code."""
     structure = structure_from_args(args)
     d = derivation(structure)
     if args.format == "json":

@@ -10,6 +10,7 @@ from eadrc.cli import CliError
 
 
 def register(sub) -> None:
+    """Add the ``identify`` subcommand to ``sub``."""
     p = sub.add_parser("identify", help="dominant frequency of a CSV column (or a simulated open-loop run) by PSD")
     p.add_argument("file", nargs="?", default=None,
                    help="CSV file with a header row (omit to analyse a simulated open-loop run of the plant)")
@@ -21,10 +22,11 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    """Estimate the dominant frequency of a signal by Welch's PSD; returns the exit code."""
     from eadrc.analysis.psd import open_loop_run, read_csv_column, welch_psd
 
     if args.file is None:
-        _, x = open_loop_run()
+        x = open_loop_run().theta1
         fs = 1000.0
         source = "simulated open-loop run (theta1, 2.44 Hz torque)"
     else:

@@ -10,6 +10,7 @@ from eadrc.cli import CliError, add_design_flags, designs_from_args, parse_float
 
 
 def register(sub) -> None:
+    """Add the ``margins`` subcommand to ``sub``."""
     p = sub.add_parser("margins", help="gain/phase/disk/delay margins of the loop Gc·Gp (Tables 1–2)")
     add_design_flags(p, lists=True)
     p.add_argument("--ts", default=None, help="sampling time [s]: analyse the sampled loop (default continuous)")
@@ -19,6 +20,7 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    """Compute and print the margins of every design of the grid; returns the exit code."""
     if args.observer == "gpio" and args.wr is not None:
         parse_float_list("--wr", args.wr)  # still validated, then ignored
     designs = designs_from_args(args, lists=True)

@@ -14,6 +14,7 @@ MAX_SAMPLES = 10_000_000
 
 
 def register(sub) -> None:
+    """Add the ``simulate`` subcommand to ``sub``."""
     p = sub.add_parser("simulate", help="closed-loop simulation of the paper's experiments")
     p.add_argument("--experiment", required=True, help="exp1 | exp2 | exp3 | exp4")
     add_design_flags(p)
@@ -30,6 +31,7 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    """Run the experiment and print or write its metrics; returns the exit code."""
     from eadrc.analysis.experiments import EXPERIMENTS, run_experiment
 
     if args.experiment not in EXPERIMENTS:
