@@ -5,28 +5,19 @@ Prints medians of repeated runs measured in this one run (the machines are share
 
 from __future__ import annotations
 
-import statistics
 import subprocess
 import sys
-import time
 
-
-def _median(fn, repeat: int) -> float:
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
+from _timing import median_wall
 
 
 def main() -> None:
     exe = [sys.executable, "-m", "eadrc.cli", "derive", "--format", "json"]
-    base = _median(lambda: subprocess.run([sys.executable, "-c", "import eadrc.design"], check=True,
+    base = median_wall(lambda: subprocess.run([sys.executable, "-c", "import eadrc.design"], check=True,
                                           capture_output=True), 3)
     print(f"python + import eadrc.design:            {base * 1e3:8.1f} ms (median of 3)")
     for obs in ("reso", "gpio"):
-        t = _median(lambda obs=obs: subprocess.run(exe + ["--observer", obs], check=True, capture_output=True), 5)
+        t = median_wall(lambda obs=obs: subprocess.run(exe + ["--observer", obs], check=True, capture_output=True), 5)
         print(f"eadrc derive --observer {obs} (process):  {t * 1e3:8.1f} ms (median of 5), "
               f"{t / base:4.1f}x the bare import")
 
@@ -43,13 +34,13 @@ def main() -> None:
 
     for name, st in (("reso", ObserverStructure(2, 1, 1)), ("gpio", ObserverStructure(2, 3, 0)),
                      ("n3-m4-r3", ObserverStructure(3, 4, 3))):
-        t = _median(lambda st=st: fresh(st), 3)
+        t = median_wall(lambda st=st: fresh(st), 3)
         print(f"derivation {name:9s} in process (cold caches): {t * 1e3:8.1f} ms (median of 3)")
 
     d = Design()
     d.discretize(1e-3)  # warm the compiled numeric functions
-    t = _median(lambda: d.discretize(1e-3), 50)
-    tn = _median(lambda: Design(wo=180.0).discretize(1e-3), 50)
+    t = median_wall(lambda: d.discretize(1e-3), 50)
+    tn = median_wall(lambda: Design(wo=180.0).discretize(1e-3), 50)
     print(f"discretize (ZOH, current observer, Francis):  {t * 1e6:8.1f} us (median of 50)")
     print(f"new Design + discretize:                     {tn * 1e6:8.1f} us (median of 50)")
 

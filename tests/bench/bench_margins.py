@@ -6,20 +6,9 @@ Goal: the 24 continuous loops in < 0.5 s in process (designs built inside the ti
 
 from __future__ import annotations
 
-import statistics
-import time
-
 import control
 import numpy as np
-
-
-def _median(fn, repeat: int) -> float:
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
+from _timing import median_wall
 
 
 def main() -> None:
@@ -31,9 +20,9 @@ def main() -> None:
         margins(d, ts=1e-3)
     n_cross = sum(len(margins(d).crossings) for d in grid())
 
-    t_cont = _median(lambda: [margins(d) for d in grid()], 7)
-    t_disc = _median(lambda: [margins(d, ts=1e-3) for d in grid()], 7)
-    t_design = _median(grid, 7)
+    t_cont = median_wall(lambda: [margins(d) for d in grid()], 7)
+    t_disc = median_wall(lambda: [margins(d, ts=1e-3) for d in grid()], 7)
+    t_design = median_wall(grid, 7)
     goal = "met" if t_cont < 0.5 else "NOT met"
     print(f"24 loops, continuous (designs + all {n_cross} crossings + disk + delay): {t_cont * 1e3:7.1f} ms "
           f"(median of 7; goal < 500 ms {goal}); {t_cont / 24 * 1e3:.2f} ms per loop")
@@ -43,11 +32,11 @@ def main() -> None:
 
     # reference point: python-control's stability_margins on the same loops (crossings only, no disk margin)
     tfs = [control.ss2tf(loop(d).W) for d in grid()]
-    t_pc = _median(lambda: [control.stability_margins(tf, returnall=True) for tf in tfs], 7)
+    t_pc = median_wall(lambda: [control.stability_margins(tf, returnall=True) for tf in tfs], 7)
     print(f"python-control stability_margins(returnall) on the 24 loop TFs: {t_pc * 1e3:7.1f} ms (median of 7; "
           f"TFs prebuilt), ours/theirs {t_cont / t_pc:.2f}x")
     om = np.geomspace(1e-2, 1e4, 4000)
-    t_dm = _median(lambda: control.disk_margins(loop(grid()[0]).W, om), 3)
+    t_dm = median_wall(lambda: control.disk_margins(loop(grid()[0]).W, om), 3)
     print(f"python-control disk_margins, one loop, 4000-point grid:         {t_dm * 1e3:7.1f} ms (median of 3)")
 
 

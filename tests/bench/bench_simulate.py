@@ -9,10 +9,9 @@ for comparison: a mapaccum of the one-sample step function, 2000 samples per cal
 results. All in this one run; medians.
 """
 
-import statistics
-import time
 
 import numpy as np
+from _timing import timed as _timed
 from eadrc.analysis.physical import ECP205A_PHYSICAL
 from eadrc.analysis.references import harmonic
 from eadrc.analysis.simulate import BLOCK, block_function, simulate, simulate_plain, step_function
@@ -26,15 +25,9 @@ def fresh():
 
 
 def timed(fn, repeats):
-    """Median wall time and median CPU time of this process [s] (the CPU time does not count the waits
-    when other processes share the cores)."""
-    wall, cpu = [], []
-    for _ in range(repeats):
-        w0, c0 = time.perf_counter(), time.process_time()
-        fn()
-        wall.append(time.perf_counter() - w0)
-        cpu.append(time.process_time() - c0)
-    return statistics.median(wall), statistics.median(cpu)
+    """Median wall time and median CPU time [s] (see ``_timing.timed``)."""
+    t = _timed(fn, repeats)
+    return t.wall, t.cpu
 
 
 def one_sample_per_call(dd, plant, ref):
