@@ -36,6 +36,7 @@ __all__ = [
     "FLOAT_OPS",
     "rhs",
     "dynamics_function",
+    "min_substeps",
     "rk4_function",
     "energy",
     "accel_numpy",
@@ -108,6 +109,17 @@ def dynamics_function(plant: Plant) -> ca.Function:
                        ["x", "tau", "load"], ["xdot"])
 
 
+def min_substeps(plant: Plant, ts: float) -> int:
+    """Fewest RK4 steps per sample that keep RK4 stable on ``plant`` at ``ts``.
+
+    RK4 is stable for |h·λ| up to ~2.8 on the real axis; with the bound 2.5 on the fastest rate: the smoothed
+    Coulomb friction's λ = fc/(ω_s·J) and the highest mode frequency.
+    """
+    lam = max([fc / (COULOMB_SMOOTHING * J) for fc, J in zip(plant.coulomb, (plant.J1, plant.J2, plant.J3),
+                                                           strict=True)] + [max(plant.modes().frequencies)])
+    return max(1, math.ceil(ts * lam / 2.5))
+
+
 def rk4_function(plant: Plant, ts: float, substeps: int = 4) -> ca.Function:
     """CasADi ``F(x, tau, load) -> x(t + ts)``: classical RK4 with ``substeps`` equal steps, τ and loads held.
 
@@ -122,13 +134,10 @@ def rk4_function(plant: Plant, ts: float, substeps: int = 4) -> ca.Function:
     if not (math.isfinite(ts) and ts > 0):
         raise ValueError(f"ts must be > 0, got {ts!r}")
     h = ts / substeps
-    # RK4 is stable for |h·λ| up to ~2.8 on the real axis; the smoothed friction has λ = fc/(ω_s·J)
-    lam = max([fc / (COULOMB_SMOOTHING * J) for fc, J in zip(plant.coulomb, (plant.J1, plant.J2, plant.J3),
-                                                           strict=True)] + [max(plant.modes().frequencies)])
-    if h * lam > 2.5:
-        need = math.ceil(ts * lam / 2.5)
+    need = min_substeps(plant, ts)
+    if substeps < need:
         raise ValueError(f"substeps must be >= {need} for this plant at ts={ts:g} s (RK4 stability with the "
-                         f"friction slope {lam:.3g} 1/s), got {substeps}")
+                         f"friction slope and modes of the plant), got {substeps}")
     f = dynamics_function(plant)
     x = ca.SX.sym("x", 6)
     tau = ca.SX.sym("tau")

@@ -35,7 +35,7 @@ import scipy.signal
 from eadrc.design import DiscreteDesign, Plant, StepOps, reset, step, step_program
 from eadrc.design.step import STATUS_SATURATED
 
-from .physical import accel_numpy, dynamics_function, rk4_function
+from .physical import accel_numpy, dynamics_function, min_substeps, rk4_function
 from .references import Reference, samples
 
 __all__ = [
@@ -127,9 +127,10 @@ class Metrics:
     disturbance_error_rms: float
     saturated_fraction: float
 
-    def as_dict(self) -> dict[str, float]:
-        """Plain dict (JSON)."""
-        return {k: float(v) for k, v in self.__dict__.items()}
+    def as_dict(self) -> dict[str, float | None]:
+        """Plain dict (JSON); a metric that is not defined (NaN, e.g. the control noise when the sampling is
+        too slow to separate it above the corner) is None."""
+        return {k: (float(v) if math.isfinite(v) else None) for k, v in self.__dict__.items()}
 
 
 @dataclass(frozen=True, eq=False)
@@ -322,7 +323,7 @@ def _progress_wanted(progress: bool | None) -> bool:
 
 
 def simulate(dd: DiscreteDesign, plant: Plant, reference, duration: float, *, seed: int = 0,
-             loads: Sequence[Load] | None = None, substeps: int = 4, ss_start: float | None = None,
+             loads: Sequence[Load] | None = None, substeps: int | None = None, ss_start: float | None = None,
              progress: bool | None = None, chunk: int = 2000, jit: bool = False) -> SimResult:
     """Simulate the sampled closed loop of ``dd`` on the physical ``plant`` for ``duration`` seconds.
 
@@ -340,8 +341,9 @@ def simulate(dd: DiscreteDesign, plant: Plant, reference, duration: float, *, se
         Seed of the sensor noise (``numpy.random.default_rng``); runs are reproducible bit for bit.
     loads : sequence of Load
         Load torques (e.g. :func:`step_load`).
-    substeps : int
-        RK4 steps per sample.
+    substeps : int or None
+        RK4 steps per sample; None: 4, or more when RK4 stability on ``plant`` at this Ts needs more
+        (:func:`~eadrc.analysis.physical.min_substeps`).
     ss_start : float or None
         Start of the steady-state window [s] (default: half the run).
     progress : bool or None
@@ -357,6 +359,8 @@ def simulate(dd: DiscreteDesign, plant: Plant, reference, duration: float, *, se
     """
     check_sampling(dd)
     n = _samples_count(duration, dd.ts)
+    if substeps is None:
+        substeps = max(4, min_substeps(plant, dd.ts))
     if ss_start is not None and not 0 <= float(ss_start) < (n - 1) * dd.ts:
         raise ValueError(f"ss_start must be in [0, {(n - 1) * dd.ts:g}) s, got {ss_start!r}")
     t, W = _inputs(dd, plant, reference, loads, n, seed)
