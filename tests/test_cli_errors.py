@@ -41,3 +41,14 @@ def test_codegen_negative_umax_alone_is_named():
 
     with pytest.raises(ValueError, match="u_max must be > 0 when u_min is not given"):
         Design().discretize(1e-3, u_max=-1.0)
+
+
+def test_simulate_slow_sampling_reports_undefined_noise_metric(capsys):
+    # Ts = 10 ms: the 50 Hz noise corner is the Nyquist frequency, so control noise is undefined (null, "-")
+    import json
+
+    assert main(["simulate", "--experiment", "exp1", "--ts", "0.01", "--duration", "1", "--json"]) == 0
+    row = json.loads(capsys.readouterr().out)["runs"][0]
+    assert row["metrics"]["control_noise_rms"] is None and row["metrics"]["rms_error"] > 0
+    assert main(["simulate", "--experiment", "exp1", "--ts", "0.01", "--duration", "1"]) == 0
+    assert capsys.readouterr().out.rstrip().endswith("-")

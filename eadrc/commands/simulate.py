@@ -66,7 +66,8 @@ def run(args) -> int:
         keys = ("rms_error", "max_error", "rms_error_ss", "iae", "control_rms", "control_noise_rms")
         print(f"{'run':32s} " + " ".join(f"{k:>17s}" for k in keys))
         for row in rows:
-            print(f"{row['label']:32s} " + " ".join(f"{row['metrics'][k]:17.4e}" for k in keys))
+            vals = (row["metrics"][k] for k in keys)
+            print(f"{row['label']:32s} " + " ".join("{:>17s}".format("-") if v is None else f"{v:17.4e}" for v in vals))
     return 0
 
 
