@@ -137,10 +137,17 @@ class VerificationError(RuntimeError):
     """The optimiser's result violates a constraint when rechecked (a bug, never a result)."""
 
 
-def _opt_positive(name: str, v: float | None) -> float | None:
+def _number(name: str, v: object, form: str) -> float:
+    """``v`` as a float, or a one-line ValueError naming ``name`` and the allowed ``form``."""
+    if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
+        raise ValueError(f"{name} must be {form}, got {v!r}")
+    return float(v)
+
+
+def _opt_positive(name: str, v: object) -> float | None:
     if v is None:
         return None
-    v = float(v)
+    v = _number(name, v, "a finite number > 0")
     if not (math.isfinite(v) and v > 0):
         raise ValueError(f"{name} must be a finite number > 0, got {v!r}")
     return v
@@ -172,19 +179,27 @@ class TuneSpec:
     min_decay : float
         Closed-loop pole-decay margin [1/s], > 0.
     ts : float or None
-        Sampling time [s]; None tunes the continuous loop.
+        Sampling time [s]; None tunes the continuous loop. With ``ts``, ``max_wo_ts/ts`` must exceed
+        ``wo_range[0]`` (else no ω_o is allowed).
     max_wo_ts : float
         Bound on ω_o·Ts (with ``ts``), in (0, 3].
-    free : tuple of str
-        Free parameters, a subset of ``("wo", "wr", "wc", "b0")`` (``wr`` only for observers with resonances).
+    free : sequence of str
+        Free parameters, a subset of ``("wo", "wr", "wc", "b0")`` (``wr`` only for observers with resonances);
+        a list or tuple of names, not a single string.
     objective : str
         One of :data:`OBJECTIVES`.
     w_ref, w_d, w_lf : float
         Reference, load-disturbance and low-frequency-band frequencies [rad/s].
     wo_range, wr_range, wc_range, b0_range : tuple of float
-        Bounds of the free parameters (``b0_range`` as factors of the nominal 1/J1).
+        Bounds ``(lo, hi)`` of the free parameters, two numbers with ``0 < lo < hi`` (``b0_range`` as factors of
+        the nominal 1/J1).
     n_grid : int
-        Frequency-grid points (log spaced), >= 50.
+        Frequency-grid points (log spaced), an integer >= 50.
+
+    Raises
+    ------
+    ValueError
+        One line naming the field and its allowed range or form.
     """
 
     min_disk_margin: float | None = 0.45
@@ -215,7 +230,7 @@ class TuneSpec:
             raise ValueError(f"min_disk_margin must be in (0, 2), got {a!r}")
         _opt_positive("min_gm_db", self.min_gm_db)
         if self.max_gm_lower_db is not None:
-            y = float(self.max_gm_lower_db)
+            y = _number("max_gm_lower_db", self.max_gm_lower_db, "a finite number < 0 dB")
             if not (math.isfinite(y) and y < 0):
                 raise ValueError(f"max_gm_lower_db must be a finite number < 0 dB, got {y!r}")
         pm = _opt_positive("min_pm_deg", self.min_pm_deg)
@@ -223,7 +238,8 @@ class TuneSpec:
             raise ValueError(f"min_pm_deg must be in (0, 90), got {pm!r}")
         _opt_positive("noise_std", self.noise_std)
         _opt_positive("max_noise_rms", self.max_noise_rms)
-        if self.max_noise_gain_db is not None and not math.isfinite(float(self.max_noise_gain_db)):
+        if self.max_noise_gain_db is not None and not math.isfinite(
+                _number("max_noise_gain_db", self.max_noise_gain_db, "a finite number [dB]")):
             raise ValueError(f"max_noise_gain_db must be finite, got {self.max_noise_gain_db!r}")
         for name in ("noise_corner", "min_decay", "w_ref", "w_d", "w_lf"):
             _opt_positive(name, getattr(self, name))
@@ -231,20 +247,34 @@ class TuneSpec:
         m = _opt_positive("max_wo_ts", self.max_wo_ts)
         if m > 3.0:
             raise ValueError(f"max_wo_ts must be in (0, 3], got {m!r}")
+        form = f"a list of distinct names among {', '.join(FREE_NAMES)} (e.g. [\"wo\", \"wr\"])"
+        if isinstance(self.free, str) or not isinstance(self.free, (list, tuple)):
+            raise ValueError(f"free must be {form}, got {self.free!r}")
         free = tuple(self.free)
         bad = [f for f in free if f not in FREE_NAMES]
         if bad or not free or len(set(free)) != len(free):
-            raise ValueError(f"free must be distinct names among {', '.join(FREE_NAMES)}, got {','.join(free)!r}")
+            raise ValueError(f"free must be {form}, got {list(free)!r}")
         object.__setattr__(self, "free", free)
         if self.objective not in OBJECTIVES:
             raise ValueError(f"objective must be one of {', '.join(OBJECTIVES)}, got {self.objective!r}")
         for name in ("wo_range", "wr_range", "wc_range", "b0_range"):
-            lo, hi = (float(x) for x in getattr(self, name))
+            val = getattr(self, name)
+            form = "two numbers [lo, hi] with 0 < lo < hi"
+            if isinstance(val, str) or not isinstance(val, (list, tuple)) or len(val) != 2:
+                raise ValueError(f"{name} must be {form}, got {val!r}")
+            if any(isinstance(x, bool) or not isinstance(x, (int, float, np.integer, np.floating)) for x in val):
+                raise ValueError(f"{name} must be {form}, got {val!r}")
+            lo, hi = float(val[0]), float(val[1])
             if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo < hi):
-                raise ValueError(f"{name} must be (lo, hi) with 0 < lo < hi, got {getattr(self, name)!r}")
+                raise ValueError(f"{name} must be {form}, got {val!r}")
             object.__setattr__(self, name, (lo, hi))
-        if int(self.n_grid) != self.n_grid or self.n_grid < 50:
-            raise ValueError(f"n_grid must be an integer >= 50, got {self.n_grid!r}")
+        n = self.n_grid
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 50:
+            raise ValueError(f"n_grid must be an integer >= 50, got {n!r}")
+        if self.ts is not None and not self.max_wo_ts / self.ts > self.wo_range[0]:
+            raise ValueError(f"ts={self.ts:g} s allows wo <= max_wo_ts/ts = {self.max_wo_ts / self.ts:.4g} rad/s, "
+                             f"not above wo_range[0] = {self.wo_range[0]:g} rad/s: ts must be < "
+                             f"max_wo_ts/wo_range[0] = {self.max_wo_ts / self.wo_range[0]:.4g} s")
 
     def replace(self, **changes) -> TuneSpec:
         """A copy with some fields changed (validated again)."""
@@ -1053,7 +1083,7 @@ def tune(spec: TuneSpec | None = None, design: Design | None = None, *, n_starts
     """
     spec = spec or TuneSpec()
     base = design or Design()
-    if int(n_starts) != n_starts or n_starts < 1:
+    if isinstance(n_starts, bool) or not isinstance(n_starts, (int, np.integer)) or n_starts < 1:
         raise ValueError(f"n_starts must be an integer >= 1, got {n_starts!r}")
     say = progress or (lambda _msg: None)
     prob = _Problem(spec, base)

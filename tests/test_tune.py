@@ -115,6 +115,7 @@ def test_infeasible_spec_names_binding_constraint():
     assert 0.3 < ei.value.best < 0.9
 
 
+@pytest.mark.slow
 def test_cli_infeasible_exits_2_naming_constraint(capsys):
     rc = main(["tune", "--min-pm-deg", "60", "--starts", "1", "--no-simulate"])
     err = capsys.readouterr().err
@@ -256,6 +257,7 @@ def test_noise_rms_constraint_holds_in_a_noise_simulation():
     assert np.std(u[1000:]) <= 0.012 * 1.02
 
 
+@pytest.mark.slow
 def test_gm_pm_constraints_hold_by_the_margin_finder():
     spec = T.TuneSpec(min_disk_margin=None, min_pm_deg=25.0, max_gm_lower_db=-3.0, ts=1e-3)
     res = T.tune(spec, n_starts=2)
@@ -280,3 +282,48 @@ def test_tune_ise_objective():
     assert all(c.holds for c in res.constraints)
     assert res.objective == pytest.approx(T.ise(res.design) / T.ise(Design()), rel=1e-6)
     assert res.objective < 0.8
+
+
+# -- review findings (issue 6) ---------------------------------------------------------------------------------
+
+
+def test_ts_too_long_for_the_wo_range_is_named():
+    with pytest.raises(ValueError, match=r"ts=0\.5 s .*max_wo_ts/ts = 1\.2 .*wo_range\[0\] = 20"):
+        T.TuneSpec(ts=0.5)
+    T.TuneSpec(ts=0.029)  # 0.6/0.029 = 20.7 rad/s > 20: allowed
+    with pytest.raises(ValueError, match="ts=0.03 s"):
+        T.TuneSpec(ts=0.03)  # the bound equals wo_range[0]: no interval left
+
+
+def test_cli_ts_too_long_exits_2_on_one_line(capsys):
+    assert main(["tune", "--ts", "0.5", "--no-simulate"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "ts=0.5 s" in err and "wo_range" in err and "max_wo_ts" in err
+
+
+@pytest.mark.parametrize("text,word", [
+    ("[tune]\nwo_range = [1]\n", "wo_range must be two numbers [lo, hi]"),
+    ("[tune]\nwo_range = [1, \"a\"]\n", "wo_range must be two numbers [lo, hi]"),
+    ("[tune]\nn_grid = \"x\"\n", "n_grid must be an integer >= 50"),
+    ("[tune]\nn_grid = 100.5\n", "n_grid must be an integer >= 50"),
+    ("[tune]\nfree = \"wo\"\n", "free must be a list of distinct names among wo, wr, wc, b0"),
+    ("[tune]\nn_starts = \"x\"\n", "n_starts must be an integer >= 1"),
+    ("[tune]\nw_ref = \"fast\"\n", "w_ref must be a finite number > 0"),
+    ("[constraints]\nnoise_corner = true\n", "noise_corner must be a finite number > 0"),
+    ("[design]\nwc = \"x\"\n", "design.wc must be a number"),
+    ("[design]\nwr = [\"x\"]\n", "design.wr must be a number or a list of numbers"),
+])
+def test_cli_bad_toml_values_are_named_on_one_line(tmp_path, capsys, text, word):
+    f = tmp_path / "bad.toml"
+    f.write_text(text)
+    assert main(["tune", str(f), "--no-simulate"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and word in err, err
+
+
+@pytest.mark.parametrize("flags,word", [(["--free", "wo,"], "free must be a list"), (["--starts", "0"], "n_starts"),
+                                        (["--free", "wo,wo"], "free must be a list")])
+def test_cli_bad_flags_are_named_on_one_line(capsys, flags, word):
+    assert main(["tune", *flags, "--no-simulate"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and word in err, err

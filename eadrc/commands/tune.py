@@ -95,6 +95,12 @@ def build(args) -> tuple:
         kw["free"] = tuple(p.strip() for p in args.free.split(","))
     if args.starts is not None:
         n_starts = args.starts
+    if isinstance(n_starts, bool) or not isinstance(n_starts, int) or n_starts < 1:
+        raise CliError(f"n_starts must be an integer >= 1, got {n_starts!r}")
+    for key in ("wc", "wo", "b0"):
+        v = des.get(key)
+        if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float))):
+            raise CliError(f"design.{key} must be a number, got {v!r}")
     for key in ("min_disk_margin", "min_gm_db", "max_gm_lower_db", "min_pm_deg", "noise_std", "max_noise_rms",
                 "max_noise_gain_db", "min_decay", "ts"):
         v = kw.get(key)
@@ -104,6 +110,8 @@ def build(args) -> tuple:
     wr = des.get("wr")
     if wr is not None:
         wr = tuple(wr) if isinstance(wr, list) else (wr,)
+    if wr is not None and any(isinstance(x, bool) or not isinstance(x, (int, float)) for x in wr):
+        raise CliError(f"design.wr must be a number or a list of numbers [rad/s], got {des['wr']!r}")
     design = as_design(des.get("observer", "reso"), wc=des.get("wc", 8.0), wo=des.get("wo", 150.0), wr=wr,
                        b0=des.get("b0"), plant=Plant())
     return spec, design, n_starts
