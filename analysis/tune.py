@@ -41,17 +41,22 @@ Constraints (each one named; see :class:`TuneSpec`)
     53 rad/s). The verified value of ``gm_lower`` is therefore the larger of the two (``gm_upper``: the smaller),
     so a returned design meets the bound by both readings; ``pm`` is verified by the margin finder's PM.
 ``noise_gain``
-    ``|Gn(jω)| = |Gc S|`` (sensor noise to torque) <= the bound for every grid ω >= the noise corner.
+    ``|Gn(jω)| = |Gc S|`` (sensor noise to torque) <= the bound for every grid ω >= the noise corner. The
+    verification's peak search (:func:`_peak_abs`) adds points clustered at every closed-loop pole and zero and
+    maximises locally, so a narrow peak between grid points is found.
 ``noise_rms``
     Control-noise RMS for white sensor noise of std ``noise_std`` sampled at Ts:
     ``σ_u² = σ² (Ts/π) ∫_0^{π/Ts} |Gn(jω)|² dω`` (trapezoid on the grid) <= ``max_noise_rms²``.
 ``decay``
     Closed-loop stability with a pole-decay margin: every root of ``Dc Dp + Nc Np`` has real part
     < −``min_decay``. Imposed as positivity of the first column of the Routh array of the shifted,
-    frequency-scaled characteristic polynomial (necessary and sufficient when no entry vanishes).
+    frequency-scaled characteristic polynomial (necessary and sufficient when no entry vanishes). The
+    infeasibility report makes the shift σ itself a variable, maximises it, and reports the slowest closed-loop
+    pole of the design found (by the verification path: eigenvalues, of the sampled loop when ``ts``).
 ``wo_ts``
-    ``ω_o·Ts <= max_wo_ts`` (variable bound; the ZOH current observer is exact for any ω_o·Ts, the bound keeps
-    the observer poles ``exp(−ω_o Ts)`` away from the origin and the numbers well conditioned).
+    ``ω_o·Ts <= max_wo_ts`` (variable bound, so ``max_wo_ts/ts`` must exceed ``wo_range[0]``; the ZOH current
+    observer is exact for any ω_o·Ts, the bound keeps the observer poles ``exp(−ω_o Ts)`` away from the origin
+    and the numbers well conditioned).
 
 Sampled loop: when ``ts`` is given the NLP constrains the continuous loop and the result is verified on the
 exact sampled loop (ZOH plant, discrete current-observer controller with the Francis law): margins from
@@ -87,6 +92,7 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from functools import cache
+from typing import TYPE_CHECKING
 
 import casadi as ca
 import control
@@ -102,6 +108,9 @@ from eadrc.design import (
     controller_tf_symbolic,
 )
 from eadrc.design.observer import b_0, omega_c, omega_o, s
+
+if TYPE_CHECKING:
+    from .margins import MarginResult
 
 __all__ = [
     "TuneSpec",
@@ -124,13 +133,26 @@ OBJECTIVES = ("rejection", "tracking", "ise")
 
 
 class InfeasibleSpec(ValueError):
-    """No design meets the specification; names the binding constraint and its best reachable value."""
+    """No design meets the specification; names the binding constraint and its best reachable value.
 
-    def __init__(self, constraint: str, bound: float, best: float, message: str):
+    Attributes
+    ----------
+    constraint : str
+        The binding constraint's name (``"combination"`` when no single one is to blame).
+    bound : float
+        Its bound.
+    best : float
+        The best value reached for it with the other constraints imposed (nan if none).
+    design : Design or None
+        The design that reaches ``best``.
+    """
+
+    def __init__(self, constraint: str, bound: float, best: float, message: str, design: Design | None = None):
         super().__init__(message)
         self.constraint = constraint
         self.bound = bound
         self.best = best
+        self.design = design
 
 
 class VerificationError(RuntimeError):
@@ -430,14 +452,45 @@ def _plant_ss(plant: Plant) -> control.StateSpace:
     return plant.state_space(1)
 
 
-def _peak_abs(sys: control.StateSpace, w: np.ndarray, to_s: Callable[[np.ndarray], np.ndarray]) -> float:
-    """max |G| over ``w``: a 600-point log scan, then a 400-point scan around the largest value."""
-    coarse = np.logspace(math.log10(w[0]), math.log10(w[-1]), 600)
-    mag = np.abs(np.ravel(sys(to_s(coarse))))
-    i = int(np.argmax(mag))
-    lo, hi = coarse[max(i - 1, 0)], coarse[min(i + 1, len(coarse) - 1)]
-    fine = np.linspace(lo, hi, 400)
-    return float(max(np.max(mag), np.max(np.abs(np.ravel(sys(to_s(fine)))))))
+PEAK_CLUSTER = np.linspace(-6.0, 6.0, 49)
+"""Offsets of the clustered peak-search points around each pole and zero, in units of its decay |Re p|."""
+
+
+def _peak_abs(sys: control.StateSpace, w_lo: float, w_hi: float, ts: float | None = None, n_log: int = 2000,
+              n_refine: int = 8) -> float:
+    """max |G(jω)| (``ts``: |G(e^{jωTs})|) over ``[w_lo, w_hi]``, refined so that a narrow peak is not missed.
+
+    python-control's L∞ norm is over all frequencies, not a band, hence this search: a log grid, plus clusters
+    around every pole and zero of ``sys`` (at ``Im p + |Re p|·t``, ``t`` in :data:`PEAK_CLUSTER`, in the
+    continuous-time equivalent ``log(z)/Ts`` when sampled) — a lightly damped pole's peak has a half-width
+    ``|Re p|`` that a fixed grid misses — then a bounded Brent maximisation between the neighbours of the
+    ``n_refine`` largest local maxima.
+    """
+    from scipy.optimize import minimize_scalar
+
+    def mag(x):
+        x = np.atleast_1d(np.asarray(x, float))
+        arg = np.exp(1j * x * ts) if ts else 1j * x
+        return np.abs(np.ravel(sys(arg)))
+
+    pts = [np.logspace(math.log10(w_lo), math.log10(w_hi), n_log)]
+    roots = np.concatenate([np.asarray(sys.poles()), np.asarray(sys.zeros())])
+    if ts:
+        roots = np.log(roots[roots != 0].astype(complex)) / ts
+    for r in roots:
+        if np.isfinite(r):
+            pts.append(abs(r.imag) + abs(r.real) * PEAK_CLUSTER)
+            pts.append(np.array([abs(r)]))
+    w = np.unique(np.concatenate(pts))
+    w = w[(w >= w_lo) & (w <= w_hi)]
+    m = mag(w)
+    best = float(np.max(m))
+    interior = np.flatnonzero((m[1:-1] >= m[:-2]) & (m[1:-1] >= m[2:])) + 1
+    for i in interior[np.argsort(-m[interior])][:n_refine]:
+        res = minimize_scalar(lambda x: -float(mag(x)[0]), bounds=(w[i - 1], w[i + 1]), method="bounded",
+                              options={"xatol": 1e-10 * w[i]})
+        best = max(best, -float(res.fun))
+    return best
 
 
 def _powers_matrices(w: np.ndarray, deg: int) -> tuple[np.ndarray, np.ndarray]:
@@ -508,9 +561,11 @@ def _poly_add(a: list, b: list) -> list:
     return [x + y for x, y in zip(a, b, strict=True)]
 
 
-def _shift_scale_matrix(deg: int, sigma: float, ws: float) -> np.ndarray:
-    """Matrix M with q = M p: q(z) = p(ws·z − σ)/ws^deg (coefficients highest power first)."""
-    M = np.zeros((deg + 1, deg + 1))
+def _shift_scale_matrix(deg: int, sigma, ws: float):
+    """Matrix M with q = M p: q(z) = p(ws·z − σ)/ws^deg (coefficients highest power first).
+
+    ``sigma`` a float (numpy matrix) or a CasADi symbol (CasADi matrix, for the decay maximisation)."""
+    M = ca.SX.zeros(deg + 1, deg + 1) if isinstance(sigma, ca.SX) else np.zeros((deg + 1, deg + 1))
     for j in range(deg + 1):  # p term c_j s^(deg−j) → (ws z − σ)^(deg−j)
         k = deg - j
         for i in range(k + 1):  # z^i coefficient: C(k,i) ws^i (−σ)^(k−i)
@@ -827,11 +882,14 @@ def _build_nlp(prob: _Problem, w: np.ndarray, norm: dict, *, drop: str | None = 
         values[name] = (_ray_gap(name, zr, zi, c, kappa, ca), "min", 0.0)
     cp = _char_poly(prob, v)
     deg = len(cp) - 1
-    M = _shift_scale_matrix(deg, decay, 50.0)
-    q = ca.mtimes(ca.DM(M), ca.vertcat(*cp))
-    q = q / q[0]
-    col = _routh_first_column([q[i] for i in range(deg + 1)])
-    values["decay"] = (ca.vertcat(*col[1:]), "min", 0.0)
+
+    def routh(sigma):
+        M = _shift_scale_matrix(deg, sigma, 50.0)
+        q = ca.mtimes(M if isinstance(M, ca.SX) else ca.DM(M), ca.vertcat(*cp))
+        q = q / q[0]
+        return ca.vertcat(*_routh_first_column([q[i] for i in range(deg + 1)])[1:])
+
+    values["decay"] = (routh(decay), "min", 0.0)
 
     for name, (expr, kind, bound) in values.items():
         if name == drop:
@@ -849,6 +907,12 @@ def _build_nlp(prob: _Problem, w: np.ndarray, norm: dict, *, drop: str | None = 
         add("slack", _ray_gap(maximise, zr, zi, t, kappa, ca), 0.0, ca.inf)
         f = t
         t_bounds = (1e-3, 1e3) if maximise == "pm" else (1.0 + 1e-9, 1e3)
+    elif maximise == "decay":  # the largest shift σ with every root left of −σ: the best decay itself
+        t = ca.SX.sym("t")
+        x = ca.vertcat(x, t)
+        add("slack", routh(t), 1e-12, ca.inf)
+        f = -t
+        t_bounds = (-100.0, 1e4)
     elif maximise is not None:
         expr, kind, bound = values[maximise]
         t = ca.SX.sym("t")
@@ -898,13 +962,39 @@ def _sampled_loop(design: Design, ts: float):
     return dd.controller_ss(), gp
 
 
-def constraint_values(design: Design, spec: TuneSpec, margins_result=None, tol_active: float = 0.02
-                      ) -> tuple[ConstraintValue, ...]:
+def _closed_loop_decay(design: Design, spec: TuneSpec, gc: control.StateSpace | None = None,
+                       gp: control.StateSpace | None = None) -> float:
+    """Decay rate [1/s] of the slowest closed-loop pole: ``−max Re λ`` (continuous) or ``−log max|z| / Ts``
+    (sampled loop when ``spec.ts``), from the eigenvalues of the python-control closed loop."""
+    if gc is None or gp is None:
+        gc, gp = _sampled_loop(design, spec.ts) if spec.ts else (design.controller_ss(), _plant_ss(design.plant))
+    eig = np.linalg.eigvals(control.feedback(gc * gp, 1).A)
+    return -math.log(float(np.max(np.abs(eig)))) / spec.ts if spec.ts else -float(np.max(eig.real))
+
+
+def constraint_values(design: Design, spec: TuneSpec, margins_result: MarginResult | None = None,
+                      tol_active: float = 0.02) -> tuple[ConstraintValue, ...]:
     """Every constraint of ``spec`` evaluated for ``design`` by paths independent of the NLP.
 
     Margins come from the exact margin finder (all crossings; the sampled loop when ``spec.ts``); the noise
     gain, noise RMS and pole decay from python-control state-space models of the closed loop (discrete ones,
     ZOH plant and discrete controller, when ``spec.ts``; the RMS then from the discrete Lyapunov equation).
+
+    Parameters
+    ----------
+    design : Design
+        The design to check (the controller is discretised at ``spec.ts`` when given).
+    spec : TuneSpec
+        The constraints.
+    margins_result : MarginResult, optional
+        The margin finder's result for ``design`` at ``spec.ts`` (computed when omitted).
+    tol_active : float
+        A constraint is *active* when its value is within this relative distance of its bound.
+
+    Returns
+    -------
+    tuple of ConstraintValue
+        One per constraint of the spec, in the order disk margin, GM/PM, noise, decay, ω_o·Ts.
     """
     from .margins import margins as exact_margins
 
@@ -918,14 +1008,12 @@ def constraint_values(design: Design, spec: TuneSpec, margins_result=None, tol_a
 
     if spec.ts:
         gc, gp = _sampled_loop(design, spec.ts)
-        w = np.array([spec.noise_corner, math.pi / spec.ts])
+        w_hi = math.pi / spec.ts
     else:
         gc, gp = design.controller_ss(), _plant_ss(design.plant)
-        w = np.array([spec.noise_corner, spec.grid()[-1]])
+        w_hi = float(spec.grid()[-1])
     gn = control.feedback(gc, gp)  # sensor noise → torque: Gc/(1 + Gc Gp)
-    cl = control.feedback(gc * gp, 1)
-    eig = np.linalg.eigvals(cl.A)
-    decay = -math.log(float(np.max(np.abs(eig)))) / spec.ts if spec.ts else -float(np.max(eig.real))
+    decay = _closed_loop_decay(design, spec, gc, gp)
 
     if spec.min_disk_margin is not None:
         add("disk_margin", spec.min_disk_margin, m.disk_margin if m.stable else 0.0, "min")
@@ -936,8 +1024,8 @@ def constraint_values(design: Design, spec: TuneSpec, margins_result=None, tol_a
     if spec.min_pm_deg is not None:
         add("pm", spec.min_pm_deg, _verified_margin("pm", m), "min")
     if spec.max_noise_gain_db is not None:
-        to_s = (lambda x: np.exp(1j * x * spec.ts)) if spec.ts else (lambda x: 1j * x)
-        add("noise_gain", spec.max_noise_gain_db, 20 * math.log10(_peak_abs(gn, w, to_s)), "max")
+        peak = _peak_abs(gn, spec.noise_corner, w_hi, spec.ts) if spec.noise_corner < w_hi else 0.0
+        add("noise_gain", spec.max_noise_gain_db, 20 * math.log10(peak) if peak > 0 else -math.inf, "max")
     if spec.noise_std is not None:
         if spec.ts:
             P = scipy.linalg.solve_discrete_lyapunov(gn.A, gn.B @ gn.B.T)
@@ -998,11 +1086,11 @@ def _infeasibility(prob: _Problem, w: np.ndarray, norm: dict, starts: list[np.nd
         elif group == "noise_rms":
             reach = 10**best
             short = reach / bound - 1
-        else:
-            reach = None
-            short = math.inf if best <= 0 else -1.0
+        else:  # decay: the slowest closed-loop pole of the best design, by the verification path
+            reach = _closed_loop_decay(prob.design(best_x), spec)
+            short = (bound - reach) / bound
         if short > 1e-6:
-            failing.append((short, _infeasible_message(group, spec, reach, prob)))
+            failing.append((short, _infeasible_message(group, spec, reach, prob, prob.design(best_x))))
     if failing:
         # the binding constraint: the one furthest (relatively) from its bound with the others imposed
         failing.sort(key=lambda p: -p[0])
@@ -1039,7 +1127,8 @@ _UNITS = {"disk_margin": "", "gm_upper": " dB", "gm_lower": " dB", "pm": " deg",
           "noise_rms": " N m", "decay": " 1/s"}
 
 
-def _infeasible_message(name: str, spec: TuneSpec, reach: float | None, prob: _Problem) -> InfeasibleSpec:
+def _infeasible_message(name: str, spec: TuneSpec, reach: float | None, prob: _Problem,
+                        design: Design | None = None) -> InfeasibleSpec:
     bound = _bound(spec, name)
     best = math.nan if reach is None else reach
     unit = _UNITS[name]
@@ -1051,7 +1140,9 @@ def _infeasible_message(name: str, spec: TuneSpec, reach: float | None, prob: _P
         what = {"gm_upper": "stable-gain range upper end", "gm_lower": "stable-gain range lower end",
                 "pm": "smallest phase margin"}[name]
         msg += f" ({what}, by the margin finder)"
-    return InfeasibleSpec(name, bound, float(best), msg)
+    if name == "decay" and reach is not None:
+        msg += " (slowest closed-loop pole of the best design" + (", sampled loop)" if spec.ts else ")")
+    return InfeasibleSpec(name, bound, float(best), msg, design)
 
 
 def tune(spec: TuneSpec | None = None, design: Design | None = None, *, n_starts: int = 4,

@@ -287,6 +287,35 @@ def test_tune_ise_objective():
 # -- review findings (issue 6) ---------------------------------------------------------------------------------
 
 
+def test_infeasible_decay_reports_the_best_decay_reached():
+    spec = T.TuneSpec(min_decay=3.0)
+    with pytest.raises(T.InfeasibleSpec) as ei:
+        T.tune(spec, n_starts=2)
+    e = ei.value
+    assert e.constraint == "decay" and e.bound == 3.0
+    assert "best reachable" in str(e) and f"{e.best:.4g} 1/s" in str(e)
+    # independently: the slowest pole of the reported design by python-control, the others constraints met
+    cl = control.feedback(e.design.controller_ss() * e.design.plant.state_space(1), 1)
+    assert e.best == pytest.approx(-np.max(cl.poles().real), rel=1e-6)
+    assert all(c.holds for c in T.constraint_values(e.design, spec) if c.name != "decay")
+    # the hand tuning (0.57 1/s) and a coarse grid under the same other constraints do not beat it
+    hand = -np.max(control.feedback(Design().controller_ss() * Design().plant.state_space(1), 1).poles().real)
+    assert hand == pytest.approx(0.570, abs=0.005) and e.best > hand
+    grid = [ev.decay for wo in np.geomspace(40.0, 400.0, 6) for wr in np.geomspace(8.0, 40.0, 6)
+            if (ev := T.evaluate(Design(wo=float(wo), wr=(float(wr),)), spec)).disk_margin >= 0.45
+            and ev.noise_gain_db <= 50.0]
+    assert len(grid) >= 5 and max(grid) <= e.best * (1 + 1e-3)
+    assert e.best < 3.0
+
+
+def test_cli_infeasible_decay_names_the_best_value(capsys):
+    assert main(["tune", "--min-decay", "3", "--no-simulate", "--starts", "1"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "constraint decay (bound 3 1/s)" in err
+    best = float(err.split("best reachable ")[1].split(" 1/s")[0])
+    assert 0.57 < best < 3.0
+
+
 def test_ts_too_long_for_the_wo_range_is_named():
     with pytest.raises(ValueError, match=r"ts=0\.5 s .*max_wo_ts/ts = 1\.2 .*wo_range\[0\] = 20"):
         T.TuneSpec(ts=0.5)
@@ -299,6 +328,30 @@ def test_cli_ts_too_long_exits_2_on_one_line(capsys):
     assert main(["tune", "--ts", "0.5", "--no-simulate"]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "ts=0.5 s" in err and "wo_range" in err and "max_wo_ts" in err
+
+
+@pytest.mark.parametrize("ts", [None, 1e-4])
+def test_peak_search_finds_a_narrow_resonance(ts):
+    # |G| of a 2nd-order section with ζ = 1e-4 has a peak of half-width ζ ω0 = 0.12 rad/s at 1234.5 rad/s
+    w0, z = 1234.5, 1e-4
+    g = control.ss(control.tf([w0**2], [1, 2 * z * w0, w0**2]))
+    if ts is None:
+        ref = 1 / (2 * z * math.sqrt(1 - z * z))  # analytic peak
+        hi = 1e4
+    else:
+        g = control.c2d(g, ts, "zoh")
+        ww = np.linspace(w0 - 2, w0 + 2, 400_001)  # brute force near the pole (spacing 1e-5 rad/s), on the TF
+        tf = control.ss2tf(g)
+        zz = np.exp(1j * ww * ts)
+        ref = float(np.max(np.abs(np.polyval(tf.num[0][0], zz) / np.polyval(tf.den[0][0], zz))))
+        hi = math.pi / ts
+    assert T._peak_abs(g, 100.0, hi, ts) == pytest.approx(ref, rel=1e-6)
+    coarse = np.logspace(2, math.log10(hi), 1000)  # a fixed grid misses it by orders of magnitude
+    arg = np.exp(1j * coarse * ts) if ts else 1j * coarse
+    assert np.max(np.abs(np.ravel(g(arg)))) < 0.2 * ref
+    # a band that excludes the peak: the value at the band's edge
+    assert T._peak_abs(g, 2000.0, 3000.0, ts) == pytest.approx(abs(np.ravel(g(np.exp(2000j * ts) if ts else 2000j))[0]),
+                                                               rel=1e-9)
 
 
 @pytest.mark.parametrize("text,word", [
