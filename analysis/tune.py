@@ -123,6 +123,10 @@ __all__ = [
     "evaluate",
     "verify",
     "grid_search",
+    "GridSearchResult",
+    "disk_gm_db",
+    "DiskGuarantee",
+    "constraint_values",
     "ise",
     "FREE_NAMES",
     "OBJECTIVES",
@@ -346,11 +350,42 @@ def _ray_starts(bounds: dict) -> dict[str, float]:
     return {n: ray_start(n, float(b)) for n, b in bounds.items() if b is not None}
 
 
-def disk_gm_db(alpha: float) -> tuple[float, float, float]:
-    """(−GM dB, +GM dB, PM deg) guaranteed by a balanced disk margin ``alpha``."""
-    lo = (1 - alpha / 2) / (1 + alpha / 2)
-    return 20 * math.log10(lo) if lo > 0 else -math.inf, -20 * math.log10(lo) if lo > 0 else math.inf, \
-        math.degrees(2 * math.atan(alpha / 2))
+@dataclass(frozen=True)
+class DiskGuarantee:
+    """Gain and phase margins that a balanced disk margin guarantees.
+
+    Attributes
+    ----------
+    gm_lower_db : float
+        −GM [dB] (< 0; −inf for α >= 2).
+    gm_upper_db : float
+        +GM [dB] (> 0; +inf for α >= 2).
+    pm_deg : float
+        PM [deg].
+    """
+
+    gm_lower_db: float
+    gm_upper_db: float
+    pm_deg: float
+
+
+def disk_gm_db(alpha: float) -> DiskGuarantee:
+    """The −GM, +GM [dB] and PM [deg] guaranteed by a balanced disk margin ``alpha``.
+
+    Parameters
+    ----------
+    alpha : float
+        Balanced disk margin, > 0.
+
+    Returns
+    -------
+    DiskGuarantee
+        ``k`` in ``[(1 − α/2)/(1 + α/2), (1 + α/2)/(1 − α/2)]`` and PM ``2 atan(α/2)``.
+    """
+    a = _opt_positive("alpha", alpha)
+    lo = (1 - a / 2) / (1 + a / 2)
+    gm = 20 * math.log10(lo) if lo > 0 else -math.inf
+    return DiskGuarantee(gm_lower_db=gm, gm_upper_db=-gm, pm_deg=math.degrees(2 * math.atan(a / 2)))
 
 
 @dataclass(frozen=True)
@@ -1286,22 +1321,57 @@ def verify(design: Design, spec: TuneSpec, constraints: Sequence[ConstraintValue
         raise VerificationError("closed loop is unstable by the margin finder")
 
 
-def grid_search(spec: TuneSpec, design: Design | None = None, n: int = 50) -> tuple[Design | None, float]:
+@dataclass(frozen=True)
+class GridSearchResult:
+    """Best point of :func:`grid_search`.
+
+    Attributes
+    ----------
+    design : Design or None
+        The best feasible grid design (None: no grid point is feasible).
+    objective : float
+        Its objective (inf when none is feasible).
+    n_feasible : int
+        Feasible grid points.
+    """
+
+    design: Design | None
+    objective: float
+    n_feasible: int
+
+
+def grid_search(spec: TuneSpec, design: Design | None = None, n: int = 50) -> GridSearchResult:
     """Brute force over an ``n × n`` log grid of (ω_o, ω_r) with the same constraints, on the NLP's grid.
 
-    For the benchmark: returns the best feasible design and its objective (None, inf if none)."""
+    Parameters
+    ----------
+    spec : TuneSpec
+        Constraints and objective (``free`` is replaced by ``("wo", "wr")``).
+    design : Design, optional
+        Fixed values of ω_c, b_0 and the normalisation (default: the paper's hand tuning).
+    n : int
+        Points per axis, >= 2.
+
+    Returns
+    -------
+    GridSearchResult
+        The best feasible point (for the benchmark against :func:`tune`).
+    """
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 2:
+        raise ValueError(f"n must be an integer >= 2, got {n!r}")
     base = design or Design()
     spec = spec.replace(free=("wo", "wr"))
     prob = _Problem(spec, base)
     norm = evaluate(base, spec).terms
     nlp = _build_nlp(prob, spec.grid(), norm)
     lo, hi = prob.bounds()
-    best, best_f = None, math.inf
+    best, best_f, count = None, math.inf, 0
     for a in np.linspace(lo[0], hi[0], n):
         for b in np.linspace(lo[1], hi[1], n):
             x = np.array([a, b])
             if _feasible(nlp, x):
+                count += 1
                 f = float(nlp.ffun(x))
                 if f < best_f:
                     best, best_f = x, f
-    return (None if best is None else prob.design(best)), best_f
+    return GridSearchResult(design=None if best is None else prob.design(best), objective=best_f, n_feasible=count)

@@ -2,15 +2,18 @@
 
 import json
 import math
+import shlex
 
 import control
 import numpy as np
 import pytest
 from eadrc.analysis import tune as T
 from eadrc.analysis.margins import margins
+from eadrc.analysis.physical import ECP205A_PHYSICAL
 from eadrc.design import Design, as_design, gpio
 
 from eadrc.cli import main
+from eadrc.commands.tune import TuneJob, build, emitted_controller
 
 
 @pytest.fixture(scope="module")
@@ -104,8 +107,11 @@ def test_gpio_tunes_wo_only():
 def test_grid_search_is_not_better_than_optimiser():
     spec = T.TuneSpec()
     res = T.tune(spec, n_starts=3)
-    _, f_grid = T.grid_search(spec, n=12)
-    assert res.objective <= f_grid * (1 + 1e-6)
+    g = T.grid_search(spec, n=12)
+    assert isinstance(g, T.GridSearchResult) and g.n_feasible > 0 and g.design is not None
+    assert res.objective <= g.objective * (1 + 1e-6)
+    norm, ev = T.evaluate(Design(), spec).terms, T.evaluate(g.design, spec).terms
+    assert sum(ev[k] / norm[k] for k in ev) == pytest.approx(g.objective, rel=1e-3)
 
 
 def test_infeasible_spec_names_binding_constraint():
@@ -285,6 +291,39 @@ def test_tune_ise_objective():
 
 
 # -- review findings (issue 6) ---------------------------------------------------------------------------------
+def test_emit_c_writes_the_simulated_controller_and_a_command_that_regenerates_it(tmp_path, capsys):
+    out = tmp_path / "c"
+    assert main(["tune", "--starts", "1", "--no-simulate", "--json", "--emit-c", str(out)]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    # the controller of the Exp1 simulation: the tuned design on the physical drive, its ±2 N m limits included
+    d = Design(wc=doc["design"]["wc"], wo=doc["design"]["wo"], wr=tuple(doc["design"]["wr"]), b0=doc["design"]["b0"])
+    sim = d.replace(plant=ECP205A_PHYSICAL).discretize(1e-3)
+    assert (sim.u_min, sim.u_max) == (-2.0, 2.0)
+    header = (out / "eadrc_tuned.h").read_text()
+    assert "#define EADRC_TUNED_U_MIN ((eadrc_tuned_real)-2.0)" in header
+    assert "#define EADRC_TUNED_U_MAX ((eadrc_tuned_real)2.0)" in header
+    assert f"{sim.kx!r}" in (out / "eadrc_tuned.c").read_text()
+    # the header's command, run on its own, writes the same files byte for byte
+    cmd = doc["emit_command"]
+    assert f"regenerate:    {cmd}" in header and cmd.startswith("eadrc codegen ") and "--umax 2.0" in cmd
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    assert set(before) == set(doc["emitted"])
+    for p in out.iterdir():
+        p.unlink()
+    assert main(shlex.split(cmd)[1:]) == 0
+    capsys.readouterr()
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+
+
+@pytest.mark.parametrize("wo,wr", [(170.0, (15.4,)), (90.0, (30.0,))])
+def test_emitted_controller_equals_the_simulated_one(wo, wr):
+    res = T.TuneResult(design=Design(wo=wo, wr=wr), spec=T.TuneSpec(ts=1e-3), objective=1.0, constraints=(),
+                       margins=None, baseline=Design(), baseline_objective=3.0, baseline_constraints=(),
+                       baseline_margins=None, starts=1, solve_time=0.0)
+    a, b = emitted_controller(res), res.design.replace(plant=ECP205A_PHYSICAL).discretize(1e-3)
+    for k in ("Ad", "Bd", "Lc", "Lp", "Kw"):
+        np.testing.assert_array_equal(getattr(a, k), getattr(b, k))
+    assert (a.kx, a.u_min, a.u_max, a.ts, a.method, a.law) == (b.kx, b.u_min, b.u_max, b.ts, b.method, b.law)
 
 
 def test_infeasible_decay_reports_the_best_decay_reached():
@@ -380,3 +419,33 @@ def test_cli_bad_flags_are_named_on_one_line(capsys, flags, word):
     assert main(["tune", *flags, "--no-simulate"]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and word in err, err
+
+
+def test_build_returns_a_named_job(tmp_path):
+    import argparse
+
+    f = tmp_path / "job.toml"
+    f.write_text('[design]\nwo = 120.0\n[tune]\nfree = ["wo"]\nn_starts = 3\nts = 0.002\n')
+    ns = argparse.Namespace(file=str(f), min_disk_margin=None, min_gm_db=None, max_gm_lower_db=None, min_pm_deg=None,
+                            noise_std=None, max_noise_rms=None, max_noise_gain_db=None, min_decay=0.3, ts=None,
+                            objective=None, free=None, starts=None)
+    job = build(ns)
+    assert isinstance(job, TuneJob) and job.n_starts == 3 and job.design.wo == 120.0
+    assert job.spec.free == ("wo",) and job.spec.ts == 0.002 and job.spec.min_decay == 0.3
+
+
+def test_disk_guarantee_matches_python_control():
+    L = Design().controller_ss() * Design().plant.state_space(1)
+    dm, dgm, dpm = control.disk_margins(L, np.logspace(-2, 4, 20000))
+    g = T.disk_gm_db(float(dm))
+    assert isinstance(g, T.DiskGuarantee)
+    assert g.gm_upper_db == pytest.approx(float(dgm), rel=1e-6) and g.gm_lower_db == -g.gm_upper_db
+    assert g.pm_deg == pytest.approx(float(dpm), rel=1e-6)
+    assert T.disk_gm_db(2.0).gm_upper_db == math.inf
+    with pytest.raises(ValueError, match="alpha"):
+        T.disk_gm_db(0.0)
+
+
+def test_spec_docstring_states_the_noise_default():
+    assert T.TuneSpec().max_noise_gain_db == 50.0 and "Default 50 dB" in T.TuneSpec.__doc__
+    assert "tried" not in T.__doc__

@@ -10,6 +10,10 @@ Schema (every key optional; an unknown key is an error naming it)::
                    wc_range, b0_range, n_grid, n_starts
 
 Constraint keys set to ``false`` switch that constraint off (e.g. ``max_noise_gain_db = false``).
+
+``--emit-c DIR`` writes the controller that the Exp1 comparison simulates: the tuned design discretised at
+``ts`` (default 1 ms) with the physical drive's command limits (:data:`eadrc.analysis.physical.ECP205A_PHYSICAL`,
+±2 N m), and names the ``eadrc codegen`` command that regenerates exactly these files.
 """
 
 from __future__ import annotations
@@ -18,9 +22,15 @@ import json
 import math
 import sys
 import tomllib
+from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from eadrc.cli import CliError
+
+if TYPE_CHECKING:
+    from eadrc.analysis.tune import TuneResult, TuneSpec
+    from eadrc.design import Design, DiscreteDesign
 
 DESIGN_KEYS = ("observer", "wc", "wo", "wr", "b0")
 CONSTRAINT_KEYS = ("min_disk_margin", "min_gm_db", "max_gm_lower_db", "min_pm_deg", "noise_std", "max_noise_rms",
@@ -30,7 +40,31 @@ TUNE_KEYS = ("ts", "free", "objective", "w_ref", "w_d", "w_lf", "wo_range", "wr_
 SECTIONS = {"design": DESIGN_KEYS, "constraints": CONSTRAINT_KEYS, "tune": TUNE_KEYS}
 
 
+C_NAME = "eadrc_tuned"
+"""C identifier prefix of the ``--emit-c`` files."""
+
+
+@dataclass(frozen=True)
+class TuneJob:
+    """What ``eadrc tune`` runs, from the TOML file and the flags.
+
+    Attributes
+    ----------
+    spec : TuneSpec
+        Constraints, objective and tuner settings.
+    design : Design
+        Start point, fixed values and baseline.
+    n_starts : int
+        Multi-start runs.
+    """
+
+    spec: TuneSpec
+    design: Design
+    n_starts: int
+
+
 def register(sub) -> None:
+    """Add the ``tune`` subcommand to ``sub``."""
     p = sub.add_parser("tune", help="tune wo, wr (optionally wc, b0) under margin, noise and decay constraints")
     p.add_argument("file", nargs="?", default=None, help="TOML specification (see the README, section Tuning)")
     p.add_argument("--min-disk-margin", type=float, default=None, help="balanced disk margin minimum (0.45)")
@@ -72,8 +106,14 @@ def read_spec_file(path: str) -> dict[str, dict]:
     return data
 
 
-def build(args) -> tuple:
-    """(spec, start design, n_starts) from the file and the flags."""
+def build(args) -> TuneJob:
+    """The tuning job from the file and the flags (flags override the file).
+
+    Raises
+    ------
+    CliError, ValueError
+        A value of the wrong type or out of range, named by its key.
+    """
     from eadrc.analysis.tune import TuneSpec
     from eadrc.design import Plant, as_design
 
@@ -114,7 +154,21 @@ def build(args) -> tuple:
         raise CliError(f"design.wr must be a number or a list of numbers [rad/s], got {des['wr']!r}")
     design = as_design(des.get("observer", "reso"), wc=des.get("wc", 8.0), wo=des.get("wo", 150.0), wr=wr,
                        b0=des.get("b0"), plant=Plant())
-    return spec, design, n_starts
+    return TuneJob(spec=spec, design=design, n_starts=n_starts)
+
+
+def emitted_controller(res: TuneResult) -> DiscreteDesign:
+    """The discrete controller that ``--emit-c`` writes: the one the Exp1 comparison simulates.
+
+    The tuned design at ``spec.ts`` (default 1 ms), ZOH and Francis law, with the command limits of the physical
+    drive (:data:`~eadrc.analysis.physical.ECP205A_PHYSICAL`). The observer and law use only the plant's ``b0``, so
+    the nominal model with these limits is the same controller as ``design.replace(plant=ECP205A_PHYSICAL)``,
+    and it has an ``eadrc codegen`` command line (:func:`eadrc.codegen.default_command`).
+    """
+    from eadrc.analysis.physical import ECP205A_PHYSICAL
+
+    lim = ECP205A_PHYSICAL.torque_limit
+    return res.design.discretize(res.spec.ts or 1e-3, u_min=-lim, u_max=lim)
 
 
 def result_dict(res, exp1: dict | None = None) -> dict:
@@ -148,7 +202,7 @@ def result_dict(res, exp1: dict | None = None) -> dict:
 EXP1_KEYS = ("rms_error_ss", "max_error_ss", "ise", "control_rms", "control_noise_rms")
 
 
-def simulate_exp1(res) -> dict:
+def simulate_exp1(res: TuneResult) -> dict:
     """Exp1 (nominal, physical plant) metrics of the tuned and the baseline design."""
     from eadrc.analysis.experiments import run_experiment
 
@@ -186,9 +240,11 @@ def report_lines(doc: dict) -> list[str]:
 
 
 def run(args) -> int:
+    """Run the tuning job and print the report (or JSON); returns the exit code."""
     from eadrc.analysis.tune import InfeasibleSpec, VerificationError, tune
 
-    spec, design, n_starts = build(args)
+    job = build(args)
+    spec, design, n_starts = job.spec, job.design, job.n_starts
     tty = sys.stderr.isatty()
     progress = (lambda msg: print(f"tune: {msg}", file=sys.stderr)) if tty else None
     try:
@@ -205,11 +261,14 @@ def run(args) -> int:
         exp1 = simulate_exp1(res)
     doc = result_dict(res, exp1)
     if args.emit_c:
-        from eadrc.codegen import emit, write
+        from eadrc.codegen import default_command, emit, write
 
-        files = emit(res.design.discretize(spec.ts or 1e-3), name="eadrc_tuned", command="eadrc tune")
+        dd = emitted_controller(res)
+        command = default_command(dd, C_NAME, "double", out_dir=args.emit_c)
+        files = emit(dd, name=C_NAME, command=command)
         write(files, args.emit_c)
         doc["emitted"] = sorted(files)
+        doc["emit_command"] = command
     if args.plot:
         from eadrc.analysis.plot_tuning import plot_tuning
 
@@ -221,4 +280,5 @@ def run(args) -> int:
     return 0
 
 
-__all__ = ["register", "run", "build", "read_spec_file", "result_dict", "report_lines", "simulate_exp1"]
+__all__ = ["register", "run", "build", "TuneJob", "read_spec_file", "result_dict", "report_lines", "simulate_exp1",
+           "emitted_controller", "C_NAME"]

@@ -5,33 +5,33 @@ evaluates the compiled CasADi constraint and objective functions at every point.
 of repeats), objectives and their ratios, measured in this one run.
 """
 
-import statistics
 import time
 
 import numpy as np
+from _timing import timed
 from eadrc.analysis.tune import TuneSpec, constraint_values, grid_search, tune
 from eadrc.design import Design
 
 
 def _median_time(fn, repeats):
-    times, out = [], None
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times), out
+    """Median wall time of ``repeats`` calls and the last call's result."""
+    out = []
+    t = timed(lambda: out.append(fn()), repeats)
+    return t.wall, out[-1]
 
 
 def main() -> None:
     spec = TuneSpec()  # default constraints, continuous loop, free wo, wr
     t_opt, res = _median_time(lambda: tune(spec, n_starts=4, verify_result=False), 3)
-    t_grid, (d_grid, f_grid) = _median_time(lambda: grid_search(spec, n=50), 1)
+    t_grid, grid = _median_time(lambda: grid_search(spec, n=50), 1)
+    d_grid, f_grid = grid.design, grid.objective
     print(f"optimiser: {t_opt:.2f} s (median of 3), objective {res.objective:.6g}, wo={res.design.wo:.5g}, "
           f"wr={res.design.wr[0]:.5g}")
     if d_grid is None:
         print(f"grid 50x50: {t_grid:.2f} s, no feasible point")
         return
-    print(f"grid 50x50: {t_grid:.2f} s, objective {f_grid:.6g}, wo={d_grid.wo:.5g}, wr={d_grid.wr[0]:.5g}")
+    print(f"grid 50x50: {t_grid:.2f} s, objective {f_grid:.6g}, wo={d_grid.wo:.5g}, wr={d_grid.wr[0]:.5g} "
+          f"({grid.n_feasible} feasible points)")
     print(f"ratio objective optimiser/grid: {res.objective / f_grid:.4f} (goal <= 1)")
     print(f"ratio wall time grid/optimiser: {t_grid / t_opt:.1f}x (goal >= 10)")
     # a grid search that checks each point by the exact path (margin finder + state-space recheck), as one
