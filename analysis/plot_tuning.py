@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import control
 import matplotlib
@@ -12,10 +13,15 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+if TYPE_CHECKING:
+    from eadrc.analysis.tune import TuneResult
+    from matplotlib.figure import Figure
+
 __all__ = ["tuning_figure", "plot_tuning"]
 
 
-def _responses(design, w: np.ndarray, ts: float | None):
+def _responses(design, w: np.ndarray, ts: float | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """S, T and Gc·S on ``w`` (sampled loop when ``ts``)."""
     gp = design.plant.state_space(1)
     if ts:
         gc, gp = design.discretize(ts).controller_ss(), control.c2d(gp, ts, "zoh")
@@ -28,8 +34,19 @@ def _responses(design, w: np.ndarray, ts: float | None):
     return S, S * L, C * S
 
 
-def tuning_figure(res):
-    """Sensitivity, balanced-disk and noise-gain curves of the tuned design and the baseline, with bounds."""
+def tuning_figure(res: TuneResult) -> Figure:
+    """Sensitivity, balanced-disk and noise-gain curves of the tuned design and the baseline, with bounds.
+
+    Parameters
+    ----------
+    res : TuneResult
+        A result of :func:`eadrc.analysis.tune.tune` (sampled curves when ``res.spec.ts``).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Three panels: |S|, |S − T| with the disk-margin bound 2/α, |Gc S| with the noise bound.
+    """
     spec = res.spec
     hi = math.pi / spec.ts if spec.ts else 1e4
     w = np.logspace(-1, math.log10(hi) - 1e-9, 2000)
@@ -59,8 +76,8 @@ def tuning_figure(res):
     return fig
 
 
-def plot_tuning(res, path: str | Path) -> Path:
-    """Write :func:`tuning_figure` to ``path`` (format from the suffix)."""
+def plot_tuning(res: TuneResult, path: str | Path) -> Path:
+    """Write :func:`tuning_figure` to ``path`` (format from the suffix) and return the path."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig = tuning_figure(res)

@@ -62,9 +62,9 @@ Sampled loop: when ``ts`` is given the NLP constrains the continuous loop and th
 exact sampled loop (ZOH plant, discrete current-observer controller with the Francis law): margins from
 :mod:`eadrc.analysis.margins` at ``ts``, noise gain from the discrete frequency response. If a sampled value
 misses its bound, the NLP's internal target is tightened by the measured gap and the NLP solved again (at most
-``max_refine`` times). A delay of Ts in the continuous loop was tried first and is far too conservative here
-(disk margin 0.31 against the exact sampled 0.46 at the paper's tuning): the current observer with the Francis
-law recovers most of the ZOH's half-sample delay.
+``max_refine`` times). The NLP's loop carries no sampling delay: a delay of Ts in the continuous loop would be
+far too conservative (disk margin 0.31 against the exact sampled 0.46 at the paper's tuning), because the
+current observer with the Francis law recovers most of the ZOH's half-sample delay.
 
 Objectives (``objective=``; all normalised so that the paper's hand tuning scores 1 per term)
 
@@ -199,7 +199,7 @@ class TuneSpec:
     max_noise_rms : float
         Control-noise RMS bound [N m] used when ``noise_std`` is given.
     max_noise_gain_db : float or None
-        Bound on ``20 log10 |Gn(jω)|`` [dB re 1 N m/rad] for ω >= ``noise_corner``. Default 20 dB.
+        Bound on ``20 log10 |Gn(jω)|`` [dB re 1 N m/rad] for ω >= ``noise_corner``. Default 50 dB.
     noise_corner : float
         Noise corner [rad/s], > 0.
     min_decay : float
@@ -405,6 +405,7 @@ class ConstraintValue:
         return self.value >= self.bound - tol if self.kind == "min" else self.value <= self.bound + tol
 
     def to_dict(self) -> dict:
+        """Plain dict for JSON: name, bound, value, kind, active."""
         return {"name": self.name, "bound": self.bound, "value": self.value, "kind": self.kind,
                 "active": self.active}
 
@@ -458,6 +459,7 @@ class TuneResult:
     history: tuple[dict, ...] = field(default=())
 
     def design_dict(self) -> dict:
+        """The tuned design for JSON: observer, wc, wo, wr (list), b0, ts."""
         d = self.design
         return {"observer": d.observer.name, "wc": d.wc, "wo": d.wo, "wr": list(d.wr), "b0": d.b0,
                 "ts": self.spec.ts}
@@ -1188,6 +1190,7 @@ def tune(spec: TuneSpec | None = None, design: Design | None = None, *, n_starts
     Parameters
     ----------
     spec : TuneSpec, optional
+        Constraints, objective and settings (default :class:`TuneSpec()`).
     design : Design, optional
         Start and fixed values of the parameters that are not free; the baseline the result is compared to.
     n_starts : int
