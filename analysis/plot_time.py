@@ -13,6 +13,15 @@ from .psd import PSDResult  # noqa: E402
 __all__ = ["plot_run", "plot_experiment", "plot_psd"]
 
 
+def _finish(fig, path: str | None):
+    """Lay out ``fig``; write it to ``path`` and close it when a path is given; return it."""
+    fig.tight_layout()
+    if path:
+        fig.savefig(path, dpi=120)
+        plt.close(fig)
+    return fig
+
+
 def plot_run(run: Run, path: str | None = None):
     """Fig. 10 layout for one run: positions, error and estimate, estimation error, control, F vs F̂."""
     s = run.result
@@ -36,11 +45,7 @@ def plot_run(run: Run, path: str | None = None):
     ax[4].set_xlabel("t [s]")
     ax[4].legend(loc="upper right", fontsize=7)
     fig.suptitle(run.label)
-    fig.tight_layout()
-    if path:
-        fig.savefig(path, dpi=120)
-        plt.close(fig)
-    return fig
+    return _finish(fig, path)
 
 
 def plot_experiment(out: ExperimentResult, path: str | None = None):
@@ -60,11 +65,7 @@ def plot_experiment(out: ExperimentResult, path: str | None = None):
     ax[2].set_xlabel("t [s]")
     ax[1].legend(loc="upper right", fontsize=7)
     fig.suptitle(f"{out.name}: {out.description}")
-    fig.tight_layout()
-    if path:
-        fig.savefig(path, dpi=120)
-        plt.close(fig)
-    return fig
+    return _finish(fig, path)
 
 
 def plot_psd(res: PSDResult, path: str | None = None):
@@ -77,8 +78,4 @@ def plot_psd(res: PSDResult, path: str | None = None):
     ax.set_xlabel("f [Hz]")
     ax.set_ylabel("PSD")
     ax.legend()
-    fig.tight_layout()
-    if path:
-        fig.savefig(path, dpi=120)
-        plt.close(fig)
-    return fig
+    return _finish(fig, path)
