@@ -15,6 +15,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from eadrc.analysis.margins import MarginResult, closed_loop_maps  # noqa: E402
 from eadrc.design import Design  # noqa: E402
+from matplotlib.axes import Axes  # noqa: E402
 
 __all__ = ["sensitivity_plot", "loop_bode_plot", "margins_table_text"]
 
@@ -27,7 +28,8 @@ def _label(d: Design) -> str:
     return f"{d.observer.name.upper()} ωc={d.wc:g}, ωo={d.wo:g}{wr}"
 
 
-def sensitivity_plot(designs: Sequence[Design], which: str = "Ge", omega=None, ts: float | None = None, ax=None):
+def sensitivity_plot(designs: Sequence[Design], which: str = "Ge", omega=None, ts: float | None = None,
+                     ax: Axes | None = None) -> Axes:
     """Magnitude [dB] of Ge (Fig. 5), Gd (Fig. 6) or Gn (Fig. 7) for each design; returns the Axes."""
     if which not in _TITLES:
         raise ValueError(f"which must be one of Ge, Gd, Gn, got {which!r}")
@@ -46,7 +48,8 @@ def sensitivity_plot(designs: Sequence[Design], which: str = "Ge", omega=None, t
     return ax
 
 
-def loop_bode_plot(design: Design, result: MarginResult, omega=None, ts: float | None = None, axes=None):
+def loop_bode_plot(design: Design, result: MarginResult, omega=None, ts: float | None = None,
+                   axes: Sequence[Axes] | None = None) -> Sequence[Axes]:
     """Bode plot of W with every crossing marked; returns the two Axes."""
     omega = np.geomspace(0.5, 3e3, 4000) if omega is None else np.asarray(omega, dtype=float)
     if ts is not None:

@@ -6,6 +6,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
 
 from .experiments import ExperimentResult, Run  # noqa: E402
 from .psd import PSDResult  # noqa: E402
@@ -13,7 +14,7 @@ from .psd import PSDResult  # noqa: E402
 __all__ = ["plot_run", "plot_experiment", "plot_psd"]
 
 
-def _finish(fig, path: str | None):
+def _finish(fig: Figure, path: str | None) -> Figure:
     """Lay out ``fig``; write it to ``path`` and close it when a path is given; return it."""
     fig.tight_layout()
     if path:
@@ -22,7 +23,7 @@ def _finish(fig, path: str | None):
     return fig
 
 
-def plot_run(run: Run, path: str | None = None):
+def plot_run(run: Run, path: str | None = None) -> Figure:
     """Fig. 10 layout for one run: positions, error and estimate, estimation error, control, F vs F̂."""
     s = run.result
     fig, ax = plt.subplots(5, 1, figsize=(8, 10), sharex=True)
@@ -48,7 +49,7 @@ def plot_run(run: Run, path: str | None = None):
     return _finish(fig, path)
 
 
-def plot_experiment(out: ExperimentResult, path: str | None = None):
+def plot_experiment(out: ExperimentResult, path: str | None = None) -> Figure:
     """Figs 11–15 layout: tracking error and control signal of every run of an experiment, overlaid."""
     if len(out.runs) == 1:
         return plot_run(out.runs[0], path)
@@ -68,7 +69,7 @@ def plot_experiment(out: ExperimentResult, path: str | None = None):
     return _finish(fig, path)
 
 
-def plot_psd(res: PSDResult, path: str | None = None):
+def plot_psd(res: PSDResult, path: str | None = None) -> Figure:
     """Fig. 9b: the Welch PSD with the dominant frequency marked."""
     fig, ax = plt.subplots(figsize=(7, 3.5))
     ax.semilogy(res.f, res.pxx)

@@ -12,6 +12,10 @@ import importlib.util
 import math
 import sys
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from eadrc.design import Design
 
 __all__ = ["main", "CliError", "parse_float_list", "parse_one", "add_design_flags", "designs_from_args"]
 
@@ -70,7 +74,7 @@ def add_design_flags(p: argparse.ArgumentParser, *, lists: bool = False) -> None
     p.add_argument("--b0", default=None, type=str, help="input gain b_0 (default 1/J1 of the plant)")
 
 
-def designs_from_args(args: argparse.Namespace, *, lists: bool = False, plant=None):
+def designs_from_args(args: argparse.Namespace, *, lists: bool = False, plant=None) -> Design | list[Design]:
     """Build the design(s) the flags describe (a list when ``lists``, else one design)."""
     from eadrc.design import PAPER_WR, Plant, as_design
 

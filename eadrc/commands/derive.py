@@ -23,6 +23,7 @@ def register(sub) -> None:
 
 
 def structure_from_args(args) -> ObserverStructure:
+    """The family member the flags describe: the preset of ``--observer`` with the orders overridden."""
     n, m, k, kind = PRESETS[args.observer]
     n = n if args.plant_order is None else args.plant_order
     m = m if args.poly_order is None else args.poly_order
