@@ -16,7 +16,7 @@ import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from functools import cache
+from functools import cache, cached_property
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -118,43 +118,44 @@ class Design:
         """A copy with some fields changed (validated again)."""
         return dataclasses.replace(self, **changes)
 
-    # -- numbers ------------------------------------------------------------------------------------------
-    @property
+    # -- numbers (computed once per immutable design; the arrays are read-only) -----------------------------
+    @cached_property
     def target_poles(self) -> np.ndarray:
         """The observer poles the gains place (continuous time)."""
-        if self.poles is None:
-            return np.full(self.observer.order, -self.wo, dtype=complex)
-        return np.array(self.poles, dtype=complex)
+        p = np.full(self.observer.order, -self.wo, dtype=complex) if self.poles is None else np.array(
+            self.poles, dtype=complex)
+        p.setflags(write=False)
+        return p
 
-    @property
+    @cached_property
     def controller_gains(self) -> np.ndarray:
         """``(k_1, …, k_n)`` from ``(s + ω_c)^n``."""
         return _readonly(_numeric_functions(self.observer)[3](self.wc))
 
-    @property
+    @cached_property
     def observer_gains(self) -> np.ndarray:
         """Continuous observer gains L (state order) from the closed-form formulas."""
         alpha = np.real(np.poly(self.target_poles))[1:]
         return _readonly(_numeric_functions(self.observer)[2](self.wc, *self.wr, *alpha))
 
-    @property
+    @cached_property
     def A(self) -> np.ndarray:
         """Observer model matrix A (N × N)."""
         return _readonly(_numeric_functions(self.observer)[0](self.wc, *self.wr, self.b0))
 
-    @property
+    @cached_property
     def b(self) -> np.ndarray:
         """Observer input vector b (N,)."""
         return _readonly(np.ravel(_numeric_functions(self.observer)[1](self.wc, *self.wr, self.b0)))
 
-    @property
+    @cached_property
     def C(self) -> np.ndarray:
         """Observer output row C (N,) = e_1."""
         c = np.zeros(self.observer.order)
         c[0] = 1.0
         return _readonly(c)
 
-    @property
+    @cached_property
     def H(self) -> np.ndarray:
         """Estimation-error matrix ``A − L C``."""
         return _readonly(self.A - np.outer(self.observer_gains, self.C))
