@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import cvxpy as cp
 import numpy as np
-from eadrc.design import Design
+from eadrc.design import PAPER_WR, Design
 
 __all__ = ["LmiResult", "lmi_observer", "noise_to_estimate_hinf", "ObserverComparison", "compare_observers"]
 
@@ -189,7 +189,7 @@ def compare_observers(designs: dict[str, Design], ts: float = 1e-3, noise_std: f
 
     from .margins import margins
 
-    w_ref = w_ref or 2 * math.pi * 2.44
+    w_ref = w_ref or PAPER_WR
     out = []
     for label, d in designs.items():
         dd = d.discretize(ts)

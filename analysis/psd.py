@@ -18,6 +18,7 @@ import scipy.signal
 from eadrc.design import Plant
 
 from .physical import ECP205A_PHYSICAL, rk4_function
+from .references import PAPER_FREQ_HZ
 
 __all__ = ["PSDResult", "OpenLoopRun", "welch_psd", "read_csv_column", "open_loop_run"]
 
@@ -96,7 +97,7 @@ def read_csv_column(path: str | Path, column: str) -> np.ndarray:
         raise ValueError(f"column {column!r} of {path} is not numeric: {exc}") from None
 
 
-def open_loop_run(plant: Plant = ECP205A_PHYSICAL, freq_hz: float = 2.44, amplitude: float = 0.3,
+def open_loop_run(plant: Plant = ECP205A_PHYSICAL, freq_hz: float = PAPER_FREQ_HZ, amplitude: float = 0.3,
                   duration: float = 20.0, ts: float = 1e-3, seed: int = 0) -> OpenLoopRun:
     """Open-loop run: τ = amplitude·sin(2π f t) on the physical plant (θ1 as measured).
 

@@ -23,11 +23,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.interpolate
+from eadrc.design import PAPER_WR
 
 __all__ = ["Reference", "harmonic", "polynomial", "samples", "PAPER_FREQ_HZ", "PAPER_AMPLITUDE"]
 
-PAPER_FREQ_HZ = 2.44
-"""Frequency of the paper's harmonic reference [Hz]."""
+PAPER_FREQ_HZ = PAPER_WR / (2.0 * math.pi)
+"""Frequency of the paper's harmonic reference [Hz] (2.44 Hz: the design stage's ω̂_r = 2π·2.44 rad/s)."""
 PAPER_AMPLITUDE = 0.5
 """Amplitude used for the harmonic reference [rad] (the paper's figures show about ±0.5 rad; an assumption)."""
 
