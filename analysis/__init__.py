@@ -1,15 +1,16 @@
 """eadrc.analysis — margins and sensitivities, closed-loop simulation, experiments, PSD, tuning, LMI gains.
 
 Modules (import them directly; the names below are also reachable here, loaded on first use so that
-``import eadrc.analysis`` stays cheap)::
+``import eadrc.analysis`` stays cheap; no module shares its name with a function or class, so an
+attribute of the package means one thing whatever has been imported)::
 
-    margins       loop(), margins(), closed-loop maps Ge/Gd/Gn/S/T, the paper's Tables 1–2 grid
+    frequency     loop(), margins(), closed-loop maps Ge/Gd/Gn/S/T, the paper's Tables 1–2 grid
     physical      the CasADi physical plant (friction, cogging, ripple)
-    simulate      the sampled loop as one CasADi graph; metrics
+    simulation    simulate(): the sampled loop as one CasADi graph; metrics
     references    harmonic, polynomial and user references
     experiments   Exp1–Exp4 of the paper as named scenarios
     psd           Welch PSD identification (Fig. 9)
-    tune          the CasADi/IPOPT tuning optimiser
+    tuning        tune(): the CasADi/IPOPT tuning optimiser
     lmi           cvxpy LMI observer gains
     plot_*        figures (never imported by the computation modules)
 """
@@ -19,12 +20,12 @@ from __future__ import annotations
 import importlib
 
 _EXPORTS = {
-    "margins": ("loop", "margins", "Loop", "MarginResult", "Crossing", "closed_loop_maps", "paper_grid"),
-    "simulate": ("simulate", "SimResult", "Metrics", "Load", "step_load"),
+    "frequency": ("loop", "margins", "Loop", "MarginResult", "Crossing", "closed_loop_maps", "paper_grid"),
+    "simulation": ("simulate", "SimResult", "Metrics", "Load", "step_load"),
     "references": ("Reference", "harmonic", "polynomial", "samples"),
     "experiments": ("run_experiment", "EXPERIMENTS", "ExperimentResult", "Run"),
     "psd": ("welch_psd", "PSDResult"),
-    "tune": ("tune", "TuneSpec", "TuneResult", "InfeasibleSpec", "VerificationError"),
+    "tuning": ("tune", "TuneSpec", "TuneResult", "InfeasibleSpec", "VerificationError"),
     "lmi": ("lmi_observer", "LmiResult", "compare_observers"),
 }
 _WHERE = {name: mod for mod, names in _EXPORTS.items() for name in names}

@@ -26,9 +26,10 @@ from dataclasses import dataclass
 
 from eadrc.design import PAPER_WR, Design, DiscreteDesign, Plant, as_design
 
+from ..design import InputError
 from .physical import ECP205A_PHYSICAL
 from .references import harmonic
-from .simulate import Load, SimResult, check_sampling, simulate, step_load
+from .simulation import Load, SimResult, check_sampling, simulate, step_load
 
 __all__ = ["EXPERIMENTS", "EXP3_LOAD", "EXP4_SCALES", "Run", "ExperimentResult", "run_experiment",
            "DEFAULT_DURATION", "FADE_IN"]
@@ -121,13 +122,13 @@ def run_experiment(name: str, observer: str = "reso", wc: float = 8.0, wo: float
     ``duration`` to :data:`DEFAULT_DURATION`. Every run uses the same noise ``seed``.
     """
     if name not in EXPERIMENTS:
-        raise ValueError(f"experiment must be one of {', '.join(EXPERIMENTS)}, got {name!r}")
+        raise InputError(f"experiment must be one of {', '.join(EXPERIMENTS)}, got {name!r}")
     if observer not in ("reso", "gpio"):
-        raise ValueError(f"observer must be reso or gpio, got {observer!r}")
+        raise InputError(f"observer must be reso or gpio, got {observer!r}")
     plant = ECP205A_PHYSICAL if plant is None else plant
     duration = DEFAULT_DURATION if duration is None else float(duration)
     if not duration > 0:
-        raise ValueError(f"duration must be > 0 s, got {duration!r}")
+        raise InputError(f"duration must be > 0 s, got {duration!r}")
     wr = PAPER_WR if wr is None else float(wr)
     desc, build = EXPERIMENTS[name]
     specs = build(observer, float(wc), float(wo), wr, b0, plant, duration)

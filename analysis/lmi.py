@@ -33,6 +33,8 @@ import cvxpy as cp
 import numpy as np
 from eadrc.design import PAPER_WR, Design
 
+from ..design import InputError
+
 __all__ = ["LmiResult", "lmi_observer", "noise_to_estimate_hinf", "ObserverComparison", "compare_observers"]
 
 
@@ -101,9 +103,9 @@ def lmi_observer(design: Design | None = None, decay: float = 0.5, radius: float
     """
     d = design or Design()
     if not (math.isfinite(decay) and decay > 0):
-        raise ValueError(f"decay must be a finite number > 0, got {decay!r}")
+        raise InputError(f"decay must be a finite number > 0, got {decay!r}")
     if not (math.isfinite(radius) and radius > decay):
-        raise ValueError(f"radius must be a finite number > decay ({decay}), got {radius!r}")
+        raise InputError(f"radius must be a finite number > decay ({decay}), got {radius!r}")
     N, wo, iF = d.observer.order, d.wo, d.observer.disturbance_index
     t = wo ** -np.arange(N)  # x̃_i = x_i / ω_o^(i-1)
     T, Ti = np.diag(t), np.diag(1 / t)
@@ -126,7 +128,7 @@ def lmi_observer(design: Design | None = None, decay: float = 0.5, radius: float
     prob = cp.Problem(cp.Minimize(g), cons)
     prob.solve(solver=solver)
     if prob.status not in ("optimal", "optimal_inaccurate") or P.value is None:
-        raise ValueError(f"LMI observer: solver status {prob.status} for decay={decay}, radius={radius}")
+        raise RuntimeError(f"LMI observer: solver status {prob.status} for decay={decay}, radius={radius}")
     Ls = np.linalg.solve(P.value, Y.value).ravel()
     L = Ti @ Ls * wo  # back to unscaled gains
     poles = np.linalg.eigvals(d.A - np.outer(L, d.C))
@@ -187,7 +189,7 @@ def compare_observers(designs: dict[str, Design], ts: float = 1e-3, noise_std: f
     import control
     import scipy.linalg
 
-    from .margins import margins
+    from .frequency import margins
 
     w_ref = w_ref or PAPER_WR
     out = []

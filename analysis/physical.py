@@ -28,6 +28,8 @@ import casadi as ca
 import numpy as np
 from eadrc.design import Plant
 
+from ..design import InputError
+
 __all__ = [
     "COULOMB_SMOOTHING",
     "ECP205A_PHYSICAL",
@@ -130,13 +132,13 @@ def rk4_function(plant: Plant, ts: float, substeps: int = 4) -> ca.Function:
     agrees with a 16-substep run to ~1e-5 relative over 5 s (the friction and limit kinks reduce the order).
     """
     if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
-        raise ValueError(f"substeps must be an integer >= 1, got {substeps!r}")
+        raise InputError(f"substeps must be an integer >= 1, got {substeps!r}")
     if not (math.isfinite(ts) and ts > 0):
-        raise ValueError(f"ts must be > 0, got {ts!r}")
+        raise InputError(f"ts must be > 0, got {ts!r}")
     h = ts / substeps
     need = min_substeps(plant, ts)
     if substeps < need:
-        raise ValueError(f"substeps must be >= {need} for this plant at ts={ts:g} s (RK4 stability with the "
+        raise InputError(f"substeps must be >= {need} for this plant at ts={ts:g} s (RK4 stability with the "
                          f"friction slope and modes of the plant), got {substeps}")
     f = dynamics_function(plant)
     x = ca.SX.sym("x", 6)

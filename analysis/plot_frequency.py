@@ -1,6 +1,6 @@
 """Figures like the paper's Figs 5–7 (|Ge|, |Gd|, |Gn| of RESO vs GPIO) and a Nyquist/Bode view of W.
 
-Plotting only: computation (:mod:`eadrc.analysis.margins`) never imports this module. Matplotlib's Agg backend
+Plotting only: computation (:mod:`eadrc.analysis.frequency`) never imports this module. Matplotlib's Agg backend
 is selected here so the figures render headless.
 """
 
@@ -13,9 +13,11 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-from eadrc.analysis.margins import MarginResult, closed_loop_maps  # noqa: E402
+from eadrc.analysis.frequency import MarginResult, closed_loop_maps  # noqa: E402
 from eadrc.design import Design  # noqa: E402
 from matplotlib.axes import Axes  # noqa: E402
+
+from ..design import InputError
 
 __all__ = ["sensitivity_plot", "loop_bode_plot", "margins_table_text"]
 
@@ -32,7 +34,7 @@ def sensitivity_plot(designs: Sequence[Design], which: str = "Ge", omega=None, t
                      ax: Axes | None = None) -> Axes:
     """Magnitude [dB] of Ge (Fig. 5), Gd (Fig. 6) or Gn (Fig. 7) for each design; returns the Axes."""
     if which not in _TITLES:
-        raise ValueError(f"which must be one of Ge, Gd, Gn, got {which!r}")
+        raise InputError(f"which must be one of Ge, Gd, Gn, got {which!r}")
     omega = np.geomspace(0.1, 1e3, 3000) if omega is None else np.asarray(omega, dtype=float)
     if ax is None:
         _, ax = plt.subplots(figsize=(7, 4))
@@ -75,6 +77,6 @@ def loop_bode_plot(design: Design, result: MarginResult, omega=None, ts: float |
 
 def margins_table_text(results: Sequence[MarginResult]) -> str:
     """The paper-style table (rows +GM, −GM, PM; one column per design) as text."""
-    from eadrc.analysis.margins import format_table
+    from eadrc.analysis.frequency import format_table
 
     return format_table(results)

@@ -14,7 +14,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 if TYPE_CHECKING:
-    from eadrc.analysis.tune import TuneResult
+    from eadrc.analysis.tuning import TuneResult
     from matplotlib.figure import Figure
 
 __all__ = ["tuning_figure", "plot_tuning"]
@@ -40,7 +40,7 @@ def tuning_figure(res: TuneResult) -> Figure:
     Parameters
     ----------
     res : TuneResult
-        A result of :func:`eadrc.analysis.tune.tune` (sampled curves when ``res.spec.ts``).
+        A result of :func:`eadrc.analysis.tuning.tune` (sampled curves when ``res.spec.ts``).
 
     Returns
     -------

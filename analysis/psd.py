@@ -17,6 +17,7 @@ import numpy as np
 import scipy.signal
 from eadrc.design import Plant
 
+from ..design import InputError
 from .physical import ECP205A_PHYSICAL, rk4_function
 from .references import PAPER_FREQ_HZ
 
@@ -68,14 +69,14 @@ def welch_psd(x, fs: float, nperseg: int | None = None) -> PSDResult:
     x = np.asarray(x, dtype=float).ravel()
     fs = float(fs)
     if not (math.isfinite(fs) and fs > 0):
-        raise ValueError(f"fs must be > 0 Hz, got {fs!r}")
+        raise InputError(f"fs must be > 0 Hz, got {fs!r}")
     if x.size < 16:
-        raise ValueError(f"the signal must have at least 16 samples, got {x.size}")
+        raise InputError(f"the signal must have at least 16 samples, got {x.size}")
     if not np.all(np.isfinite(x)):
-        raise ValueError("the signal must be finite (no NaN/inf samples)")
+        raise InputError("the signal must be finite (no NaN/inf samples)")
     n = x.size // 2 if nperseg is None else int(nperseg)
     if not 8 <= n <= x.size:
-        raise ValueError(f"nperseg must be in [8, {x.size}], got {nperseg!r}")
+        raise InputError(f"nperseg must be in [8, {x.size}], got {nperseg!r}")
     f, pxx = scipy.signal.welch(x, fs=fs, window="hann", nperseg=n, detrend="linear")
     k = 1 + int(np.argmax(pxx[1:]))
     return PSDResult(f=f, pxx=pxx, dominant_hz=float(f[k]), resolution_hz=fs / n, fs=fs, nperseg=n)
@@ -86,15 +87,15 @@ def read_csv_column(path: str | Path, column: str) -> np.ndarray:
     with open(path, newline="") as fh:
         rows = list(csv.reader(fh))
     if not rows:
-        raise ValueError(f"{path}: empty CSV")
+        raise InputError(f"{path}: empty CSV")
     header = [h.strip() for h in rows[0]]
     if column not in header:
-        raise ValueError(f"column {column!r} not in {path} (columns: {', '.join(header)})")
+        raise InputError(f"column {column!r} not in {path} (columns: {', '.join(header)})")
     j = header.index(column)
     try:
         return np.array([float(r[j]) for r in rows[1:] if r], dtype=float)
     except (ValueError, IndexError) as exc:
-        raise ValueError(f"column {column!r} of {path} is not numeric: {exc}") from None
+        raise InputError(f"column {column!r} of {path} is not numeric: {exc}") from None
 
 
 def open_loop_run(plant: Plant = ECP205A_PHYSICAL, freq_hz: float = PAPER_FREQ_HZ, amplitude: float = 0.3,
@@ -104,7 +105,7 @@ def open_loop_run(plant: Plant = ECP205A_PHYSICAL, freq_hz: float = PAPER_FREQ_H
     The measurement is quantised and noisy like in the closed loop (``plant.encoder_counts``, ``noise_std``).
     """
     if not duration > 0:
-        raise ValueError(f"duration must be > 0 s, got {duration!r}")
+        raise InputError(f"duration must be > 0 s, got {duration!r}")
     n = int(round(duration / ts))
     t = np.arange(n) * ts
     tau = amplitude * np.sin(2 * math.pi * freq_hz * t)

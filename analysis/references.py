@@ -25,6 +25,8 @@ import numpy as np
 import scipy.interpolate
 from eadrc.design import PAPER_WR
 
+from ..design import InputError
+
 __all__ = ["Reference", "harmonic", "polynomial", "samples", "PAPER_FREQ_HZ", "PAPER_AMPLITUDE"]
 
 PAPER_FREQ_HZ = PAPER_WR / (2.0 * math.pi)
@@ -60,7 +62,7 @@ class Reference:
 def _finite(name: str, v: float) -> float:
     v = float(v)
     if not math.isfinite(v):
-        raise ValueError(f"{name} must be finite, got {v!r}")
+        raise InputError(f"{name} must be finite, got {v!r}")
     return v
 
 
@@ -74,11 +76,11 @@ def harmonic(amplitude: float = PAPER_AMPLITUDE, freq_hz: float = PAPER_FREQ_HZ,
     a = _finite("amplitude", amplitude)
     f = _finite("freq_hz", freq_hz)
     if f <= 0:
-        raise ValueError(f"freq_hz must be > 0, got {freq_hz!r}")
+        raise InputError(f"freq_hz must be > 0, got {freq_hz!r}")
     ph, off = _finite("phase", phase), _finite("offset", offset)
     tf = _finite("fade_in", fade_in)
     if tf < 0:
-        raise ValueError(f"fade_in must be >= 0 s, got {fade_in!r}")
+        raise InputError(f"fade_in must be >= 0 s, got {fade_in!r}")
     w = 2 * math.pi * f
 
     def fn(t):
@@ -106,9 +108,9 @@ def polynomial(points: Sequence[float], durations: Sequence[float], start: float
     pts = [_finite("start", start)] + [_finite("points", p) for p in points]
     durs = [_finite("durations", d) for d in durations]
     if len(durs) != len(pts) - 1 or not durs:
-        raise ValueError(f"durations must have one entry per point ({len(pts) - 1}), got {len(durs)}")
+        raise InputError(f"durations must have one entry per point ({len(pts) - 1}), got {len(durs)}")
     if any(d <= 0 for d in durs):
-        raise ValueError(f"durations must be > 0, got {list(durations)!r}")
+        raise InputError(f"durations must be > 0, got {list(durations)!r}")
     t_starts = np.concatenate([[0.0], np.cumsum(durs)])
 
     def fn(t):
@@ -136,11 +138,11 @@ def samples(t: Sequence[float], r: Sequence[float], name: str = "samples") -> Re
     t = np.asarray(t, dtype=float)
     r = np.asarray(r, dtype=float)
     if t.ndim != 1 or t.shape != r.shape or t.size < 4:
-        raise ValueError(f"t and r must be 1-D arrays of the same length >= 4, got {t.shape} and {r.shape}")
+        raise InputError(f"t and r must be 1-D arrays of the same length >= 4, got {t.shape} and {r.shape}")
     if not (np.all(np.isfinite(t)) and np.all(np.isfinite(r))):
-        raise ValueError("t and r must be finite")
+        raise InputError("t and r must be finite")
     if np.any(np.diff(t) <= 0):
-        raise ValueError("t must be strictly increasing")
+        raise InputError("t must be strictly increasing")
     sp = scipy.interpolate.CubicSpline(t, r, bc_type="natural")
     d1, d2 = sp.derivative(1), sp.derivative(2)
 

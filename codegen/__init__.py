@@ -6,8 +6,8 @@
     write(files, "out/")                                      # the file-writing step
 """
 
-from .emit import C_FLAGS, default_command, emit
+from .files import write
 from .printer import PRECISIONS, CExpr, ConstantFormat, Tracer
-from .write import write
+from .source import C_FLAGS, default_command, emit
 
 __all__ = ["emit", "write", "default_command", "C_FLAGS", "PRECISIONS", "ConstantFormat", "CExpr", "Tracer"]

@@ -1,6 +1,6 @@
 """C expression printing: a tracer that runs the design stage's step program and records it as C.
 
-:func:`eadrc.design.step.step_program` is written over scalar arithmetic, so running it on :class:`CExpr`
+:func:`eadrc.design.program.step_program` is written over scalar arithmetic, so running it on :class:`CExpr`
 values (instead of floats) yields the C text of exactly the same operations in exactly the same order. The
 ``let`` operation of :class:`Tracer` emits ``const REAL name = <expr>;`` and returns a reference to ``name``;
 ``sat`` prints the clamp against the limit macros.
@@ -24,6 +24,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..design import InputError
+
 __all__ = ["PRECISIONS", "ConstantFormat", "CExpr", "Tracer"]
 
 PRECISIONS = ("double", "float")
@@ -45,19 +47,19 @@ class ConstantFormat:
 
     def __init__(self, precision: str) -> None:
         if precision not in PRECISIONS:
-            raise ValueError(f"precision must be one of {PRECISIONS}, got {precision!r}")
+            raise InputError(f"precision must be one of {PRECISIONS}, got {precision!r}")
         self.precision = precision
 
     def __call__(self, c: float) -> str:
         """The literal of the finite value ``c`` (a leading minus sign included when negative)."""
         c = float(c)
         if not math.isfinite(c):
-            raise ValueError(f"constant must be finite to be printed as a C literal, got {c!r}")
+            raise InputError(f"constant must be finite to be printed as a C literal, got {c!r}")
         if self.precision == "float":
             with np.errstate(over="ignore", under="ignore"):
                 f32 = np.float32(c)
             if not math.isfinite(float(f32)) or (c != 0.0 and f32 == 0.0):
-                raise ValueError(f"constant {c!r} is outside the float32 range; use precision='double'")
+                raise InputError(f"constant {c!r} is outside the float32 range; use precision='double'")
             text = _with_point(f"{float(f32):.9g}")
             return text + "f"
         return _with_point(f"{c:.17g}")
@@ -149,7 +151,7 @@ class CExpr:
 
 
 class Tracer:
-    """The :class:`~eadrc.design.step.StepOps` of the C printer: records ``let`` bindings as C lines.
+    """The :class:`~eadrc.design.program.StepOps` of the C printer: records ``let`` bindings as C lines.
 
     Parameters
     ----------
@@ -188,7 +190,7 @@ class Tracer:
         """
         if isinstance(value, _Clamp):
             if self.status_var is not None:
-                raise ValueError("the traced step saturates more than once; one clamp per step is supported")
+                raise RuntimeError("the traced step saturates more than once; one clamp per step is supported")
             self.status_var = "status"
             self.lines += [
                 f"{self.real} {name};",

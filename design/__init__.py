@@ -5,17 +5,19 @@ The stage's public objects::
     Plant                 ECP 205a parameters, linear model, TFs, modes
     ObserverStructure     the family (n, m, resonances); reso(), gpio(), eso()
     Design                frozen numeric design; .discretize(ts) -> DiscreteDesign
-    step / step_program   the single discrete step definition
+    step / step_program   the single discrete step definition (module ``program``)
 """
 
+from ._validate import InputError
 from .controller import ControllerTF, controller_state_space_symbolic, controller_tf_symbolic, theorem1_Hq
 from .discrete import DiscreteDesign
 from .numeric import PAPER_WR, Design, as_design
 from .observer import ObserverStructure, controller_gains, eso, gpio, reso
 from .plant import Modes, Plant
-from .step import ControllerState, StepOps, initial_state, reset, step, step_program
+from .program import ControllerState, StepOps, initial_state, reset, step, step_program
 
 __all__ = [
+    "InputError",
     "Plant",
     "Modes",
     "ObserverStructure",

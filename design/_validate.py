@@ -9,17 +9,26 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable
 
-__all__ = ["positive", "nonnegative", "finite", "integer_at_least", "distinct_positive", "choice"]
+__all__ = ["InputError", "positive", "nonnegative", "finite", "integer_at_least", "distinct_positive", "choice"]
+
+
+
+class InputError(ValueError):
+    """Bad input: a parameter outside its allowed range or of the wrong type.
+
+    The message is one line that names the parameter and the allowed range. The command line reports it
+    with exit code 2; every other exception is a bug (exit code 1).
+    """
 
 
 def finite(name: str, value: float) -> float:
-    """Return ``value`` as float, or raise ``ValueError`` if it is not a finite real number."""
+    """Return ``value`` as float, or raise :class:`InputError` if it is not a finite real number."""
     try:
         v = float(value)
     except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a finite real number, got {value!r}") from None
+        raise InputError(f"{name} must be a finite real number, got {value!r}") from None
     if not math.isfinite(v):
-        raise ValueError(f"{name} must be a finite real number, got {value!r}")
+        raise InputError(f"{name} must be a finite real number, got {value!r}")
     return v
 
 
@@ -27,7 +36,7 @@ def positive(name: str, value: float) -> float:
     """Return ``value`` as float if it is finite and > 0."""
     v = finite(name, value)
     if v <= 0.0:
-        raise ValueError(f"{name} must be > 0, got {value!r}")
+        raise InputError(f"{name} must be > 0, got {value!r}")
     return v
 
 
@@ -35,16 +44,16 @@ def nonnegative(name: str, value: float) -> float:
     """Return ``value`` as float if it is finite and >= 0."""
     v = finite(name, value)
     if v < 0.0:
-        raise ValueError(f"{name} must be >= 0, got {value!r}")
+        raise InputError(f"{name} must be >= 0, got {value!r}")
     return v
 
 
 def integer_at_least(name: str, value: int, minimum: int) -> int:
     """Return ``value`` if it is an integer >= ``minimum``."""
     if isinstance(value, bool) or not isinstance(value, int):
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+        raise InputError(f"{name} must be an integer >= {minimum}, got {value!r}")
     if value < minimum:
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+        raise InputError(f"{name} must be an integer >= {minimum}, got {value!r}")
     return value
 
 
@@ -52,7 +61,7 @@ def distinct_positive(name: str, values: Iterable[float]) -> tuple[float, ...]:
     """Return ``values`` as a tuple of floats, each finite and > 0, no two equal."""
     out = tuple(positive(f"{name}[{i}]", v) for i, v in enumerate(values))
     if len(set(out)) != len(out):
-        raise ValueError(f"{name} must not contain repeated values, got {list(out)!r}")
+        raise InputError(f"{name} must not contain repeated values, got {list(out)!r}")
     return out
 
 
@@ -60,5 +69,5 @@ def choice(name: str, value: str, allowed: Iterable[str]) -> str:
     """Return ``value`` if it is one of ``allowed``."""
     allowed = tuple(allowed)
     if value not in allowed:
-        raise ValueError(f"{name} must be one of {', '.join(allowed)}, got {value!r}")
+        raise InputError(f"{name} must be one of {', '.join(allowed)}, got {value!r}")
     return value

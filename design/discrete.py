@@ -21,7 +21,7 @@ during the hold and the resonant internal model is lost (kept as a named option 
 with the continuous law. Its error poles are ``1 + p_i·Ts``: stable only for ``ω_o·Ts < 2``.
 
 The step itself (one definition, used by the Python reference, the CasADi simulator and the C printer) is in
-:mod:`eadrc.design.step`.
+:mod:`eadrc.design.program`.
 """
 
 from __future__ import annotations
@@ -33,7 +33,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import scipy.linalg
 
-from ._validate import choice, finite, positive
+from ._validate import InputError, choice, finite, positive
 from .numeric import Design
 
 if TYPE_CHECKING:  # python-control is imported where it is used: it costs seconds at start-up
@@ -119,7 +119,7 @@ def francis_feedforward(Ad: np.ndarray, Bd: np.ndarray, n: int) -> np.ndarray:
 class DiscreteDesign:
     """The discrete controller of a design, as the data that the single step definition runs on.
 
-    The step (see :func:`eadrc.design.step.step`) on the predicted state ``x̄``::
+    The step (see :func:`eadrc.design.program.step`) on the predicted state ``x̄``::
 
         ν  = e − x̄_1                        innovation (explicit)
         x̂  = x̄ + Lc·ν                       correction
@@ -169,11 +169,11 @@ class DiscreteDesign:
         lim = design.plant.torque_limit
         hi = (lim if lim is not None else math.inf) if u_max is None else finite("u_max", u_max)
         if u_max is not None and u_min is None and not hi > 0:
-            raise ValueError(f"u_max must be > 0 when u_min is not given (u_min defaults to -u_max), got {hi!r}")
+            raise InputError(f"u_max must be > 0 when u_min is not given (u_min defaults to -u_max), got {hi!r}")
         lo = (-hi if u_max is not None or lim is not None else -math.inf) if u_min is None else finite(
             "u_min", u_min)
         if not lo < hi:
-            raise ValueError(f"u_min must be < u_max, got u_min={lo!r}, u_max={hi!r}")
+            raise InputError(f"u_min must be < u_max, got u_min={lo!r}, u_max={hi!r}")
         A, b, C = design.A, design.b, design.C
         N, n, iF = design.observer.order, design.observer.n, design.observer.disturbance_index
         kx = design.controller_gains[0] / design.b0
@@ -181,7 +181,7 @@ class DiscreteDesign:
         if method == "euler":
             wmax = float(np.max(np.abs(design.target_poles)))
             if not wmax * ts < 2.0:
-                raise ValueError(
+                raise InputError(
                     f"wo*ts must be < 2 for method euler (forward Euler is unstable beyond), got {wmax * ts:.4g}"
                 )
             Ad, Bd = np.eye(N) + ts * A, ts * b

@@ -22,7 +22,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import sympy as sp
 
-from ._validate import distinct_positive, finite, positive
+from ._validate import InputError, distinct_positive, finite, positive
 from .observer import ObserverStructure, b_0, controller_gains, omega_c, reso
 from .plant import Plant
 
@@ -87,14 +87,14 @@ class Design:
 
     def __post_init__(self) -> None:
         if not isinstance(self.observer, ObserverStructure):
-            raise ValueError(f"observer must be an ObserverStructure, got {self.observer!r}")
+            raise InputError(f"observer must be an ObserverStructure, got {self.observer!r}")
         if self.observer.kind != "error":
-            raise ValueError("observer must be error-based (kind='error') for a numeric design")
+            raise InputError("observer must be error-based (kind='error') for a numeric design")
         object.__setattr__(self, "wc", positive("wc", self.wc))
         object.__setattr__(self, "wo", positive("wo", self.wo))
         wr = (self.wr,) if isinstance(self.wr, (int, float)) else tuple(self.wr)
         if len(wr) != self.observer.n_resonances:
-            raise ValueError(
+            raise InputError(
                 f"wr must have {self.observer.n_resonances} entries for observer {self.observer.name}, "
                 f"got {len(wr)}"
             )
@@ -104,14 +104,14 @@ class Design:
         if self.poles is not None:
             poles = tuple(complex(p) for p in self.poles)
             if len(poles) != self.observer.order:
-                raise ValueError(f"poles must have {self.observer.order} entries, got {len(poles)}")
+                raise InputError(f"poles must have {self.observer.order} entries, got {len(poles)}")
             for i, p in enumerate(poles):
                 finite(f"poles[{i}].real", p.real)
                 finite(f"poles[{i}].imag", p.imag)
                 if p.real >= 0:
-                    raise ValueError(f"poles[{i}] must have a negative real part, got {p!r}")
+                    raise InputError(f"poles[{i}] must have a negative real part, got {p!r}")
             if not np.allclose(np.sort_complex(np.array(poles)), np.sort_complex(np.conj(poles))):
-                raise ValueError("poles must come in complex-conjugate pairs")
+                raise InputError("poles must come in complex-conjugate pairs")
             object.__setattr__(self, "poles", poles)
 
     def replace(self, **changes) -> Design:
@@ -205,12 +205,12 @@ def as_design(observer: str | ObserverStructure = "reso", wc: float = 8.0, wo: f
     if isinstance(observer, str):
         table = {"reso": reso(), "gpio": gpio()}
         if observer not in table:
-            raise ValueError(f"observer must be one of reso, gpio, got {observer!r}")
+            raise InputError(f"observer must be one of reso, gpio, got {observer!r}")
         observer = table[observer]
     if observer.n_resonances == 0:
         wr = ()
     elif wr is None:
         wr = (PAPER_WR,) if observer.n_resonances == 1 else None
         if wr is None:
-            raise ValueError(f"wr must be given ({observer.n_resonances} values)")
+            raise InputError(f"wr must be given ({observer.n_resonances} values)")
     return Design(observer=observer, wc=wc, wo=wo, wr=tuple(wr), b0=b0, plant=plant or Plant())

@@ -36,7 +36,7 @@ from functools import cache
 
 import sympy as sp
 
-from ._validate import choice, integer_at_least
+from ._validate import InputError, choice, integer_at_least
 
 __all__ = [
     "ObserverStructure",
@@ -240,7 +240,7 @@ class ObserverStructure:
         else:
             poles = list(poles)
             if len(poles) != N:
-                raise ValueError(f"poles must have {N} entries (observer order), got {len(poles)}")
+                raise InputError(f"poles must have {N} entries (observer order), got {len(poles)}")
             target = sp.expand(sp.prod([s - sp.sympify(p) for p in poles]))
         tc = sp.Poly(target, s).all_coeffs()
         alpha, sol = _gains_in_alpha(self)

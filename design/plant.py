@@ -31,7 +31,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import sympy as sp
 
-from ._validate import finite, nonnegative, positive
+from ._validate import InputError, finite, nonnegative, positive
 
 if TYPE_CHECKING:  # python-control is imported where it is used: it costs seconds at start-up
     import control
@@ -125,25 +125,25 @@ class Plant:
         for name in ("c1", "c2", "c3", "cogging_amplitude", "noise_std"):
             object.__setattr__(self, name, nonnegative(name, getattr(self, name)))
         if len(tuple(self.coulomb)) != 3:
-            raise ValueError(f"coulomb must have 3 entries (one per disc), got {self.coulomb!r}")
+            raise InputError(f"coulomb must have 3 entries (one per disc), got {self.coulomb!r}")
         object.__setattr__(
             self, "coulomb", tuple(nonnegative(f"coulomb[{i}]", v) for i, v in enumerate(self.coulomb))
         )
         if isinstance(self.cogging_harmonic, bool) or not isinstance(self.cogging_harmonic, int):
-            raise ValueError(f"cogging_harmonic must be an integer >= 1, got {self.cogging_harmonic!r}")
+            raise InputError(f"cogging_harmonic must be an integer >= 1, got {self.cogging_harmonic!r}")
         if self.cogging_harmonic < 1:
-            raise ValueError(f"cogging_harmonic must be an integer >= 1, got {self.cogging_harmonic!r}")
+            raise InputError(f"cogging_harmonic must be an integer >= 1, got {self.cogging_harmonic!r}")
         object.__setattr__(self, "cogging_phase", finite("cogging_phase", self.cogging_phase))
         r = finite("ripple_fraction", self.ripple_fraction)
         if not 0.0 <= r < 1.0:
-            raise ValueError(f"ripple_fraction must be in [0, 1), got {self.ripple_fraction!r}")
+            raise InputError(f"ripple_fraction must be in [0, 1), got {self.ripple_fraction!r}")
         object.__setattr__(self, "ripple_fraction", r)
         if self.torque_limit is not None:
             object.__setattr__(self, "torque_limit", positive("torque_limit", self.torque_limit))
         if self.encoder_counts is not None:
             n = self.encoder_counts
             if isinstance(n, bool) or not isinstance(n, int) or n < 1:
-                raise ValueError(f"encoder_counts must be an integer >= 1 or None, got {n!r}")
+                raise InputError(f"encoder_counts must be an integer >= 1 or None, got {n!r}")
 
     # -- derived quantities -------------------------------------------------------------------------------
     @property
@@ -171,7 +171,7 @@ class Plant:
         """The linear model as a python-control ``StateSpace`` from τ to θ_output (1, 2 or 3)."""
         import control
         if output not in (1, 2, 3):
-            raise ValueError(f"output must be 1, 2 or 3, got {output!r}")
+            raise InputError(f"output must be 1, 2 or 3, got {output!r}")
         A, B, _ = self.matrices()
         C = np.zeros((1, 6))
         C[0, output - 1] = 1.0
@@ -181,7 +181,7 @@ class Plant:
         """θ_output/τ as a python-control ``TransferFunction`` built from the SymPy coefficients."""
         import control
         if output not in (1, 2, 3):
-            raise ValueError(f"output must be 1, 2 or 3, got {output!r}")
+            raise InputError(f"output must be 1, 2 or 3, got {output!r}")
         tf = symbolic_transfer_functions()[output - 1].subs(self.substitutions())
         num, den = sp.fraction(sp.together(tf))
         num_c = [float(c) for c in sp.Poly(num, s).all_coeffs()]

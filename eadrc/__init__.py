@@ -10,6 +10,7 @@ from eadrc.design import (
     PAPER_WR,
     Design,
     DiscreteDesign,
+    InputError,
     ObserverStructure,
     Plant,
     as_design,
@@ -17,5 +18,6 @@ from eadrc.design import (
     reso,
 )
 
-__all__ = ["Plant", "ObserverStructure", "reso", "gpio", "Design", "as_design", "DiscreteDesign", "PAPER_WR"]
+__all__ = ["InputError", "Plant", "ObserverStructure", "reso", "gpio", "Design", "as_design", "DiscreteDesign",
+           "PAPER_WR"]
 __version__ = "0.1.0"

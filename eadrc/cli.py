@@ -1,7 +1,10 @@
 """The ``eadrc`` command line: a thin layer over the library.
 
 Each subcommand lives in :mod:`eadrc.commands` as a module with ``register(subparsers)`` that adds its
-parser and sets ``func``. Bad input is reported as one line on stderr with exit code 2, never a traceback.
+parser and sets ``func``. Bad input (:class:`eadrc.InputError`, and unreadable or unwritable files) is
+reported as one line on stderr with exit code 2, never a traceback. Any other exception is a bug: one line
+``eadrc: internal error: …`` and exit code 1 (the traceback with ``--debug``). Warnings of numpy, scipy and
+CasADi are not shown (``--debug`` shows them).
 """
 
 from __future__ import annotations
@@ -11,20 +14,24 @@ import importlib
 import importlib.util
 import math
 import sys
+import traceback
+import warnings
 from collections.abc import Sequence
 from typing import TYPE_CHECKING
+
+from eadrc.design._validate import InputError
 
 if TYPE_CHECKING:
     from eadrc.design import Design
 
-__all__ = ["main", "CliError", "parse_float_list", "parse_one", "add_design_flags", "designs_from_args"]
+__all__ = ["main", "CliError", "InputError", "parse_float_list", "parse_one", "add_design_flags", "designs_from_args"]
 
 # subcommand modules under eadrc.commands, in the order --help lists them
 COMMANDS = ("derive", "margins", "simulate", "identify", "codegen", "tune", "demo")
 
 
-class CliError(ValueError):
-    """A user error: printed as one line, exit code 2."""
+class CliError(InputError):
+    """A user error found by the command line itself: printed as one line, exit code 2."""
 
 
 class _Parser(argparse.ArgumentParser):
@@ -105,6 +112,8 @@ def designs_from_args(args: argparse.Namespace, *, lists: bool = False, plant=No
 def build_parser() -> argparse.ArgumentParser:
     """The top-level parser with every subcommand registered."""
     parser = _Parser(prog="eadrc", description="Error-based ADRC with a resonant ESO: design, analysis, C code.")
+    parser.add_argument("--debug", action="store_true",
+                        help="show the traceback of an internal error and the warnings of numpy, scipy and CasADi")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
     for name in COMMANDS:
@@ -115,12 +124,22 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``eadrc`` console script; returns the exit code."""
+    """Entry point of the ``eadrc`` console script; returns the exit code.
+
+    0 success, 1 a failure of the toolkit itself (a bug, or a verification that did not pass), 2 bad input or a
+    file that cannot be read or written, 130 interrupted.
+    """
+    argv = list(sys.argv[1:] if argv is None else argv)
+    debug = "--debug" in argv
+    argv = [a for a in argv if a != "--debug"]
     try:
-        parser = build_parser()
-        args = parser.parse_args(argv)
-        return int(args.func(args) or 0)
-    except (CliError, ValueError) as exc:
+        with warnings.catch_warnings():
+            if not debug:
+                warnings.simplefilter("ignore")
+            parser = build_parser()
+            args = parser.parse_args(argv)
+            return int(args.func(args) or 0)
+    except InputError as exc:
         msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         print(f"eadrc: error: {msg}", file=sys.stderr)
         return 2
@@ -134,6 +153,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("eadrc: interrupted", file=sys.stderr)
         return 130
+    except Exception as exc:  # noqa: BLE001 - the last line of defence: a bug is reported, not a traceback
+        if debug:
+            traceback.print_exc()
+        msg = (str(exc).splitlines() or [""])[0]
+        print(f"eadrc: internal error: {type(exc).__name__}: {msg} (rerun with --debug for the traceback)",
+              file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":  # pragma: no cover

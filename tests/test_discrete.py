@@ -8,7 +8,7 @@ import pytest
 import scipy.linalg
 from eadrc.design import Design, ObserverStructure, as_design, initial_state, reset, step
 from eadrc.design.discrete import zoh
-from eadrc.design.step import STATUS_NONFINITE, STATUS_SATURATED, run
+from eadrc.design.program import STATUS_NONFINITE, STATUS_SATURATED, run
 
 TS = 1e-3
 WREF = 2 * math.pi * 2.44

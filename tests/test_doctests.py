@@ -12,10 +12,10 @@ MODULES = [
     "eadrc.design.controller",
     "eadrc.design.numeric",
     "eadrc.design.discrete",
-    "eadrc.design.step",
+    "eadrc.design.program",
     "eadrc.codegen.printer",
-    "eadrc.codegen.emit",
-    "eadrc.analysis.margins",
+    "eadrc.codegen.source",
+    "eadrc.analysis.frequency",
     "eadrc.analysis.references",
 ]
 

@@ -17,7 +17,7 @@ import math
 import control
 import numpy as np
 import pytest
-from eadrc.analysis.margins import (
+from eadrc.analysis.frequency import (
     ROW_KEYS,
     closed_loop_maps,
     closed_loop_poles,

@@ -3,7 +3,7 @@
 import json
 
 import pytest
-from eadrc.analysis.margins import ROW_KEYS, margins
+from eadrc.analysis.frequency import ROW_KEYS, margins
 from eadrc.design import as_design
 
 from eadrc.cli import main

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from eadrc.analysis.physical import ECP205A_PHYSICAL, energy, rk4_function
 from eadrc.analysis.references import harmonic, polynomial, samples
-from eadrc.analysis.simulate import (
+from eadrc.analysis.simulation import (
     BLOCK,
     block_function,
     loop_function,
@@ -23,7 +23,7 @@ from eadrc.design import Design, Plant, as_design, reset
 from eadrc.cli import main
 
 TS = 1e-3
-simulate_module = importlib.import_module("eadrc.analysis.simulate")
+simulate_module = importlib.import_module("eadrc.analysis.simulation")
 
 
 @pytest.fixture(scope="module")

@@ -7,8 +7,8 @@ import shlex
 import control
 import numpy as np
 import pytest
-from eadrc.analysis import tune as T
-from eadrc.analysis.margins import margins
+from eadrc.analysis import tuning as T
+from eadrc.analysis.frequency import margins
 from eadrc.analysis.physical import ECP205A_PHYSICAL
 from eadrc.design import Design, as_design, gpio
 

@@ -25,7 +25,7 @@ def run(args) -> int:
     from eadrc.analysis.lmi import compare_observers, lmi_observer
     from eadrc.analysis.physical import ECP205A_PHYSICAL
     from eadrc.analysis.plot_tuning import plot_tuning
-    from eadrc.analysis.tune import TuneSpec, tune
+    from eadrc.analysis.tuning import TuneSpec, tune
     from eadrc.codegen import emit, write
     from eadrc.commands.tune import report_lines, result_dict, simulate_exp1
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import sys
 
-from eadrc.analysis.margins import format_table, margins
+from eadrc.analysis.frequency import format_table, margins
 from eadrc.cli import CliError, add_design_flags, designs_from_args, parse_float_list, parse_one
 
 

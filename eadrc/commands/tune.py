@@ -1,4 +1,4 @@
-"""``eadrc tune``: the tuning optimiser (a thin layer over :func:`eadrc.analysis.tune.tune`).
+"""``eadrc tune``: the tuning optimiser (a thin layer over :func:`eadrc.analysis.tuning.tune`).
 
 A TOML file (optional) gives the start design, the constraints and the tuner settings; flags override it.
 Schema (every key optional; an unknown key is an error naming it)::
@@ -29,7 +29,7 @@ from typing import TYPE_CHECKING
 from eadrc.cli import CliError
 
 if TYPE_CHECKING:
-    from eadrc.analysis.tune import TuneResult, TuneSpec
+    from eadrc.analysis.tuning import TuneResult, TuneSpec
     from eadrc.design import Design, DiscreteDesign
 
 DESIGN_KEYS = ("observer", "wc", "wo", "wr", "b0")
@@ -114,7 +114,7 @@ def build(args) -> TuneJob:
     CliError, ValueError
         A value of the wrong type or out of range, named by its key.
     """
-    from eadrc.analysis.tune import TuneSpec
+    from eadrc.analysis.tuning import TuneSpec
     from eadrc.design import Plant, as_design
 
     data = read_spec_file(args.file) if args.file else {}
@@ -173,7 +173,7 @@ def emitted_controller(res: TuneResult) -> DiscreteDesign:
 
 def result_dict(res, exp1: dict | None = None) -> dict:
     """The JSON document of a tuning result."""
-    from eadrc.analysis.tune import evaluate
+    from eadrc.analysis.tuning import evaluate
 
     ev_t, ev_b = evaluate(res.design, res.spec), evaluate(res.baseline, res.spec)
     base_design = {"observer": res.baseline.observer.name, "wc": res.baseline.wc, "wo": res.baseline.wo,
@@ -241,7 +241,7 @@ def report_lines(doc: dict) -> list[str]:
 
 def run(args) -> int:
     """Run the tuning job and print the report (or JSON); returns the exit code."""
-    from eadrc.analysis.tune import InfeasibleSpec, VerificationError, tune
+    from eadrc.analysis.tuning import InfeasibleSpec, VerificationError, tune
 
     job = build(args)
     spec, design, n_starts = job.spec, job.design, job.n_starts

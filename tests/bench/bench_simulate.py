@@ -14,7 +14,7 @@ import numpy as np
 from _timing import timed as _timed
 from eadrc.analysis.physical import ECP205A_PHYSICAL
 from eadrc.analysis.references import harmonic
-from eadrc.analysis.simulate import BLOCK, block_function, simulate, simulate_plain, step_function
+from eadrc.analysis.simulation import BLOCK, block_function, simulate, simulate_plain, step_function
 from eadrc.design import as_design, reset
 
 DURATION = 20.0

@@ -9,7 +9,7 @@ import time
 
 import numpy as np
 from _timing import timed
-from eadrc.analysis.tune import TuneSpec, constraint_values, grid_search, tune
+from eadrc.analysis.tuning import TuneSpec, constraint_values, grid_search, tune
 from eadrc.design import Design
 
 

@@ -5,6 +5,8 @@ from __future__ import annotations
 from collections.abc import Mapping
 from pathlib import Path
 
+from ..design import InputError
+
 __all__ = ["write"]
 
 
@@ -16,9 +18,9 @@ def write(files: Mapping[str, str], out_dir: str | Path) -> list[Path]:
     out = Path(out_dir)
     for fname in files:
         if Path(fname).name != fname or fname in ("", ".", ".."):
-            raise ValueError(f"files keys must be plain file names without a directory, got {fname!r}")
+            raise InputError(f"files keys must be plain file names without a directory, got {fname!r}")
     if out.exists() and not out.is_dir():
-        raise ValueError(f"out_dir must be a directory, got the file {str(out)!r}")
+        raise InputError(f"out_dir must be a directory, got the file {str(out)!r}")
     out.mkdir(parents=True, exist_ok=True)
     paths = []
     for fname, text in files.items():

@@ -33,8 +33,9 @@ import numpy as np
 import scipy.integrate
 import scipy.signal
 from eadrc.design import DiscreteDesign, Plant, StepOps, reset, step, step_program
-from eadrc.design.step import STATUS_SATURATED
+from eadrc.design.program import STATUS_SATURATED
 
+from ..design import InputError
 from .physical import accel_numpy, dynamics_function, min_substeps, rk4_function
 from .references import Reference, samples
 
@@ -74,16 +75,16 @@ class Load:
 
     def __post_init__(self) -> None:
         if self.disc not in (1, 2, 3):
-            raise ValueError(f"disc must be 1, 2 or 3, got {self.disc!r}")
+            raise InputError(f"disc must be 1, 2 or 3, got {self.disc!r}")
 
 
 def step_load(disc: int, torque: float, t_on: float, t_off: float = math.inf) -> Load:
     """A load torque ``torque`` [N·m] on ``disc`` for ``t_on <= t < t_off``."""
     torque, t_on, t_off = float(torque), float(t_on), float(t_off)
     if not math.isfinite(torque):
-        raise ValueError(f"torque must be finite, got {torque!r}")
+        raise InputError(f"torque must be finite, got {torque!r}")
     if not t_off > t_on:
-        raise ValueError(f"t_off must be > t_on, got t_on={t_on!r}, t_off={t_off!r}")
+        raise InputError(f"t_off must be > t_on, got t_on={t_on!r}, t_off={t_off!r}")
     return Load(disc, lambda t: np.where((t >= t_on) & (t < t_off), torque, 0.0),
                 f"{torque:g} N·m step on disc {disc} at {t_on:g} s")
 
@@ -162,9 +163,9 @@ def check_sampling(dd: DiscreteDesign) -> None:
     enforced by the design stage)."""
     wmax = float(np.max(np.abs(dd.design.target_poles)))
     if dd.method == "zoh" and wmax * dd.ts > ZOH_MAX_WO_TS:
-        raise ValueError(f"wo*ts must be in (0, {ZOH_MAX_WO_TS:g}] for method zoh, got {wmax * dd.ts:.4g}")
+        raise InputError(f"wo*ts must be in (0, {ZOH_MAX_WO_TS:g}] for method zoh, got {wmax * dd.ts:.4g}")
     if dd.method == "euler" and not wmax * dd.ts < 2.0:
-        raise ValueError(f"wo*ts must be < 2 for method euler, got {wmax * dd.ts:.4g}")
+        raise InputError(f"wo*ts must be < 2 for method euler, got {wmax * dd.ts:.4g}")
 
 
 def _quantum(plant: Plant) -> float | None:
@@ -221,7 +222,7 @@ def block_function(dd: DiscreteDesign, plant: Plant, substeps: int = 4, block: i
     SX virtual machine then runs ``block`` samples per call, which divides the per-call cost of the
     ``mapaccum`` around it by ``block``."""
     if isinstance(block, bool) or not isinstance(block, int) or block < 1:
-        raise ValueError(f"block must be an integer >= 1, got {block!r}")
+        raise InputError(f"block must be an integer >= 1, got {block!r}")
     f = step_function(dd, plant, substeps)
     z = ca.SX.sym("z", f.size1_in(0))
     w = ca.SX.sym("w", 7 * block)
@@ -284,10 +285,10 @@ def _calls(n_blocks: int, chunk_blocks: int) -> list[int]:
 def _samples_count(duration: float, ts: float) -> int:
     duration = float(duration)
     if not math.isfinite(duration) or duration <= 0:
-        raise ValueError(f"duration must be > 0 s, got {duration!r}")
+        raise InputError(f"duration must be > 0 s, got {duration!r}")
     n = int(round(duration / ts))
     if n < 2:
-        raise ValueError(f"duration must cover at least 2 samples of ts={ts:g} s, got {duration!r}")
+        raise InputError(f"duration must cover at least 2 samples of ts={ts:g} s, got {duration!r}")
     return n
 
 
@@ -297,7 +298,7 @@ def _as_reference(reference) -> Reference:
     arr = np.asarray(reference, dtype=float)
     if arr.ndim == 2 and arr.shape[0] == 2:
         return samples(arr[0], arr[1])
-    raise ValueError("reference must be a Reference or a 2 × M array of (t, r) samples")
+    raise InputError("reference must be a Reference or a 2 × M array of (t, r) samples")
 
 
 def _inputs(dd, plant, reference, loads, n, seed):
@@ -308,7 +309,7 @@ def _inputs(dd, plant, reference, loads, n, seed):
     L = np.zeros((3, n))
     for ld in loads or ():
         if not isinstance(ld, Load):
-            raise ValueError(f"loads must be Load objects (see step_load), got {type(ld).__name__}")
+            raise InputError(f"loads must be Load objects (see step_load), got {type(ld).__name__}")
         L[ld.disc - 1] += np.broadcast_to(np.asarray(ld.fn(t), dtype=float), (n,))
     return t, np.vstack([r, rd, rdd, noise, L])
 
@@ -362,13 +363,13 @@ def simulate(dd: DiscreteDesign, plant: Plant, reference, duration: float, *, se
     if substeps is None:
         substeps = max(4, min_substeps(plant, dd.ts))
     if ss_start is not None and not 0 <= float(ss_start) < (n - 1) * dd.ts:
-        raise ValueError(f"ss_start must be in [0, {(n - 1) * dd.ts:g}) s, got {ss_start!r}")
+        raise InputError(f"ss_start must be in [0, {(n - 1) * dd.ts:g}) s, got {ss_start!r}")
     t, W = _inputs(dd, plant, reference, loads, n, seed)
     z0 = np.concatenate([np.zeros(6), reset(dd, W[0, 0], 0.0).x])
     show = _progress_wanted(progress)
     chunk = int(chunk)
     if chunk < 1:
-        raise ValueError(f"chunk must be >= 1, got {chunk!r}")
+        raise InputError(f"chunk must be >= 1, got {chunk!r}")
     entry = _chunk_functions(dd, plant, substeps, jit)
     K = entry["size"]
     n_blocks = -(-n // K)
@@ -406,7 +407,7 @@ def _result(dd, t, r, Y, ss_start) -> SimResult:
     duration = t[-1] + dd.ts
     t_ss = duration / 2 if ss_start is None else float(ss_start)
     if not 0 <= t_ss < t[-1]:
-        raise ValueError(f"ss_start must be in [0, {t[-1]:g}) s, got {ss_start!r}")
+        raise InputError(f"ss_start must be in [0, {t[-1]:g}) s, got {ss_start!r}")
     res = dict(t=t, r=r, theta=theta, omega=omega, e=e, e_meas=Y[6].copy(), u=Y[7].copy(), F_true=Y[8].copy(),
                F_hat=Y[9].copy(), e_hat=Y[10].copy())
     m = compute_metrics(t, e, res["u"], res["e_hat"], res["F_true"], res["F_hat"], Y[11], dd.ts, t_ss)

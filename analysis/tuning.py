@@ -60,7 +60,7 @@ Constraints (each one named; see :class:`TuneSpec`)
 
 Sampled loop: when ``ts`` is given the NLP constrains the continuous loop and the result is verified on the
 exact sampled loop (ZOH plant, discrete current-observer controller with the Francis law): margins from
-:mod:`eadrc.analysis.margins` at ``ts``, noise gain from the discrete frequency response. If a sampled value
+:mod:`eadrc.analysis.frequency` at ``ts``, noise gain from the discrete frequency response. If a sampled value
 misses its bound, the NLP's internal target is tightened by the measured gap and the NLP solved again (at most
 ``max_refine`` times). The NLP's loop carries no sampling delay: a delay of Ts in the continuous loop would be
 far too conservative (disk margin 0.31 against the exact sampled 0.46 at the paper's tuning), because the
@@ -109,8 +109,10 @@ from eadrc.design import (
 )
 from eadrc.design.observer import b_0, omega_c, omega_o, s
 
+from ..design import InputError
+
 if TYPE_CHECKING:
-    from .margins import MarginResult
+    from .frequency import MarginResult
 
 __all__ = [
     "TuneSpec",
@@ -136,7 +138,7 @@ FREE_NAMES = ("wo", "wr", "wc", "b0")
 OBJECTIVES = ("rejection", "tracking", "ise")
 
 
-class InfeasibleSpec(ValueError):
+class InfeasibleSpec(InputError):
     """No design meets the specification; names the binding constraint and its best reachable value.
 
     Attributes
@@ -166,7 +168,7 @@ class VerificationError(RuntimeError):
 def _number(name: str, v: object, form: str) -> float:
     """``v`` as a float, or a one-line ValueError naming ``name`` and the allowed ``form``."""
     if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
-        raise ValueError(f"{name} must be {form}, got {v!r}")
+        raise InputError(f"{name} must be {form}, got {v!r}")
     return float(v)
 
 
@@ -175,7 +177,7 @@ def _opt_positive(name: str, v: object) -> float | None:
         return None
     v = _number(name, v, "a finite number > 0")
     if not (math.isfinite(v) and v > 0):
-        raise ValueError(f"{name} must be a finite number > 0, got {v!r}")
+        raise InputError(f"{name} must be a finite number > 0, got {v!r}")
     return v
 
 
@@ -253,52 +255,52 @@ class TuneSpec:
     def __post_init__(self) -> None:
         a = _opt_positive("min_disk_margin", self.min_disk_margin)
         if a is not None and not a < 2.0:
-            raise ValueError(f"min_disk_margin must be in (0, 2), got {a!r}")
+            raise InputError(f"min_disk_margin must be in (0, 2), got {a!r}")
         _opt_positive("min_gm_db", self.min_gm_db)
         if self.max_gm_lower_db is not None:
             y = _number("max_gm_lower_db", self.max_gm_lower_db, "a finite number < 0 dB")
             if not (math.isfinite(y) and y < 0):
-                raise ValueError(f"max_gm_lower_db must be a finite number < 0 dB, got {y!r}")
+                raise InputError(f"max_gm_lower_db must be a finite number < 0 dB, got {y!r}")
         pm = _opt_positive("min_pm_deg", self.min_pm_deg)
         if pm is not None and not pm < 90:
-            raise ValueError(f"min_pm_deg must be in (0, 90), got {pm!r}")
+            raise InputError(f"min_pm_deg must be in (0, 90), got {pm!r}")
         _opt_positive("noise_std", self.noise_std)
         _opt_positive("max_noise_rms", self.max_noise_rms)
         if self.max_noise_gain_db is not None and not math.isfinite(
                 _number("max_noise_gain_db", self.max_noise_gain_db, "a finite number [dB]")):
-            raise ValueError(f"max_noise_gain_db must be finite, got {self.max_noise_gain_db!r}")
+            raise InputError(f"max_noise_gain_db must be finite, got {self.max_noise_gain_db!r}")
         for name in ("noise_corner", "min_decay", "w_ref", "w_d", "w_lf"):
             _opt_positive(name, getattr(self, name))
         _opt_positive("ts", self.ts)
         m = _opt_positive("max_wo_ts", self.max_wo_ts)
         if m > 3.0:
-            raise ValueError(f"max_wo_ts must be in (0, 3], got {m!r}")
+            raise InputError(f"max_wo_ts must be in (0, 3], got {m!r}")
         form = f"a list of distinct names among {', '.join(FREE_NAMES)} (e.g. [\"wo\", \"wr\"])"
         if isinstance(self.free, str) or not isinstance(self.free, (list, tuple)):
-            raise ValueError(f"free must be {form}, got {self.free!r}")
+            raise InputError(f"free must be {form}, got {self.free!r}")
         free = tuple(self.free)
         bad = [f for f in free if f not in FREE_NAMES]
         if bad or not free or len(set(free)) != len(free):
-            raise ValueError(f"free must be {form}, got {list(free)!r}")
+            raise InputError(f"free must be {form}, got {list(free)!r}")
         object.__setattr__(self, "free", free)
         if self.objective not in OBJECTIVES:
-            raise ValueError(f"objective must be one of {', '.join(OBJECTIVES)}, got {self.objective!r}")
+            raise InputError(f"objective must be one of {', '.join(OBJECTIVES)}, got {self.objective!r}")
         for name in ("wo_range", "wr_range", "wc_range", "b0_range"):
             val = getattr(self, name)
             form = "two numbers [lo, hi] with 0 < lo < hi"
             if isinstance(val, str) or not isinstance(val, (list, tuple)) or len(val) != 2:
-                raise ValueError(f"{name} must be {form}, got {val!r}")
+                raise InputError(f"{name} must be {form}, got {val!r}")
             if any(isinstance(x, bool) or not isinstance(x, (int, float, np.integer, np.floating)) for x in val):
-                raise ValueError(f"{name} must be {form}, got {val!r}")
+                raise InputError(f"{name} must be {form}, got {val!r}")
             lo, hi = float(val[0]), float(val[1])
             if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo < hi):
-                raise ValueError(f"{name} must be {form}, got {val!r}")
+                raise InputError(f"{name} must be {form}, got {val!r}")
             object.__setattr__(self, name, (lo, hi))
         n = self.n_grid
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 50:
-            raise ValueError(f"n_grid must be an integer >= 50, got {n!r}")
+            raise InputError(f"n_grid must be an integer >= 50, got {n!r}")
         if self.ts is not None and not self.max_wo_ts / self.ts > self.wo_range[0]:
-            raise ValueError(f"ts={self.ts:g} s allows wo <= max_wo_ts/ts = {self.max_wo_ts / self.ts:.4g} rad/s, "
+            raise InputError(f"ts={self.ts:g} s allows wo <= max_wo_ts/ts = {self.max_wo_ts / self.ts:.4g} rad/s, "
                              f"not above wo_range[0] = {self.wo_range[0]:g} rad/s: ts must be < "
                              f"max_wo_ts/wo_range[0] = {self.max_wo_ts / self.wo_range[0]:.4g} s")
 
@@ -436,7 +438,7 @@ class TuneResult:
     constraints : tuple of ConstraintValue
         Every constraint, verified (margins from the exact margin finder).
     margins : object
-        The margin finder's result for the design (``eadrc.analysis.margins.MarginResult``).
+        The margin finder's result for the design (``eadrc.analysis.frequency.MarginResult``).
     baseline : Design
     baseline_objective : float
     baseline_constraints : tuple of ConstraintValue
@@ -546,7 +548,7 @@ class _Problem:
         self.structure = st
         self.free = tuple(f for f in spec.free if not (f == "wr" and st.n_resonances == 0))
         if st.n_resonances > 1 and "wr" in self.free:
-            raise ValueError("free wr is supported for one resonance only")
+            raise InputError("free wr is supported for one resonance only")
         self.np_, self.dp_ = _plant_polys(base.plant)
 
     # parameter vector ↔ design
@@ -799,7 +801,7 @@ def _ise_function(structure: ObserverStructure, plant: Plant, w_ref: float) -> c
 def ise(design: Design, w_ref: float = PAPER_WR) -> float:
     """The ISE objective's value for ``design`` (closed-form gains): ∫_0^T e² dt [rad² s], T = 4.1 s."""
     if design.poles is not None:
-        raise ValueError("design.poles must be None for ise (closed-form gains)")
+        raise InputError("design.poles must be None for ise (closed-form gains)")
     fn = _ise_function(design.observer, design.plant, float(w_ref))
     return float(fn(design.wc, design.wo, *design.wr, design.b0))
 
@@ -841,7 +843,7 @@ def evaluate(design: Design, spec: TuneSpec, n_dense: int = 20000) -> Evaluation
     The formulas are those of the closed-form gains (all observer poles at −ω_o); a design with explicit
     ``poles`` is rejected (use :func:`constraint_values`, which is numeric)."""
     if design.poles is not None:
-        raise ValueError("design.poles must be None for evaluate (closed-form gains); use constraint_values")
+        raise InputError("design.poles must be None for evaluate (closed-form gains); use constraint_values")
     prob = _Problem(spec.replace(free=("wo",)), design)
     v = prob.values([math.log(design.wo)])
     w = np.logspace(math.log10(spec.grid()[0]), math.log10(spec.grid()[-1]), n_dense)
@@ -1033,7 +1035,7 @@ def constraint_values(design: Design, spec: TuneSpec, margins_result: MarginResu
     tuple of ConstraintValue
         One per constraint of the spec, in the order disk margin, GM/PM, noise, decay, ω_o·Ts.
     """
-    from .margins import margins as exact_margins
+    from .frequency import margins as exact_margins
 
     m = margins_result if margins_result is not None else exact_margins(design, ts=spec.ts)
     out = []
@@ -1082,7 +1084,7 @@ def _infeasibility(prob: _Problem, w: np.ndarray, norm: dict, starts: list[np.nd
 
     A GM/PM constraint is maximised on its grid restriction; the best design found is then rechecked by the exact
     margin finder and that value is the one reported (and compared with the bound)."""
-    from .margins import margins as exact_margins
+    from .frequency import margins as exact_margins
 
     spec = prob.spec
     groups = [g for g, on in (("disk_margin", spec.min_disk_margin is not None),
@@ -1213,7 +1215,7 @@ def tune(spec: TuneSpec | None = None, design: Design | None = None, *, n_starts
     spec = spec or TuneSpec()
     base = design or Design()
     if isinstance(n_starts, bool) or not isinstance(n_starts, (int, np.integer)) or n_starts < 1:
-        raise ValueError(f"n_starts must be an integer >= 1, got {n_starts!r}")
+        raise InputError(f"n_starts must be an integer >= 1, got {n_starts!r}")
     say = progress or (lambda _msg: None)
     prob = _Problem(spec, base)
     t0 = time.perf_counter()
@@ -1288,7 +1290,7 @@ def tune(spec: TuneSpec | None = None, design: Design | None = None, *, n_starts
         say(f"verified values miss their bounds ({', '.join(sorted(set(tightened)))}): targets tightened")
     solve_time = time.perf_counter() - t0
     tuned = prob.design(best_x)
-    from .margins import margins as exact_margins
+    from .frequency import margins as exact_margins
 
     m_t = exact_margins(tuned, ts=spec.ts)
     m_b = exact_margins(base, ts=spec.ts)
@@ -1313,7 +1315,7 @@ def _peak_frequencies(d: Design, spec: TuneSpec, n_dense: int = 20000) -> np.nda
 def verify(design: Design, spec: TuneSpec, constraints: Sequence[ConstraintValue] | None = None) -> None:
     """Raise :class:`VerificationError` unless every constraint holds when rechecked by the independent paths
     of :func:`constraint_values` (and the loop is stable by the margin finder)."""
-    from .margins import margins as exact_margins
+    from .frequency import margins as exact_margins
 
     cons = constraints if constraints is not None else constraint_values(design, spec)
     bad = [c for c in cons if not c.holds]
@@ -1361,7 +1363,7 @@ def grid_search(spec: TuneSpec, design: Design | None = None, n: int = 50) -> Gr
         The best feasible point (for the benchmark against :func:`tune`).
     """
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 2:
-        raise ValueError(f"n must be an integer >= 2, got {n!r}")
+        raise InputError(f"n must be an integer >= 2, got {n!r}")
     base = design or Design()
     spec = spec.replace(free=("wo", "wr"))
     prob = _Problem(spec, base)

@@ -1,9 +1,9 @@
 """Emit C99 source for one discrete controller: ``NAME.h``, ``NAME.c``, ``NAME_example.c``, ``NAME.mk``.
 
 :func:`emit` is pure: the same discrete design gives byte-identical text on every call (no time stamps, no
-paths). The step body is :func:`eadrc.design.step.step_program` traced by :class:`~eadrc.codegen.printer.Tracer`,
+paths). The step body is :func:`eadrc.design.program.step_program` traced by :class:`~eadrc.codegen.printer.Tracer`,
 so the C controller is the analysed and simulated one. The wrapper around it adds what the Python reference
-:func:`eadrc.design.step.step` adds: a non-finite sample holds the last command, leaves the state untouched
+:func:`eadrc.design.program.step` adds: a non-finite sample holds the last command, leaves the state untouched
 and sets ``STATUS_NONFINITE``; a clamped command sets ``STATUS_SATURATED``.
 
 Examples
@@ -23,8 +23,9 @@ import re
 
 from eadrc.design import Plant, StepOps, step_program
 from eadrc.design.discrete import DiscreteDesign
-from eadrc.design.step import STATUS_NONFINITE, STATUS_SATURATED, plan, reset_program
+from eadrc.design.program import STATUS_NONFINITE, STATUS_SATURATED, plan, reset_program
 
+from ..design import InputError
 from .printer import PRECISIONS, ConstantFormat, Tracer
 
 __all__ = ["emit", "default_command", "C_FLAGS"]
@@ -140,11 +141,11 @@ def emit(dd: DiscreteDesign, name: str = "eadrc_ctrl", precision: str = "double"
         ``{"NAME.h", "NAME.c", "NAME_example.c", "NAME.mk"}`` mapped to their text.
     """
     if not isinstance(dd, DiscreteDesign):
-        raise ValueError(f"dd must be a DiscreteDesign, got {type(dd).__name__}")
+        raise InputError(f"dd must be a DiscreteDesign, got {type(dd).__name__}")
     if not isinstance(name, str) or not _NAME.match(name):
-        raise ValueError(f"name must be a C identifier [A-Za-z_][A-Za-z0-9_]* of 1 to 48 characters, got {name!r}")
+        raise InputError(f"name must be a C identifier [A-Za-z_][A-Za-z0-9_]* of 1 to 48 characters, got {name!r}")
     if precision not in PRECISIONS:
-        raise ValueError(f"precision must be one of {PRECISIONS}, got {precision!r}")
+        raise InputError(f"precision must be one of {PRECISIONS}, got {precision!r}")
     if command is None:
         command = default_command(dd, name, precision)
     M = name.upper()

@@ -38,6 +38,8 @@ import numpy as np
 from eadrc.design import Design, Plant
 from scipy import optimize, signal
 
+from ..design import InputError
+
 __all__ = [
     "Crossing",
     "Loop",
@@ -108,15 +110,15 @@ def _check_ts(ts: float | None) -> float | None:
     try:
         ts = float(ts)
     except (TypeError, ValueError):
-        raise ValueError(f"ts must be a number > 0 (seconds) or None, got {ts!r}") from None
+        raise InputError(f"ts must be a number > 0 (seconds) or None, got {ts!r}") from None
     if not math.isfinite(ts) or ts <= 0:
-        raise ValueError(f"ts must be a finite number > 0 (seconds) or None, got {ts!r}")
+        raise InputError(f"ts must be a finite number > 0 (seconds) or None, got {ts!r}")
     return ts
 
 
 def _check_design(design: Design) -> None:
     if not isinstance(design, Design):
-        raise ValueError(f"design must be an eadrc.design.Design, got {type(design).__name__}")
+        raise InputError(f"design must be an eadrc.design.Design, got {type(design).__name__}")
 
 
 @lru_cache(maxsize=32)
@@ -621,7 +623,7 @@ def closed_loop_maps(design: Design, omega, plant: Plant | None = None, ts: floa
     plant = design.plant if plant is None else plant
     omega = np.asarray(omega, dtype=float)
     if np.any(~np.isfinite(omega)) or np.any(omega < 0):
-        raise ValueError("omega must contain finite frequencies >= 0 [rad/s]")
+        raise InputError("omega must contain finite frequencies >= 0 [rad/s]")
     _, (zp, pp, kp) = _plant_parts(plant, ts)
     Gc = _controller_ss(design, ts)
     zc, pc, kc = _zpk(*(np.array(m, dtype=float) for m in (Gc.A, Gc.B, Gc.C, Gc.D)), ts)
