@@ -29,7 +29,7 @@ from eadrc.design import PAPER_WR, Design, DiscreteDesign, Plant, as_design
 from ..design import InputError
 from .physical import ECP205A_PHYSICAL
 from .references import harmonic
-from .simulation import Load, SimResult, check_sampling, simulate, step_load
+from .simulation import Load, SimResult, simulate, step_load
 
 __all__ = ["EXPERIMENTS", "EXP3_LOAD", "EXP4_SCALES", "Run", "ExperimentResult", "run_experiment",
            "DEFAULT_DURATION", "FADE_IN"]
@@ -137,7 +137,6 @@ def run_experiment(name: str, observer: str = "reso", wc: float = 8.0, wo: float
         d = as_design(sp.observer, wc=sp.wc, wo=sp.wo, wr=(sp.wr,) if sp.observer == "reso" else (), b0=sp.b0,
                       plant=plant)
         dd = d.discretize(ts, method=method, law=law)
-        check_sampling(dd)
         designs.append((d, dd))
     runs = []
     for sp, (d, dd) in zip(specs, designs, strict=True):

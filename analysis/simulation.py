@@ -41,13 +41,11 @@ from .references import Reference, samples
 
 __all__ = [
     "NOISE_CORNER_HZ",
-    "ZOH_MAX_WO_TS",
     "Load",
     "step_load",
     "Metrics",
     "SimResult",
     "BLOCK",
-    "check_sampling",
     "step_function",
     "block_function",
     "loop_function",
@@ -58,10 +56,6 @@ __all__ = [
 
 NOISE_CORNER_HZ = 50.0
 """Corner [Hz] above which τ counts as control noise (20× the 2.44 Hz reference, below the observer poles)."""
-ZOH_MAX_WO_TS = 20.0
-"""Largest accepted ω_o·Ts for ZOH designs (exp(−20) ≈ 2e-9: beyond it the observer is a deadbeat in all but
-name and the design meaningless)."""
-
 CASADI_STEP_OPS = StepOps(let=lambda _n, v: v, sat=lambda v, lo, hi: ca.fmin(ca.fmax(v, lo), hi))
 
 
@@ -156,16 +150,6 @@ class SimResult:
     metrics: Metrics
     ts: float
     ss_start: float
-
-
-def check_sampling(dd: DiscreteDesign) -> None:
-    """Reject a sampling the method cannot use: ZOH with ω_o·Ts > :data:`ZOH_MAX_WO_TS` (Euler: < 2 is
-    enforced by the design stage)."""
-    wmax = float(np.max(np.abs(dd.design.target_poles)))
-    if dd.method == "zoh" and wmax * dd.ts > ZOH_MAX_WO_TS:
-        raise InputError(f"wo*ts must be in (0, {ZOH_MAX_WO_TS:g}] for method zoh, got {wmax * dd.ts:.4g}")
-    if dd.method == "euler" and not wmax * dd.ts < 2.0:
-        raise InputError(f"wo*ts must be < 2 for method euler, got {wmax * dd.ts:.4g}")
 
 
 def _quantum(plant: Plant) -> float | None:
@@ -358,7 +342,6 @@ def simulate(dd: DiscreteDesign, plant: Plant, reference, duration: float, *, se
         Compile the step function to C first (CasADi's JIT through the system C compiler, ~0.3 s once per
         design and plant; the evaluation is then ~2-3x faster). Needs a C compiler; the default does not.
     """
-    check_sampling(dd)
     n = _samples_count(duration, dd.ts)
     if substeps is None:
         substeps = max(4, min_substeps(plant, dd.ts))
@@ -439,7 +422,6 @@ def simulate_plain(dd: DiscreteDesign, plant: Plant, reference, duration: float,
                    ss_start: float | None = None) -> SimResult:
     """The same loop as :func:`simulate` written as a plain Python loop: the reference ``step`` per sample and
     ``scipy.integrate.solve_ivp`` (RK45) between samples. Slow; the benchmark baseline and a cross-check."""
-    check_sampling(dd)
     n = _samples_count(duration, dd.ts)
     t, W = _inputs(dd, plant, reference, loads, n, seed)
     q = _quantum(plant)

@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -39,10 +40,18 @@ from .numeric import Design
 if TYPE_CHECKING:  # python-control is imported where it is used: it costs seconds at start-up
     import control
 
-__all__ = ["DiscreteDesign", "zoh", "place_observer_delta", "francis_feedforward", "METHODS", "LAWS"]
+__all__ = ["DiscreteDesign", "zoh", "place_observer_delta", "francis_feedforward", "METHODS", "LAWS",
+           "ZOH_MAX_WO_TS", "EULER_MAX_WO_TS"]
 
 METHODS = ("zoh", "euler")
 LAWS = ("francis", "naive")
+
+ZOH_MAX_WO_TS = 20.0
+"""Largest accepted ω_o·Ts for ZOH designs (exp(−20) ≈ 2e-9: beyond it the observer is a deadbeat in all but
+name and the design meaningless)."""
+EULER_MAX_WO_TS = 2.0
+"""Forward Euler's observer error poles ``1 − ω_o·Ts`` leave the unit circle at ω_o·Ts = 2 (the sampled loop with
+the plant is checked too, and is usually unstable well before)."""
 
 
 def _readonly(a) -> np.ndarray:
@@ -164,6 +173,15 @@ class DiscreteDesign:
         """
         ts = positive("ts", ts)
         choice("method", method, METHODS)
+        wmax = float(np.max(np.abs(design.target_poles)))
+        limit = ZOH_MAX_WO_TS if method == "zoh" else EULER_MAX_WO_TS
+        if not wmax * ts <= limit or (method == "euler" and wmax * ts == limit):
+            raise InputError(f"wo*ts must be {'<=' if method == 'zoh' else '<'} {limit:g} for method {method}, "
+                             f"got {wmax * ts:.4g} (wo = {wmax:g} rad/s, ts = {ts:g} s)")
+        for w in design.wr:
+            if not w * ts < math.pi:
+                raise InputError(f"wr = {w:g} rad/s must be below the Nyquist frequency pi/ts = {math.pi / ts:.6g} "
+                                 f"rad/s at ts = {ts:g} s")
         law = law if law is not None else ("francis" if method == "zoh" else "naive")
         choice("law", law, LAWS if method == "zoh" else ("naive",))
         lim = design.plant.torque_limit
@@ -179,11 +197,6 @@ class DiscreteDesign:
         kx = design.controller_gains[0] / design.b0
         Kw = np.zeros(N)
         if method == "euler":
-            wmax = float(np.max(np.abs(design.target_poles)))
-            if not wmax * ts < 2.0:
-                raise InputError(
-                    f"wo*ts must be < 2 for method euler (forward Euler is unstable beyond), got {wmax * ts:.4g}"
-                )
             Ad, Bd = np.eye(N) + ts * A, ts * b
             Lc, Lp = np.zeros(N), ts * design.observer_gains
             Kw[iF] = 1.0 / design.b0
@@ -198,9 +211,13 @@ class DiscreteDesign:
                 Kw[n:] = francis_feedforward(Ad, Bd, n)
             else:
                 Kw[iF] = 1.0 / design.b0
-        return cls(design=design, ts=ts, method=method, law=law, u_min=float(lo), u_max=float(hi),
-                   Ad=_readonly(Ad), Bd=_readonly(Bd), Lc=_readonly(Lc), Lp=_readonly(Lp), Kw=_readonly(Kw),
-                   kx=float(kx))
+        dd = cls(design=design, ts=ts, method=method, law=law, u_min=float(lo), u_max=float(hi),
+                 Ad=_readonly(Ad), Bd=_readonly(Bd), Lc=_readonly(Lc), Lp=_readonly(Lp), Kw=_readonly(Kw),
+                 kx=float(kx))
+        if method == "euler" and not dd.pole_radius < 1.0:
+            raise InputError(f"method euler: the sampled loop with the nominal plant is unstable at wo*ts = "
+                             f"{wmax * ts:.4g} (largest |z| = {dd.pole_radius:.4g}); use method zoh or a smaller ts")
+        return dd
 
     @property
     def order(self) -> int:
@@ -215,22 +232,47 @@ class DiscreteDesign:
         C[0, 0] = 1.0
         return (np.eye(N) - np.outer(self.Lc, C)) @ self.Ad - np.outer(self.Lp, C)
 
-    def controller_ss(self) -> control.StateSpace:
-        """The linear (unsaturated) discrete controller e → τ on the predicted state, dt = Ts."""
-        import control
+    def controller_matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+        """``(Ac, Bc, Cc, Dc)`` of the linear (unsaturated) controller e → τ on the predicted state."""
         N = self.order
         C = np.zeros((1, N))
         C[0, 0] = 1.0
-        I = np.eye(N)
-        corr = I - np.outer(self.Lc, C)  # x̂ = corr·x̄ + Lc·e
+        corr = np.eye(N) - np.outer(self.Lc, C)  # x̂ = corr·x̄ + Lc·e
         Kw = self.Kw.reshape(1, N)
         Bd = self.Bd.reshape(N, 1)
         Lp = self.Lp.reshape(N, 1)
         Ac = (self.Ad + Bd @ Kw) @ corr - Lp @ C
         Bc = (self.Ad + Bd @ Kw) @ self.Lc.reshape(N, 1) + Bd * self.kx + Lp
         Cc = Kw @ corr
-        Dc = Kw @ self.Lc.reshape(N, 1) + self.kx
-        return control.ss(Ac, Bc, Cc, Dc, self.ts)
+        Dc = float((Kw @ self.Lc.reshape(N, 1))[0, 0] + self.kx)
+        return Ac, Bc, Cc, Dc
+
+    @cached_property
+    def closed_loop_poles(self) -> np.ndarray:
+        """Poles (z-plane) of the sampled loop closed around the design's own (nominal, linear) plant, θ1 measured.
+
+        The plant is discretised by ZOH at Ts; ``e = r − θ1`` and ``τ = Gc(z)·e`` without saturation. Read-only.
+        """
+        Ap, Bp, Cp = self.design.plant.matrices()
+        Apd, Bpd = zoh(Ap, Bp.reshape(-1), self.ts)
+        Bpd, Cp = Bpd.reshape(-1, 1), Cp.reshape(1, -1)
+        Ac, Bc, Cc, Dc = self.controller_matrices()
+        # e = −Cp·xp (r = 0); u = Cc·xc + Dc·e
+        Acl = np.block([[Apd - Dc * (Bpd @ Cp), Bpd @ Cc], [-Bc @ Cp, Ac]])
+        p = np.linalg.eigvals(Acl)
+        p.setflags(write=False)
+        return p
+
+    @property
+    def pole_radius(self) -> float:
+        """Largest |z| of :attr:`closed_loop_poles`; the nominal sampled loop is stable when it is < 1."""
+        return float(np.max(np.abs(self.closed_loop_poles)))
+
+    def controller_ss(self) -> control.StateSpace:
+        """The linear (unsaturated) discrete controller e → τ on the predicted state, dt = Ts."""
+        import control
+        Ac, Bc, Cc, Dc = self.controller_matrices()
+        return control.ss(Ac, Bc, Cc, [[Dc]], self.ts)
 
     def describe(self) -> dict:
         """Plain-data summary of the discrete design."""

@@ -157,3 +157,38 @@ def test_run_helper_matches_step_loop():
         st = step(dd, st, x)
         want.append(st.u)
     assert run(dd, e) == want
+
+
+# -- validity of a discrete design, checked where it is built (the same for every command) -------------------
+@pytest.mark.parametrize("obs, wo, ts", [("reso", 150.0, 1e-3), ("gpio", 80.0, 2e-3), ("reso", 2000.0, 1e-3)])
+def test_closed_loop_poles_match_the_margin_finder(obs, wo, ts):
+    from eadrc.analysis.frequency import margins
+
+    d = as_design(obs, wc=8.0, wo=wo)
+    dd = d.discretize(ts)
+    ref = np.sort_complex(np.asarray(margins(d, ts=ts).closed_loop_poles))
+    ours = np.sort_complex(dd.closed_loop_poles)
+    assert ours.size == ref.size
+    assert dd.pole_radius == pytest.approx(max(abs(ref)), rel=1e-9)
+
+
+def test_pole_radius_flags_a_wrong_b0_as_unstable():
+    d = Design()
+    assert d.discretize(1e-3).pole_radius < 1.0
+    assert d.replace(b0=d.b0 / 10.0).discretize(1e-3).pole_radius > 1.0
+
+
+@pytest.mark.parametrize("kw, word", [
+    (dict(wo=150.0, ts=0.14), "wo*ts must be <= 20"),
+    (dict(wo=150.0, ts=0.004, method="euler"), "the sampled loop with the nominal plant is unstable"),
+    (dict(wo=150.0, ts=0.014, method="euler"), "wo*ts must be < 2"),
+    (dict(wo=150.0, ts=1e-3, wr=3200.0), "Nyquist"),
+])
+def test_invalid_sampling_is_refused_at_construction(kw, word):
+    from eadrc import InputError
+
+    wr = kw.pop("wr", None)
+    ts = kw.pop("ts")
+    d = Design(wo=kw.pop("wo"), wr=(wr,) if wr else Design().wr)
+    with pytest.raises(InputError, match=word.replace("*", r"\*")):
+        d.discretize(ts, **kw)
