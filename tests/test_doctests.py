@@ -13,6 +13,7 @@ MODULES = [
     "eadrc.design.numeric",
     "eadrc.design.discrete",
     "eadrc.design.program",
+    "eadrc.design.limits",
     "eadrc.codegen.printer",
     "eadrc.codegen.source",
     "eadrc.analysis.frequency",

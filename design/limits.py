@@ -1,0 +1,112 @@
+"""The limits of every input whose size drives time or memory, or whose magnitude breaks the numerics.
+
+One table for the whole toolkit (library, command line, TOML files): each entry gives the allowed range and its
+unit, and :func:`check` validates a value against it with one line that names the parameter and the range. The
+README prints this table (``markdown_table``), so the documented and the enforced limits are the same.
+
+Examples
+--------
+>>> check("frequency", 150.0, "--wo")
+150.0
+>>> check("frequency", 1e308, "--wo")
+Traceback (most recent call last):
+...
+eadrc.design._validate.InputError: --wo must be in (0, 1e+06] rad/s, got 1e+308
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from ._validate import InputError
+
+__all__ = ["Limit", "LIMITS", "check", "markdown_table"]
+
+
+@dataclass(frozen=True)
+class Limit:
+    """An allowed range ``lo … hi`` (``lo`` excluded when ``open_lo``), its unit and why it is there.
+
+    Attributes
+    ----------
+    lo, hi : float
+        Bounds; ``hi`` is always included.
+    unit : str
+        Unit of the value ("" for counts).
+    integer : bool
+        Only integers (``bool`` refused).
+    open_lo : bool
+        ``lo`` itself is not allowed.
+    why : str
+        What the bound protects (shown in the README's table).
+    """
+
+    lo: float
+    hi: float
+    unit: str = ""
+    integer: bool = False
+    open_lo: bool = False
+    why: str = ""
+
+    def describe(self) -> str:
+        """The range as text, e.g. ``(0, 1e+06] rad/s`` or ``an integer in [1, 8]``."""
+        if self.integer:
+            return f"an integer in [{int(self.lo)}, {int(self.hi)}]" + (f" {self.unit}" if self.unit else "")
+        left = "(" if self.open_lo else "["
+        return f"in {left}{self.lo:g}, {self.hi:g}]" + (f" {self.unit}" if self.unit else "")
+
+
+LIMITS: dict[str, Limit] = {
+    "frequency": Limit(0.0, 1e6, "rad/s", open_lo=True,
+                       why="wc, wo, wr and every frequency of a specification; beyond it the gains overflow"),
+    "ts": Limit(1e-7, 10.0, "s", why="sampling time; beyond the range matrix exponentials lose every digit"),
+    "b0": Limit(0.0, 1e9, "1/(kg m^2)", open_lo=True, why="input-gain estimate; a wider one overflows the gains"),
+    "command": Limit(-1e9, 1e9, "N m", why="command limits umin, umax"),
+    "e_max": Limit(0.0, 1e9, "rad", open_lo=True, why="plausibility bound of the measured error"),
+    "plant_order": Limit(1, 8, integer=True, why="symbolic derivation time grows steeply with the order"),
+    "poly_order": Limit(1, 8, integer=True, why="polynomial extended states; same reason"),
+    "harmonics": Limit(0, 8, integer=True, why="resonant frequencies of one observer; same reason"),
+    "n_grid": Limit(50, 10_000, integer=True, why="frequency-grid points of the tuner (memory: 8 kB per point)"),
+    "n_starts": Limit(1, 64, integer=True, why="multi-start runs of the tuner (time)"),
+    "samples": Limit(2, 10_000_000, integer=True, why="samples of one simulated run (memory: about 100 B each)"),
+    "csv_rows": Limit(16, 10_000_000, integer=True, why="rows of a CSV signal file"),
+    "seed": Limit(0, 2**32 - 1, integer=True, why="noise seed"),
+}
+"""The table of limits, by key."""
+
+
+def check(key: str, value: object, name: str | None = None) -> float | int:
+    """Return ``value`` if it lies within ``LIMITS[key]``, else raise :class:`InputError` naming ``name``.
+
+    Parameters
+    ----------
+    key : str
+        A key of :data:`LIMITS`.
+    value : object
+        The value to check (numbers only; ``bool`` is refused).
+    name : str, optional
+        The parameter, flag or TOML key named in the message (default ``key``).
+
+    Returns
+    -------
+    float or int
+        ``value`` as float (or int for integer limits).
+    """
+    lim = LIMITS[key]
+    name = key if name is None else name
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or (lim.integer and not isinstance(value, int)):
+        kind = "an integer" if lim.integer else "a number"
+        raise InputError(f"{name} must be {kind} {lim.describe().removeprefix('an integer ')}, got {value!r}")
+    v = value if lim.integer else float(value)
+    if not math.isfinite(v) or v > lim.hi or v < lim.lo or (lim.open_lo and v == lim.lo):
+        raise InputError(f"{name} must be {lim.describe()}, got {value!r}")
+    return v
+
+
+def markdown_table() -> str:
+    """The limits as a Markdown table (the README shows this text)."""
+    rows = ["| limit | allowed | what it protects |", "|---|---|---|"]
+    for key, lim in LIMITS.items():
+        rows.append(f"| `{key}` | {lim.describe().removeprefix('in ')} | {lim.why} |")
+    return "\n".join(rows)
