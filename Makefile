@@ -1,16 +1,29 @@
 # eadrc — set-up, tests, demo and benchmarks. Every target creates .venv and installs into it when needed.
+# The environment is installed from requirements.lock (exact versions); `make lock` refreshes the lock from the
+# ranges in pyproject.toml.
 PY      ?= python3
 VENV    := .venv
 BIN     := $(VENV)/bin
 STAMP   := $(VENV)/.installed
+LOCK    := requirements.lock
+PIP     := pip==26.0.1
+PIPTOOLS := pip-tools==7.6.2
 
-.PHONY: demo test test-fast bench lint clean
+.PHONY: demo test test-fast bench lint lock clean
 
-$(STAMP): pyproject.toml
+$(STAMP): pyproject.toml $(LOCK)
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[test]'
+	$(BIN)/python -m pip install --quiet '$(PIP)'
+	$(BIN)/python -m pip install --quiet -r $(LOCK)
+	$(BIN)/python -m pip install --quiet --no-deps --no-build-isolation -e .
 	touch $(STAMP)
+
+# pip-tools runs in a venv of its own, so the lock never depends on what the project venv holds
+lock:
+	test -x .venv-lock/bin/python || $(PY) -m venv .venv-lock
+	.venv-lock/bin/python -m pip install --quiet '$(PIP)' '$(PIPTOOLS)'
+	.venv-lock/bin/pip-compile --quiet --upgrade --extra test --strip-extras --allow-unsafe --no-emit-index-url \
+	    --no-emit-find-links --output-file $(LOCK) pyproject.toml
 
 demo: $(STAMP)
 	$(BIN)/eadrc demo
@@ -29,4 +42,4 @@ lint: $(STAMP)
 	$(BIN)/python -m ruff check .
 
 clean:
-	rm -rf $(VENV) build *.egg-info
+	rm -rf $(VENV) .venv-lock build *.egg-info
