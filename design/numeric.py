@@ -23,6 +23,7 @@ import numpy as np
 import sympy as sp
 
 from ._validate import InputError, distinct_positive, finite, positive
+from .limits import check
 from .observer import ObserverStructure, b_0, controller_gains, omega_c, reso
 from .plant import Plant
 
@@ -67,10 +68,13 @@ class Design:
         Controller bandwidth ω_c [rad/s], > 0.
     wo : float
         Observer bandwidth ω_o [rad/s], > 0 (all observer poles at −ω_o unless ``poles`` is given).
-    wr : sequence of float
-        Resonant frequencies [rad/s], one per resonance of ``observer``, each > 0, no repeats.
+    wr : sequence of float or None
+        Resonant frequencies [rad/s], one per resonance of ``observer``, each > 0, no repeats. None (the
+        default): the paper's 2π·2.44 rad/s for an observer with one resonance, none for an observer without.
     b0 : float or None
         Input-gain estimate b_0 > 0; None means 1/J1 of ``plant``.
+
+    Frequencies must lie in (0, 1e6] rad/s and ``b0`` in (0, 1e9] (:mod:`eadrc.design.limits`).
     plant : Plant
         The plant the design is for (ECP 205a by default).
     poles : sequence of complex or None
@@ -80,7 +84,7 @@ class Design:
     observer: ObserverStructure = field(default_factory=reso)
     wc: float = 8.0
     wo: float = 150.0
-    wr: tuple[float, ...] = (PAPER_WR,)
+    wr: tuple[float, ...] | None = None
     b0: float | None = None
     plant: Plant = field(default_factory=Plant)
     poles: tuple[complex, ...] | None = None
@@ -90,16 +94,20 @@ class Design:
             raise InputError(f"observer must be an ObserverStructure, got {self.observer!r}")
         if self.observer.kind != "error":
             raise InputError("observer must be error-based (kind='error') for a numeric design")
-        object.__setattr__(self, "wc", positive("wc", self.wc))
-        object.__setattr__(self, "wo", positive("wo", self.wo))
-        wr = (self.wr,) if isinstance(self.wr, (int, float)) else tuple(self.wr)
+        object.__setattr__(self, "wc", check("frequency", positive("wc", self.wc), "wc"))
+        object.__setattr__(self, "wo", check("frequency", positive("wo", self.wo), "wo"))
+        if self.wr is None:
+            wr = (PAPER_WR,) if self.observer.n_resonances == 1 else ()
+        else:
+            wr = (self.wr,) if isinstance(self.wr, (int, float)) else tuple(self.wr)
         if len(wr) != self.observer.n_resonances:
             raise InputError(
                 f"wr must have {self.observer.n_resonances} entries for observer {self.observer.name}, "
                 f"got {len(wr)}"
             )
-        object.__setattr__(self, "wr", distinct_positive("wr", wr))
-        b0 = self.plant.b if self.b0 is None else positive("b0", self.b0)
+        wr = distinct_positive("wr", wr)
+        object.__setattr__(self, "wr", tuple(check("frequency", w, f"wr[{i}]") for i, w in enumerate(wr)))
+        b0 = self.plant.b if self.b0 is None else check("b0", positive("b0", self.b0), "b0")
         object.__setattr__(self, "b0", b0)
         if self.poles is not None:
             poles = tuple(complex(p) for p in self.poles)
@@ -202,6 +210,8 @@ def as_design(observer: str | ObserverStructure = "reso", wc: float = 8.0, wo: f
     """Convenience constructor by observer name (``reso`` or ``gpio``); ``wr`` ignored for GPIO."""
     from .observer import gpio
 
+    if not isinstance(observer, (str, ObserverStructure)):
+        raise InputError(f"observer must be reso, gpio or an ObserverStructure, got {observer!r}")
     if isinstance(observer, str):
         table = {"reso": reso(), "gpio": gpio()}
         if observer not in table:

@@ -65,3 +65,22 @@ def test_no_package_attribute_is_both_a_module_and_a_function():
     for p in pkgs:
         for info in pkgutil.iter_modules(p.__path__):
             assert info.name not in getattr(p, "__all__", ()), f"{p.__name__}.{info.name} is a module and an export"
+
+
+@pytest.mark.parametrize("kw, word", [
+    (dict(wo=1e308), "wo"), (dict(wc=2e6), "wc"), (dict(wr=(1e308,)), r"wr\[0\]"), (dict(b0=1e308), "b0"),
+    (dict(wo=float("nan")), "wo"), (dict(wc=-1.0), "wc"),
+])
+def test_design_refuses_values_beyond_the_limits(kw, word):
+    from eadrc.design import Design
+
+    with pytest.raises(InputError, match=rf"^{word} must be"):
+        Design(**kw)
+
+
+def test_default_wr_follows_the_observer():
+    from eadrc.design import PAPER_WR, Design, as_design, gpio
+
+    assert Design().wr == (PAPER_WR,) and Design(observer=gpio()).wr == ()
+    with pytest.raises(InputError, match="observer must be reso, gpio or an ObserverStructure"):
+        as_design(5)
