@@ -174,11 +174,17 @@ def _zpk(A, B, C, D, ts: float | None) -> tuple[np.ndarray, np.ndarray, float]:
     return min(cands, key=err)
 
 
-def _controller_ss(design: Design, ts: float | None) -> control.StateSpace:
-    return design.controller_ss() if ts is None else design.discretize(ts).controller_ss()
+def _check_method(method: str) -> str:
+    if method not in ("zoh", "euler"):
+        raise InputError(f"method must be one of zoh, euler, got {method!r}")
+    return method
 
 
-def loop(design: Design, plant: Plant | None = None, ts: float | None = None) -> Loop:
+def _controller_ss(design: Design, ts: float | None, method: str = "zoh") -> control.StateSpace:
+    return design.controller_ss() if ts is None else design.discretize(ts, method=method).controller_ss()
+
+
+def loop(design: Design, plant: Plant | None = None, ts: float | None = None, method: str = "zoh") -> Loop:
     """The loop W = Gc·Gp and the closed-loop maps S, T, Ge (40), Gd (41), Gn (42).
 
     Parameters
@@ -189,6 +195,8 @@ def loop(design: Design, plant: Plant | None = None, ts: float | None = None) ->
         The plant the loop is closed around (default ``design.plant``).
     ts : float, optional
         Sampling time [s]: the discrete controller with the ZOH plant (dt = ts); None for the continuous loop.
+    method : {"zoh", "euler"}
+        Discretisation of the controller (``design.discretize(ts, method=method)``); the plant is always ZOH.
 
     Returns
     -------
@@ -196,10 +204,11 @@ def loop(design: Design, plant: Plant | None = None, ts: float | None = None) ->
     """
     _check_design(design)
     ts = _check_ts(ts)
+    _check_method(method)
     plant = design.plant if plant is None else plant
     (A, B, C), _ = _plant_parts(plant, ts)
     Gp = control.ss(A, B, C, 0.0, ts) if ts is not None else control.ss(A, B, C, 0.0)
-    Gc = _controller_ss(design, ts)
+    Gc = _controller_ss(design, ts, method)
     W = control.series(Gc, Gp)
     one = control.ss([], [], [], [[1.0]], ts) if ts is not None else control.ss([], [], [], [[1.0]])
     S = control.feedback(one, W)
@@ -269,10 +278,10 @@ def _snap(p: np.ndarray, ts: float | None) -> tuple[np.ndarray, np.ndarray]:
     return p, on
 
 
-def _factored(design: Design, plant: Plant, ts: float | None) -> tuple[_Factored, np.ndarray]:
+def _factored(design: Design, plant: Plant, ts: float | None, method: str = "zoh") -> tuple[_Factored, np.ndarray]:
     """The factored loop and the closed-loop state matrix's ingredients (A, B, C of W)."""
     (Ap, Bp, Cp), (zp, pp, kp) = _plant_parts(plant, ts)
-    Gc = _controller_ss(design, ts)
+    Gc = _controller_ss(design, ts, method)
     Ac, Bc, Cc, Dc = (np.array(m, dtype=float) for m in (Gc.A, Gc.B, Gc.C, Gc.D))
     zc, pc, kc = _zpk(Ac, Bc, Cc, Dc, ts)
     zeros = np.concatenate([np.asarray(zc, complex), zp])
@@ -501,14 +510,16 @@ class MarginResult:
 
 
 def closed_loop_poles(design: Design, plant: Plant | None = None, ts: float | None = None,
-                      gain: complex = 1.0) -> np.ndarray:
+                      gain: complex = 1.0, method: str = "zoh") -> np.ndarray:
     """Poles of the loop closed around ``gain·W`` (``gain`` may be complex: a pure phase rotation).
 
-    Eigenvalues of ``A − gain·B·C`` of the series realisation of W (strictly proper, D = 0).
+    Eigenvalues of ``A − gain·B·C`` of the series realisation of W (strictly proper, D = 0); ``method`` is the
+    controller's discretisation (with ``ts``).
     """
     _check_design(design)
     ts = _check_ts(ts)
-    _, (A, B, C) = _factored(design, design.plant if plant is None else plant, ts)
+    _check_method(method)
+    _, (A, B, C) = _factored(design, design.plant if plant is None else plant, ts, method)
     return np.linalg.eigvals(A - gain * (B @ C))
 
 
@@ -518,15 +529,18 @@ def is_stable(poles: np.ndarray, ts: float | None) -> bool:
     return bool(np.all(np.abs(poles) < 1.0)) if ts is not None else bool(np.all(poles.real < 0.0))
 
 
-def loop_response(design: Design, omega, plant: Plant | None = None, ts: float | None = None) -> np.ndarray:
-    """W(jω) (or W(e^{jωTs})) on ``omega`` [rad/s], from the factored loop."""
+def loop_response(design: Design, omega, plant: Plant | None = None, ts: float | None = None,
+                  method: str = "zoh") -> np.ndarray:
+    """W(jω) (or W(e^{jωTs})) on ``omega`` [rad/s], from the factored loop (``method``: the controller's)."""
     _check_design(design)
     ts = _check_ts(ts)
-    fac, _ = _factored(design, design.plant if plant is None else plant, ts)
+    _check_method(method)
+    fac, _ = _factored(design, design.plant if plant is None else plant, ts, method)
     return fac.value(np.asarray(omega, dtype=float))
 
 
-def margins(design: Design, plant: Plant | None = None, ts: float | None = None) -> MarginResult:
+def margins(design: Design, plant: Plant | None = None, ts: float | None = None,
+            method: str = "zoh") -> MarginResult:
     """Closed-loop stability and all margins of W = Gc·Gp (see the module docstring for the definitions).
 
     Parameters
@@ -537,6 +551,8 @@ def margins(design: Design, plant: Plant | None = None, ts: float | None = None)
         Plant the loop is closed around (default ``design.plant``).
     ts : float, optional
         Sampling time [s] of the sampled loop (discrete controller + ZOH plant); None: continuous.
+    method : {"zoh", "euler"}
+        Discretisation of the controller with ``ts`` (``design.discretize(ts, method=method)``; default zoh).
 
     Returns
     -------
@@ -544,8 +560,9 @@ def margins(design: Design, plant: Plant | None = None, ts: float | None = None)
     """
     _check_design(design)
     ts = _check_ts(ts)
+    _check_method(method)
     plant = design.plant if plant is None else plant
-    fac, (A, B, C) = _factored(design, plant, ts)
+    fac, (A, B, C) = _factored(design, plant, ts, method)
     cl = np.linalg.eigvals(A - B @ C)
     cl = cl[np.lexsort((cl.imag, cl.real))]
     stable = is_stable(cl, ts)
@@ -616,16 +633,21 @@ class ClosedLoopMaps:
     Gp: np.ndarray
 
 
-def closed_loop_maps(design: Design, omega, plant: Plant | None = None, ts: float | None = None) -> ClosedLoopMaps:
-    """Evaluate the loop's closed-loop maps at ``omega`` from the factored controller and plant."""
+def closed_loop_maps(design: Design, omega, plant: Plant | None = None, ts: float | None = None,
+                     method: str = "zoh") -> ClosedLoopMaps:
+    """Evaluate the loop's closed-loop maps at ``omega`` from the factored controller and plant.
+
+    ``method`` is the controller's discretisation with ``ts`` (default zoh).
+    """
     _check_design(design)
     ts = _check_ts(ts)
+    _check_method(method)
     plant = design.plant if plant is None else plant
     omega = np.asarray(omega, dtype=float)
     if np.any(~np.isfinite(omega)) or np.any(omega < 0):
         raise InputError("omega must contain finite frequencies >= 0 [rad/s]")
     _, (zp, pp, kp) = _plant_parts(plant, ts)
-    Gc = _controller_ss(design, ts)
+    Gc = _controller_ss(design, ts, method)
     zc, pc, kc = _zpk(*(np.array(m, dtype=float) for m in (Gc.A, Gc.B, Gc.C, Gc.D)), ts)
     fp = _Factored(zeros=zp, poles=_snap(pp, ts)[0], gain=kp, ts=ts, boundary=())
     fc = _Factored(zeros=np.asarray(zc, complex), poles=_snap(pc, ts)[0], gain=float(np.real(kc)), ts=ts, boundary=())

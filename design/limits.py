@@ -61,7 +61,8 @@ LIMITS: dict[str, Limit] = {
     "frequency": Limit(0.0, 1e6, "rad/s", open_lo=True,
                        why="wc, wo, wr and every frequency of a specification; beyond it the gains overflow"),
     "ts": Limit(1e-7, 10.0, "s", why="sampling time; beyond the range matrix exponentials lose every digit"),
-    "b0": Limit(0.0, 1e9, "1/(kg m^2)", open_lo=True, why="input-gain estimate; a wider one overflows the gains"),
+    "b0": Limit(1e-6, 1e9, "1/(kg m^2)",
+                why="input-gain estimate; beyond the range the gains overflow (below 1e-60 the sampled loop fails)"),
     "command": Limit(-1e9, 1e9, "N m", why="command limits umin, umax"),
     "e_max": Limit(0.0, 1e9, "rad", open_lo=True, why="plausibility bound of the measured error"),
     "plant_order": Limit(1, 8, integer=True, why="symbolic derivation time grows steeply with the order"),
@@ -72,6 +73,8 @@ LIMITS: dict[str, Limit] = {
     "samples": Limit(2, 10_000_000, integer=True, why="samples of one simulated run (memory: about 100 B each)"),
     "csv_rows": Limit(16, 10_000_000, integer=True, why="rows of a CSV signal file"),
     "seed": Limit(0, 2**32 - 1, integer=True, why="noise seed"),
+    "grid": Limit(1, 1000, integer=True, why="designs of one `eadrc margins` grid (time)"),
+    "fs": Limit(0.0, 1e9, "Hz", open_lo=True, why="sampling frequency of a CSV signal (`eadrc identify --fs`)"),
 }
 """The table of limits, by key."""
 

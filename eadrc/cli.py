@@ -13,18 +13,24 @@ import argparse
 import importlib
 import importlib.util
 import math
+import os
+import re
 import sys
+import tempfile
 import traceback
 import warnings
 from collections.abc import Sequence
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 from eadrc.design._validate import InputError
+from eadrc.design.limits import LIMITS, check
 
 if TYPE_CHECKING:
     from eadrc.design import Design
 
-__all__ = ["main", "CliError", "InputError", "parse_float_list", "parse_one", "add_design_flags", "designs_from_args"]
+__all__ = ["main", "CliError", "InputError", "parse_float_list", "parse_one", "parse_number", "parse_int",
+           "add_design_flags", "designs_from_args", "Outputs", "warn", "warn_unstable"]
 
 # subcommand modules under eadrc.commands, in the order --help lists them
 COMMANDS = ("derive", "margins", "simulate", "identify", "codegen", "tune", "demo")
@@ -35,36 +41,206 @@ class CliError(InputError):
 
 
 class _Parser(argparse.ArgumentParser):
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        # a value such as -1e-3, -inf or -nan is a (bad) value of the flag before it, not an unknown option: the
+        # error then names the flag and its range instead of "expected one argument"
+        self._negative_number_matcher = re.compile(r"^-(\d|\.\d|inf|nan)", re.IGNORECASE)
+
     def error(self, message: str) -> None:  # one line, exit 2 (argparse prints usage too by default)
         sub = self.prog.removeprefix("eadrc").strip()
         raise CliError(f"{sub}: {message}" if sub else message)
 
 
-def parse_float_list(name: str, text: str, *, positive: bool = True) -> list[float]:
-    """Parse a comma-separated list of finite numbers (``> 0`` when ``positive``); ``name`` is the flag."""
+def _range_text(key: str) -> str:
+    return LIMITS[key].describe().removeprefix("in ")
+
+
+def parse_float_list(name: str, text: str, *, positive: bool = True, key: str | None = None,
+                     max_len: int | None = None) -> list[float]:
+    """Parse a comma-separated list of finite numbers; ``name`` is the flag named by every error.
+
+    ``positive`` refuses values ``<= 0``; ``key`` checks each value against :data:`eadrc.design.limits.LIMITS`
+    (the message names the flag and the range); ``max_len`` bounds the number of values.
+    """
     parts = [p.strip() for p in str(text).split(",")]
     if not parts or any(p == "" for p in parts):
         raise CliError(f"{name} must be a non-empty comma-separated list of numbers, got {text!r}")
+    if max_len is not None and len(parts) > max_len:
+        raise CliError(f"{name} takes at most {max_len} values, got {len(parts)}")
+    rng = f" (allowed: {_range_text(key)})" if key else ""
     out = []
     for p in parts:
         try:
             v = float(p)
         except ValueError:
-            raise CliError(f"{name} must contain numbers, got {p!r}") from None
+            raise CliError(f"{name} must contain numbers{rng}, got {p!r}") from None
         if not math.isfinite(v):
-            raise CliError(f"{name} must contain finite numbers, got {p!r}")
+            raise CliError(f"{name} must contain finite numbers{rng}, got {p!r}")
         if positive and v <= 0:
-            raise CliError(f"{name} values must be > 0, got {p!r}")
+            raise CliError(f"{name} values must be > 0{rng}, got {p!r}")
+        if key is not None:
+            check(key, v, name)
         out.append(v)
     return out
 
 
-def parse_one(name: str, text: str, *, positive: bool = True) -> float:
-    """Parse exactly one finite number (``> 0`` when ``positive``); ``name`` is the flag."""
-    values = parse_float_list(name, text, positive=positive)
+def parse_one(name: str, text: str, *, positive: bool = True, key: str | None = None) -> float:
+    """Parse exactly one finite number (``> 0`` when ``positive``, within ``LIMITS[key]``); ``name`` is the flag."""
+    values = parse_float_list(name, text, positive=positive, key=key)
     if len(values) != 1:
         raise CliError(f"{name} takes one value here, got {len(values)}: {text!r}")
     return values[0]
+
+
+def parse_number(name: str, value: object, key: str) -> float:
+    """One number (a flag's text or a TOML value) checked against ``LIMITS[key]``; errors name ``name``."""
+    if isinstance(value, str):
+        try:
+            value = float(value.strip())
+        except ValueError:
+            raise CliError(f"{name} must be a number {LIMITS[key].describe()}, got {value!r}") from None
+    if isinstance(value, int) and not isinstance(value, bool) and not LIMITS[key].integer:
+        value = float(value) if abs(value) < 1e300 else math.inf
+    return check(key, value, name)
+
+
+def parse_int(name: str, value: object, key: str) -> int:
+    """One integer (a flag's text or a TOML value) checked against ``LIMITS[key]``; errors name ``name``."""
+    if isinstance(value, str):
+        try:
+            value = int(value.strip())
+        except ValueError:
+            raise CliError(f"{name} must be {LIMITS[key].describe()}, got {value!r}") from None
+    return int(check(key, value, name))
+
+
+def warn(message: str) -> None:
+    """One warning line on stderr (the input is valid but suspicious)."""
+    print(f"eadrc: warning: {message}", file=sys.stderr)
+
+
+def warn_unstable(dd) -> bool:
+    """Warn (one line) when the sampled loop of ``dd`` with its nominal plant is unstable; True if it is."""
+    if dd.pole_radius >= 1.0:
+        warn(f"the sampled loop with the nominal plant is unstable (largest |z| = {dd.pole_radius:.4g})")
+        return True
+    return False
+
+
+def _plot_suffixes() -> tuple[str, ...]:
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    return tuple(sorted(FigureCanvasBase.get_supported_filetypes()))
+
+
+def _probe_dir(flag: str, d: Path, shown: str) -> None:
+    """Raise unless a file can be created in the existing directory ``d`` (tried: root ignores permissions)."""
+    try:
+        fd, tmp = tempfile.mkstemp(dir=d, prefix=".eadrc-probe-")
+    except OSError as exc:
+        raise CliError(f"{flag}: cannot write {shown!r}: {exc.strerror or exc} ({str(d)!r})") from None
+    os.close(fd)
+    os.unlink(tmp)
+
+
+class Outputs:
+    """The files one command writes: checked before any work, written under temporary names, renamed at the end.
+
+    ``file()`` and ``directory()`` validate an output path (called before the work); ``stage(path)`` returns the
+    temporary name (same directory, same suffix) to write to; ``with outputs:`` around the writing renames every
+    staged file to its final name on success, and removes them (and the directories it created) on any error,
+    so a failing command leaves no file behind.
+    """
+
+    def __init__(self) -> None:
+        self._staged: list[tuple[Path, Path]] = []
+        self._made: list[Path] = []
+
+    @staticmethod
+    def file(flag: str, path: str, *, plot: bool = False) -> Path:
+        """Check an output file: not a directory, in an existing writable directory, a figure suffix for plots."""
+        p = Path(path)
+        if str(path) == "" or p.name in ("", ".", ".."):
+            raise CliError(f"{flag} must be a file name, got {path!r}")
+        if p.is_dir():
+            raise CliError(f"{flag}: {path!r} is a directory, not a file")
+        if plot:
+            allowed = _plot_suffixes()
+            suffix = p.suffix.lower().removeprefix(".")
+            if suffix not in allowed:
+                raise CliError(f"{flag}: the file name must end in one of .{', .'.join(allowed)}, got {path!r}")
+        parent = p.parent
+        if not parent.is_dir():
+            raise CliError(f"{flag}: the directory of {path!r} does not exist")
+        _probe_dir(flag, parent, path)
+        return p
+
+    @staticmethod
+    def directory(flag: str, path: str, names: Sequence[str] = ()) -> Path:
+        """Check an output directory (created at the end if missing) and the ``names`` it will receive."""
+        p = Path(path)
+        if str(path) == "":
+            raise CliError(f"{flag} must be a directory name, got {path!r}")
+        if p.exists() and not p.is_dir():
+            raise CliError(f"{flag}: {path!r} is a file, not a directory")
+        for name in names:
+            if (p / name).is_dir():
+                raise CliError(f"{flag}: {str(p / name)!r} is a directory, not a file")
+        q = p
+        while not q.exists():
+            if q.parent == q:
+                break
+            q = q.parent
+        if not q.is_dir():
+            raise CliError(f"{flag}: cannot create {path!r}: {str(q)!r} is not a directory")
+        _probe_dir(flag, q, path)
+        return p
+
+    def stage(self, final: str | Path) -> Path:
+        """The temporary name to write ``final`` to (its directory is created if missing)."""
+        final = Path(final)
+        missing = []
+        d = final.parent
+        while not d.exists():
+            missing.append(d)
+            d = d.parent
+        for d in reversed(missing):
+            d.mkdir()
+            self._made.append(d)
+        fd, tmp = tempfile.mkstemp(dir=final.parent, prefix=f".{final.stem}.", suffix=f".tmp{final.suffix}")
+        os.close(fd)
+        mask = os.umask(0o022)
+        os.umask(mask)
+        os.chmod(tmp, 0o666 & ~mask)  # the permissions of a file written the ordinary way
+        self._staged.append((Path(tmp), final))
+        return Path(tmp)
+
+    def __enter__(self) -> Outputs:
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        if exc_type is None:
+            try:
+                while self._staged:
+                    tmp, final = self._staged[0]
+                    os.replace(tmp, final)
+                    self._staged.pop(0)
+                return
+            except OSError:
+                self._discard()
+                raise
+        self._discard()
+
+    def _discard(self) -> None:
+        for tmp, _ in self._staged:
+            tmp.unlink(missing_ok=True)
+        for d in reversed(self._made):
+            try:
+                d.rmdir()
+            except OSError:
+                pass
+        self._staged.clear()
 
 
 def add_design_flags(p: argparse.ArgumentParser, *, lists: bool = False) -> None:
@@ -81,25 +257,38 @@ def add_design_flags(p: argparse.ArgumentParser, *, lists: bool = False) -> None
     p.add_argument("--b0", default=None, type=str, help="input gain b_0 (default 1/J1 of the plant)")
 
 
-def designs_from_args(args: argparse.Namespace, *, lists: bool = False, plant=None) -> Design | list[Design]:
-    """Build the design(s) the flags describe (a list when ``lists``, else one design)."""
+def designs_from_args(args: argparse.Namespace, *, lists: bool = False, plant=None, prefix: str = "--",
+                      names: dict[str, str] | None = None) -> Design | list[Design]:
+    """Build the design(s) the flags describe (a list when ``lists``, else one design).
+
+    Every value is checked against the limits (``frequency`` for wc, wo, wr; ``b0``) before a design is built;
+    errors name ``names[key]``, else ``prefix + key`` (``--wo``, or ``design.wo`` for a TOML file). A grid has at
+    most ``LIMITS["grid"]`` designs.
+    """
     from eadrc.design import PAPER_WR, Plant, as_design
 
+    def nm(key: str) -> str:
+        return (names or {}).get(key, prefix + key)
+
+    if args.observer not in ("reso", "gpio"):
+        raise CliError(f"{nm('observer')} must be reso or gpio, got {args.observer!r}")
     plant = plant or Plant()
-    wcs = parse_float_list("--wc", args.wc)
-    wos = parse_float_list("--wo", args.wo)
-    wrs = parse_float_list("--wr", args.wr) if args.wr is not None else [PAPER_WR]
+    wcs = parse_float_list(nm("wc"), args.wc, key="frequency")
+    wos = parse_float_list(nm("wo"), args.wo, key="frequency")
+    wrs = parse_float_list(nm("wr"), args.wr, key="frequency") if args.wr is not None else [PAPER_WR]
     b0 = None
     if args.b0 is not None:
-        b0 = parse_one("--b0", args.b0)
+        b0 = parse_one(nm("b0"), args.b0, key="b0")
     if not lists:
-        for name, vals in (("--wc", wcs), ("--wo", wos)):
+        for name, vals in ((nm("wc"), wcs), (nm("wo"), wos)):
             if len(vals) != 1:
                 raise CliError(f"{name} takes one value here, got {len(vals)}")
         wr = tuple(wrs) if args.observer == "reso" else ()
         if args.observer == "reso" and len(wr) != 1:
-            raise CliError(f"--wr must have 1 value for reso, got {len(wr)}")
+            raise CliError(f"{nm('wr')} must have 1 value for reso, got {len(wr)}")
         return as_design(args.observer, wc=wcs[0], wo=wos[0], wr=wr, b0=b0, plant=plant)
+    n = len(wcs) * len(wos) * (len(wrs) if args.observer == "reso" else 1)
+    check("grid", n, f"the grid {nm('wc')} x {nm('wo')} x {nm('wr')} (designs)")
     out = []
     for wc in wcs:
         for wo in wos:

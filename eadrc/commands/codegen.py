@@ -10,8 +10,9 @@ from __future__ import annotations
 
 import argparse
 import tomllib
+from pathlib import Path
 
-from eadrc.cli import CliError, add_design_flags, designs_from_args
+from eadrc.cli import CliError, Outputs, add_design_flags, designs_from_args, parse_number, warn
 
 DEFAULTS = {"observer": "reso", "wc": "8", "wo": "150", "wr": None, "b0": None, "ts": 1e-3, "method": "zoh",
             "law": None, "umax": None, "umin": None, "precision": "double", "name": "eadrc_ctrl", "out": "."}
@@ -21,29 +22,40 @@ def register(sub) -> None:
     """Add the ``codegen`` subcommand to ``sub``."""
     p = sub.add_parser("codegen", help="C99 code of the discrete controller step")
     add_design_flags(p)
-    p.add_argument("--ts", type=float, default=None, help="sampling time [s] (default 0.001)")
+    p.add_argument("--ts", default=None, help="sampling time [s] (default 0.001)")
     p.add_argument("--method", choices=("zoh", "euler"), default=None, help="discretisation (default zoh)")
     p.add_argument("--law", choices=("francis", "naive"), default=None,
                    help="discrete control law (default francis for zoh)")
-    p.add_argument("--umax", type=float, default=None, help="upper command limit [N m] (default unlimited)")
-    p.add_argument("--umin", type=float, default=None, help="lower command limit [N m] (default -umax)")
+    p.add_argument("--umax", default=None, help="upper command limit [N m] (default unlimited)")
+    p.add_argument("--umin", default=None, help="lower command limit [N m] (default -umax)")
     p.add_argument("--precision", choices=("double", "float"), default=None, help="C type (default double)")
     p.add_argument("--name", default=None, help="C identifier prefix (default eadrc_ctrl)")
     p.add_argument("--out", default=None, help="output directory (default .)")
     p.add_argument("--config", default=None, metavar="FILE.toml", help="read the values above from a TOML file")
+    p.add_argument("--allow-unstable", action="store_true",
+                   help="write the code even when the sampled loop with the nominal plant is unstable")
     # design flags default to None here so that a config file can supply them
     p.set_defaults(func=run, observer=None, wc=None, wo=None)
 
 
-def _config(path: str) -> dict:
+CHOICES = {"observer": ("reso", "gpio"), "method": ("zoh", "euler"), "law": ("francis", "naive"),
+           "precision": ("double", "float")}
+"""Keys whose value is one of a few words."""
+
+
+def _config(path: str) -> tuple[dict, dict]:
+    """The values of a TOML file, checked for type (numbers within the limits); and each key's name there."""
     try:
         with open(path, "rb") as fh:
             data = tomllib.load(fh)
     except OSError as exc:
         raise CliError(f"--config: cannot read {path!r}: {exc.strerror}") from None
     except tomllib.TOMLDecodeError as exc:
-        raise CliError(f"--config: {path!r} is not valid TOML: {exc}") from None
+        raise CliError(f"--config: {path!r} is not valid TOML: {str(exc).splitlines()[0]}") from None
+    except UnicodeDecodeError:
+        raise CliError(f"--config: {path!r} is not a UTF-8 text file") from None
     flat = {k: v for k, v in data.items() if k not in ("design", "codegen")}
+    where = {k: k for k in flat}
     for table, allowed in (("design", ("observer", "wc", "wo", "wr", "b0")), ("codegen", tuple(DEFAULTS))):
         sub = data.get(table, {})
         if not isinstance(sub, dict):
@@ -54,41 +66,77 @@ def _config(path: str) -> dict:
             if key in flat:
                 raise CliError(f"--config: {key!r} is given twice (top level and [{table}])")
             flat[key] = v
+            where[key] = f"{table}.{key}"
     data = flat
     for key in data:
         if key not in DEFAULTS:
             raise CliError(f"--config: unknown key {key!r} (allowed: {', '.join(DEFAULTS)})")
     out = {}
     for key, v in data.items():
+        name = f"--config: {where[key]}"
         if key in ("wc", "wo", "b0", "wr"):
-            v = ",".join(str(x) for x in v) if isinstance(v, list) else str(v)
+            items = v if key == "wr" and isinstance(v, list) else [v]
+            if not items or any(isinstance(x, bool) or not isinstance(x, (int, float)) for x in items):
+                form = "a number or a list of numbers" if key == "wr" else "a number"
+                raise CliError(f"{name} must be {form} [rad/s], got {v!r}")
+            v = ",".join(repr(float(x)) if abs(x) < 1e300 else "inf" for x in items)
         elif key in ("ts", "umax", "umin"):
-            if isinstance(v, bool) or not isinstance(v, (int, float)):
-                raise CliError(f"--config: {key} must be a number, got {v!r}")
+            parse_number(name, v, "ts" if key == "ts" else "command")
             v = float(v)
-        elif not isinstance(v, str):
-            raise CliError(f"--config: {key} must be a string, got {v!r}")
+        elif key in CHOICES or key in ("name", "out"):
+            if not isinstance(v, str):
+                raise CliError(f"{name} must be a string, got {v!r}")
+            if key in CHOICES and v not in CHOICES[key]:
+                raise CliError(f"{name} must be one of {', '.join(CHOICES[key])}, got {v!r}")
         out[key] = v
-    if out.get("observer", "reso") not in ("reso", "gpio"):
-        raise CliError(f"--config: observer must be reso or gpio, got {out['observer']!r}")
-    return out
+    return out, where
 
 
 def settings(args: argparse.Namespace) -> dict:
     """The merged settings: command-line flag, else config value, else default."""
-    cfg = _config(args.config) if args.config else {}
-    return {k: (getattr(args, k) if getattr(args, k) is not None else cfg.get(k, d)) for k, d in DEFAULTS.items()}
+    return _settings(args)[0]
+
+
+def _settings(args: argparse.Namespace) -> tuple[dict, dict]:
+    """The merged settings and, for each, the name an error shows (``--ts`` or ``--config: codegen.ts``)."""
+    cfg, where = _config(args.config) if args.config else ({}, {})
+    values, names = {}, {}
+    for k, d in DEFAULTS.items():
+        flag = getattr(args, k, None)
+        if flag is not None:
+            values[k], names[k] = flag, "--" + k.replace("_", "-")
+        else:
+            values[k] = cfg.get(k, d)
+            names[k] = f"--config: {where[k]}" if k in cfg else "--" + k.replace("_", "-")
+    return values, names
 
 
 def run(args) -> int:
     """Emit and write the C files; returns the exit code."""
-    from eadrc.codegen import default_command, emit, write
+    from eadrc.codegen import default_command, emit
 
-    s = settings(args)
-    design = designs_from_args(argparse.Namespace(**{k: s[k] for k in ("observer", "wc", "wo", "wr", "b0")}))
+    s, names = _settings(args)
+    for key in ("ts", "umax", "umin"):
+        if s[key] is not None:
+            s[key] = parse_number(names[key], s[key], "ts" if key == "ts" else "command")
+    out_dir = Outputs.directory(names["out"], s["out"])
+    ns = argparse.Namespace(**{k: s[k] for k in ("observer", "wc", "wo", "wr", "b0")})
+    design = designs_from_args(ns, names=names)
     dd = design.discretize(ts=s["ts"], method=s["method"], law=s["law"], u_min=s["umin"], u_max=s["umax"])
+    if dd.pole_radius >= 1.0 and not args.allow_unstable:
+        raise CliError(f"the sampled loop with the nominal plant is unstable (largest |z| = {dd.pole_radius:.4g}); "
+                       "--allow-unstable writes it anyway")
+    if design.wo <= design.wc:
+        warn(f"wo = {design.wo:g} <= wc = {design.wc:g}: the observer is not faster than the loop")
+    if dd.pole_radius >= 1.0:
+        warn(f"the sampled loop with the nominal plant is unstable (largest |z| = {dd.pole_radius:.4g}); "
+             "written because of --allow-unstable")
     command = default_command(dd, s["name"], s["precision"], out_dir=s["out"])
     files = emit(dd, name=s["name"], precision=s["precision"], command=command)
-    for path in write(files, s["out"]):
-        print(path)
+    Outputs.directory(names["out"], s["out"], names=tuple(files))
+    with Outputs() as staged:
+        for fname, text in files.items():
+            staged.stage(out_dir / fname).write_text(text, encoding="utf-8", newline="\n")
+    for fname in files:
+        print(Path(s["out"]) / fname)
     return 0

@@ -7,10 +7,25 @@ import json
 import math
 import sys
 
-from eadrc.cli import CliError, add_design_flags, parse_one
+from eadrc.cli import (
+    CliError,
+    Outputs,
+    add_design_flags,
+    designs_from_args,
+    parse_int,
+    parse_number,
+    warn,
+    warn_unstable,
+)
+from eadrc.design.limits import LIMITS
 
-MAX_SAMPLES = 10_000_000
+MAX_SAMPLES = LIMITS["samples"].hi
 """Longest run the command accepts, in samples (about 1 GB of recorded signals)."""
+
+EXPERIMENT_NAMES = ("exp1", "exp2", "exp3", "exp4")
+DEFAULT_DURATION = 20.0
+"""The experiments and their default run length (as :mod:`eadrc.analysis.experiments`, which a test checks; the
+flags are validated before that module and CasADi are imported)."""
 
 
 def register(sub) -> None:
@@ -18,12 +33,12 @@ def register(sub) -> None:
     p = sub.add_parser("simulate", help="closed-loop simulation of the paper's experiments")
     p.add_argument("--experiment", required=True, help="exp1 | exp2 | exp3 | exp4")
     add_design_flags(p)
-    p.add_argument("--ts", type=float, default=1e-3, help="sampling time [s] (default 0.001)")
+    p.add_argument("--ts", default="1e-3", help="sampling time [s] (default 0.001)")
     p.add_argument("--method", choices=("zoh", "euler"), default="zoh", help="observer discretisation")
     p.add_argument("--law", choices=("francis", "naive"), default=None,
                    help="discrete control law (default: the design stage's, francis for zoh)")
-    p.add_argument("--duration", type=float, default=None, help="run length [s] (default 20)")
-    p.add_argument("--seed", type=int, default=0, help="sensor-noise seed (default 0)")
+    p.add_argument("--duration", default=None, help="run length [s] (default 20)")
+    p.add_argument("--seed", default="0", help="sensor-noise seed (default 0)")
     p.add_argument("--json", action="store_true", help="print the metrics as JSON")
     p.add_argument("--plot", metavar="FILE", default=None, help="write a time plot (PNG/PDF/SVG)")
     p.add_argument("--csv", metavar="FILE", default=None, help="write the sampled signals of every run")
@@ -32,31 +47,50 @@ def register(sub) -> None:
 
 def run(args) -> int:
     """Run the experiment and print or write its metrics; returns the exit code."""
-    from eadrc.analysis.experiments import EXPERIMENTS, run_experiment
+    if args.experiment not in EXPERIMENT_NAMES:
+        raise CliError(f"--experiment must be one of {', '.join(EXPERIMENT_NAMES)}, got {args.experiment!r}")
+    ts = parse_number("--ts", args.ts, "ts")
+    if args.duration is not None:
+        try:
+            duration = float(args.duration)
+        except ValueError:
+            raise CliError(f"--duration must be a number > 0 s, got {args.duration!r}") from None
+        if not (math.isfinite(duration) and duration > 0):
+            raise CliError(f"--duration must be a finite number > 0 s, got {args.duration!r}")
+    else:
+        duration = DEFAULT_DURATION
+    samples = duration / ts
+    if not samples <= MAX_SAMPLES:
+        flag = "--duration" if args.duration is not None else f"--ts (with the default --duration {duration:g} s)"
+        raise CliError(f"{flag}: a run must have at most {MAX_SAMPLES:.0e} samples (duration/ts), got "
+                       f"{samples:.3g}; --duration must be <= {MAX_SAMPLES * ts:g} s at --ts {ts:g}")
+    if samples < LIMITS["samples"].lo:
+        raise CliError(f"--duration must be at least {LIMITS['samples'].lo:g} samples (>= {2 * ts:g} s at --ts "
+                       f"{ts:g}), got {duration:g}")
+    seed = parse_int("--seed", args.seed, "seed")
+    csv_path = Outputs.file("--csv", args.csv) if args.csv is not None else None
+    plot = Outputs.file("--plot", args.plot, plot=True) if args.plot is not None else None
+    if csv_path is not None and plot is not None and csv_path.resolve() == plot.resolve():
+        raise CliError("--csv and --plot name the same file")
+    design = designs_from_args(args)
+    dd = design.discretize(ts, method=args.method, law=args.law)  # Nyquist, wo*ts: before the long run
+    if design.wo <= design.wc:
+        warn(f"wo = {design.wo:g} <= wc = {design.wc:g}: the observer is not faster than the loop")
+    warn_unstable(dd)
+    wr = design.wr[0] if design.wr else None
+    b0 = None if args.b0 is None else design.b0
+    from eadrc.analysis.experiments import run_experiment
 
-    if args.experiment not in EXPERIMENTS:
-        raise CliError(f"--experiment must be one of {', '.join(EXPERIMENTS)}, got {args.experiment!r}")
-    if not (math.isfinite(args.ts) and args.ts > 0):
-        raise CliError(f"--ts must be > 0 s, got {args.ts!r}")
-    if args.duration is not None and not (math.isfinite(args.duration) and args.duration > 0):
-        raise CliError(f"--duration must be > 0 s, got {args.duration!r}")
-    if args.duration is not None and args.duration / args.ts > MAX_SAMPLES:
-        raise CliError(f"--duration must be <= {MAX_SAMPLES * args.ts:g} s at --ts {args.ts:g} "
-                       f"({MAX_SAMPLES:.0e} samples), got {args.duration:g}")
-    if args.seed < 0:
-        raise CliError(f"--seed must be an integer >= 0, got {args.seed}")
-    wc, wo = parse_one("--wc", args.wc), parse_one("--wo", args.wo)
-    wr = parse_one("--wr", args.wr) if args.wr is not None else None
-    b0 = parse_one("--b0", args.b0) if args.b0 is not None else None
-    out = run_experiment(args.experiment, observer=args.observer, wc=wc, wo=wo, wr=wr, duration=args.duration,
-                         seed=args.seed, b0=b0, ts=args.ts, method=args.method,
-                         law=args.law)
-    if args.csv:
-        _write_csv(args.csv, out)
-    if args.plot:
-        from eadrc.analysis.plot_time import plot_experiment
+    out = run_experiment(args.experiment, observer=args.observer, wc=design.wc, wo=design.wo, wr=wr,
+                         duration=duration, seed=seed, b0=b0, ts=ts, method=args.method, law=args.law)
+    if csv_path is not None or plot is not None:
+        with Outputs() as files:
+            if csv_path is not None:
+                _write_csv(files.stage(csv_path), out)
+            if plot is not None:
+                from eadrc.analysis.plot_time import plot_experiment
 
-        plot_experiment(out, args.plot)
+                plot_experiment(out, str(files.stage(plot)))
     rows = [_row(r) for r in out.runs]
     if args.json:
         json.dump({"experiment": out.name, "runs": rows}, sys.stdout, indent=2)
