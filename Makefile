@@ -9,7 +9,7 @@ LOCK    := requirements.lock
 PIP     := pip==26.0.1
 PIPTOOLS := pip-tools==7.6.2
 
-.PHONY: demo test test-fast bench lint lock clean
+.PHONY: demo test test-fast bench lint lock clean pil
 
 $(STAMP): pyproject.toml $(LOCK)
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
@@ -37,6 +37,10 @@ test-fast: $(STAMP)
 
 bench: $(STAMP)
 	@for f in tests/bench/bench_*.py; do echo "== $$f"; $(BIN)/python $$f || exit 1; done
+
+# processor-in-the-loop: the generated float controllers on QEMU's Cortex-M4F (mps2-an386), bit for bit
+pil: $(STAMP)
+	@$(BIN)/python tests/bench/bench_pil.py --strict
 
 lint: $(STAMP)
 	$(BIN)/python -m ruff check .
