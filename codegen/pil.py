@@ -45,7 +45,7 @@ from ..design import InputError
 from ..design.discrete import DiscreteDesign, zoh
 from ..design.plant import Plant
 from .files import write
-from .source import emit
+from .source import C_FLAGS, emit
 
 __all__ = [
     "CPU_FLAGS", "QEMU_MACHINE", "MODE_OPEN", "MODE_LOOP", "PilUnavailable", "Toolchain", "Agreement",
@@ -63,6 +63,8 @@ QEMU_MACHINE = ("-M", "mps2-an386", "-nographic", "-semihosting-config", "enable
 """QEMU arguments: the AN386 board, no display, semihosting served by the host."""
 HOST_FLAGS = ("-std=c99", "-O2", "-ffp-contract=off")
 """Host build of the same harness (the closed-loop reference on the host)."""
+HARNESS_WARN = (*C_FLAGS.split(), "-Werror")
+"""The harness is compiled with the warning flags of the generated code's tests."""
 HARNESS_FILES = ("an386.ld", "startup.c", "harness.c", "plant.c", "plant.h")
 """The harness files shipped in ``codegen/pil/``."""
 MODE_OPEN = 0
@@ -425,7 +427,7 @@ def build_target(files: Mapping[str, str], out_dir: Path, name: str, tools: Tool
     objs = [f"{name}.o"]
     for src in ("startup.c", "harness.c", "plant.c"):
         obj = src.replace(".c", ".o")
-        _run([tools.cc, "-std=c99", "-ffp-contract=off", "-Wall", "-Wextra", *cpu, "-c", "-o", obj, src], out, 120,
+        _run([tools.cc, *HARNESS_WARN, "-ffp-contract=off", *cpu, "-c", "-o", obj, src], out, 120,
              f"compiling {src}")
         objs.append(obj)
     elf = f"{name}.elf"

@@ -7,6 +7,7 @@ skip with the package to install, in CI (``CI=true``) they fail. The pure parsin
 
 from __future__ import annotations
 
+import doctest
 import os
 import re
 import shutil
@@ -237,6 +238,12 @@ def test_plant_loop_float32_tracks_the_double_plant():
         x = ad @ x + bd * u[k]
     assert np.max(np.abs(e64)) > 1e-2
     assert np.max(np.abs(e32 - e64)) <= 1e-4 * np.max(np.abs(e64))  # float32 coefficients, a rigid-body mode
+
+
+@pytest.mark.parametrize("module", [pil, misra], ids=["pil", "misra"])
+def test_docstring_examples(module):
+    result = doctest.testmod(module, optionflags=doctest.NORMALIZE_WHITESPACE)
+    assert result.attempted > 0 and result.failed == 0
 
 
 def test_sources_bind_the_public_api_only():
