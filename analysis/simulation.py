@@ -4,7 +4,7 @@ Per sample ``k`` (``t_k = k·Ts``)::
 
     θ1_m = q·round(θ1/q) + n_k            encoder quantisation (q = 2π/counts, if set) and seeded white noise
     e_m  = r_k − θ1_m
-    u_k  = step_program(dd, x̄, e_m)       the design stage's one step definition, on CasADi symbols
+    u_k  = step_program(dd, x̄, u0, e_m)   the design stage's one step definition, on CasADi symbols
     x(t_{k+1}) = RK4(x(t_k), u_k, l_k)     physical plant (limit, ripple, friction, cogging, loads) over Ts
 
 The step function is ``mapaccum``-ed over the samples: :func:`loop_function` is the whole run as one CasADi
@@ -12,7 +12,10 @@ graph (differentiable); :func:`simulate` evaluates the same arithmetic (bit-iden
 samples unrolled per SX function (:func:`block_function`, run by CasADi's SX virtual machine; no compiler
 needed), in chunks of samples, carrying the state (cheaper to build than one long graph, and it can report
 progress). Arrays go in and out through CasADi's buffer interface, without conversion.
-Load torques are sampled at ``t_k`` and held over the sample.
+Load torques are sampled at ``t_k`` and held over the sample. The step's checks run too (a sample beyond
+``e_max`` is rejected, a non-finite state reset; :mod:`eadrc.design.program`); the state ``z`` carries no last
+command, so the command such a sample holds is the initial one ``u0`` (0 within the limits) here, where the
+Python reference and the C code hold the last one.
 
 Metrics (:class:`Metrics`) use the true error ``e = r − θ1`` (not the measured one). The steady-state window
 is the second half of the run unless ``ss_start`` is given; the control-noise RMS is the RMS, over the
@@ -33,7 +36,7 @@ import numpy as np
 import scipy.integrate
 import scipy.signal
 from eadrc.design import DiscreteDesign, Plant, StepOps, reset, step, step_program
-from eadrc.design.program import STATUS_SATURATED
+from eadrc.design.program import STATUS_SATURATED, plan
 
 from ..design import InputError
 from .physical import accel_numpy, dynamics_function, min_substeps, rk4_function
@@ -56,7 +59,24 @@ __all__ = [
 
 NOISE_CORNER_HZ = 50.0
 """Corner [Hz] above which τ counts as control noise (20× the 2.44 Hz reference, below the observer poles)."""
-CASADI_STEP_OPS = StepOps(let=lambda _n, v: v, sat=lambda v, lo, hi: ca.fmin(ca.fmax(v, lo), hi))
+
+
+def _casadi_sat(_name: str, v, lo: float, hi: float):
+    u = ca.fmin(ca.fmax(v, lo), hi)
+    return u, ca.if_else(u != v, STATUS_SATURATED, 0)
+
+
+def _casadi_branch(cond, then, orelse, _names):
+    """Both sides evaluated, each output selected (``if_else``); equal constants are kept as they are."""
+    const = (int, float)
+    return tuple(a if isinstance(a, const) and isinstance(b, const) and a == b else ca.if_else(cond, a, b)
+                 for a, b in zip(then(), orelse(), strict=True))
+
+
+_REAL_MAX = sys.float_info.max
+CASADI_STEP_OPS = StepOps(let=lambda _n, v: v, sat=_casadi_sat, within=lambda v, b: ca.logic_and(v >= -b, v <= b),
+                          finite=lambda v: ca.logic_and(v >= -_REAL_MAX, v <= _REAL_MAX), branch=_casadi_branch)
+"""The operations of :func:`~eadrc.design.program.step_program` on CasADi SX symbols."""
 
 
 @dataclass(frozen=True)
@@ -170,7 +190,8 @@ def step_function(dd: DiscreteDesign, plant: Plant, substeps: int = 4) -> ca.Fun
     q = _quantum(plant)
     th1m = q * ca.floor(th1 / q + 0.5) if q is not None else th1
     e_m = r - (th1m + noise)
-    out = step_program(dd, [xc[i] for i in range(N)], e_m, CASADI_STEP_OPS)
+    # z carries no last command: a held command (rejected sample, reset state) is the initial one here
+    out = step_program(dd, [xc[i] for i in range(N)], plan(dd).u_init, e_m, CASADI_STEP_OPS)
     u = out.u
     xnext = rk4(xp, u, load)
     acc = f(xp, u, load)[3]
@@ -178,7 +199,7 @@ def step_function(dd: DiscreteDesign, plant: Plant, substeps: int = 4) -> ca.Fun
     k2 = float(des.controller_gains[1])
     F_true = (rdd - acc) + k2 * (rd - xp[3]) + des.b0 * u
     iF = des.observer.disturbance_index
-    sat = ca.if_else(out.u != out.v, 1.0, 0.0)
+    sat = ca.if_else(out.status == STATUS_SATURATED, 1.0, 0.0)
     y = ca.vertcat(xp, e_m, u, F_true, out.xhat[iF], out.xhat[0], sat)
     # merge the subexpressions the RK4 stages repeat (e.g. the limited torque): ~5 % fewer VM instructions
     outs = ca.cse([ca.vertcat(xnext, *out.x), y])

@@ -3,7 +3,7 @@
 :func:`eadrc.design.program.step_program` is written over scalar arithmetic, so running it on :class:`CExpr`
 values (instead of floats) yields the C text of exactly the same operations in exactly the same order. The
 ``let`` operation of :class:`Tracer` emits ``const REAL name = <expr>;`` and returns a reference to ``name``;
-``sat`` prints the clamp against the limit macros.
+``sat`` prints the clamp against the limit macros, ``branch`` an ``if``/``else``.
 
 Evaluation order is kept: ``a + b + c`` in C is ``(a + b) + c`` like Python's left-to-right sum, a right
 operand that is itself a sum is parenthesised, and ``a + (-c)·x`` is printed as ``a - c*x`` (exact in IEEE
@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..design import InputError
+from ..design import InputError, program
 
 __all__ = ["PRECISIONS", "ConstantFormat", "CExpr", "Tracer"]
 
@@ -151,25 +151,39 @@ class CExpr:
 
 
 class Tracer:
-    """The :class:`~eadrc.design.program.StepOps` of the C printer: records ``let`` bindings as C lines.
+    """The :class:`~eadrc.design.program.StepOps` of the C printer (:attr:`ops`): records the program as C lines.
+
+    ``let`` emits ``const REAL name = value;``; ``sat`` a clamp branch that also sets ``name_status``;
+    ``branch`` an ``if``/``else`` that assigns its outputs (declared before it, or written straight into the
+    outputs of an enclosing branch of the same names, or into the lvalue ``outputs`` maps the name to; an
+    assignment of a value to itself is left out); ``within`` and ``finite`` print comparisons against
+    ``PREFIX_E_MAX`` and ``FLT_MAX``/``DBL_MAX`` (``<float.h>``). Status bits print as the ``PREFIX_STATUS_*``
+    macros.
 
     Parameters
     ----------
     precision : {"double", "float"}
     real : str
         The C type name used in declarations.
-    lo_macro, hi_macro : str
-        Names of the limit macros used by the clamp.
+    prefix : str
+        The macro prefix: ``PREFIX_U_MIN``, ``PREFIX_U_MAX``, ``PREFIX_E_MAX``, ``PREFIX_STATUS_*``.
+    outputs : mapping of str to str, optional
+        Branch output names written straight into C lvalues (e.g. ``{"u": "s->u"}``), without a local.
     """
 
-    def __init__(self, precision: str, real: str, lo_macro: str, hi_macro: str,
-                 saturated_macro: str = "1u") -> None:
+    def __init__(self, precision: str, real: str, prefix: str, outputs: dict[str, str] | None = None) -> None:
         self.fmt = ConstantFormat(precision)
         self.real = real
-        self.lo_macro, self.hi_macro = lo_macro, hi_macro
-        self.saturated_macro = saturated_macro
+        self.prefix = prefix
+        self.real_max = "FLT_MAX" if precision == "float" else "DBL_MAX"
+        self.status_macros = {getattr(program, k): f"{prefix}_{k}" for k in program.__all__
+                              if k.startswith("STATUS_") and k != "STATUS_REJECTED"}
         self.lines: list[str] = []
-        self.status_var: str | None = None
+        self.outputs = dict(outputs or {})
+        self._declared: set[str] = set(self.outputs.values())
+        self._unsigned: set[str] = set()
+        self.ops = program.StepOps(let=self.let, sat=self.sat, within=self.within, finite=self.finite,
+                                   branch=self.branch)
 
     def ref(self, text: str) -> CExpr:
         """An atom (a variable or struct member) as a traced value."""
@@ -179,60 +193,107 @@ class Tracer:
         """A traced value or a Python number as an expression."""
         return value if isinstance(value, CExpr) else self.ref("0")._lift(value)
 
-    def let(self, name: str, value) -> CExpr:
-        """Emit ``const REAL name = value;`` and return a reference to ``name``.
+    def text(self, value) -> str:
+        """C text of a traced value, a real constant or a status (a Python int: its macro, ``0u`` for none)."""
+        if isinstance(value, int) and not isinstance(value, bool):
+            return self.status_macros[value] if value else "0u"
+        return self.to_expr(value).text
 
-        A clamp (the result of :meth:`sat`) is emitted as a branch instead, which also sets the status
-        variable ``status`` (:attr:`status_var`): ``u = v; status = 0`` inside the limits, else the clamp
-        expression and ``status = saturated_macro``. That is ``status = (u != v) ? saturated : 0`` without
-        the second comparison: inside the limits ``v`` is a number and ``u == v``; outside, or for a NaN
-        ``v``, ``u != v``.
-        """
-        if isinstance(value, _Clamp):
-            if self.status_var is not None:
-                raise RuntimeError("the traced step saturates more than once; one clamp per step is supported")
-            self.status_var = "status"
-            self.lines += [
-                f"{self.real} {name};",
-                "unsigned int status;",
-                f"if ({value.inside}) {{",
-                f"    {name} = {value.v};",
-                "    status = 0u;",
-                "} else {",
-                f"    {name} = {value.text};",
-                f"    status = {self.saturated_macro};",
-                "}",
-            ]
-            return self.ref(name)
+    def _is_unsigned(self, value) -> bool:
+        return (isinstance(value, int) and not isinstance(value, bool)) or (
+            isinstance(value, CExpr) and value.text in self._unsigned)
+
+    def let(self, name: str, value) -> CExpr:
+        """Emit ``const REAL name = value;`` and return a reference to ``name``."""
         self.lines.append(f"const {self.real} {name} = {self.to_expr(value).text};")
         return self.ref(name)
 
-    def sat(self, value, lo: float, hi: float) -> CExpr:
-        """The clamp of ``value`` to ``[lo, hi]``; an infinite side is left out (same as ``min(max(v, lo), hi)``).
+    def sat(self, name: str, value, lo: float, hi: float) -> tuple[CExpr, CExpr]:
+        """The clamp of ``value`` to ``[lo, hi]`` as a branch; an infinite side is left out (same as
+        ``min(max(v, lo), hi)`` with ``status = (u != v) ? SATURATED : 0``).
 
-        The result prints as the conditional expression; :meth:`let` prints it as a branch (see there).
+        Inside the limits ``u = v`` and the status is 0, else the clamp expression and ``PREFIX_STATUS_SATURATED``;
+        a NaN ``v`` fails the within-limits test (and stays NaN, as in ``min``/``max``).
         """
         v = self.to_expr(value)._wrap(_ATOM)
+        lo_m, hi_m = f"{self.prefix}_U_MIN", f"{self.prefix}_U_MAX"
         text = v
         if not math.isinf(hi):
-            text = f"{v} > {self.hi_macro} ? {self.hi_macro} : {text}"
+            text = f"{v} > {hi_m} ? {hi_m} : {text}"
         if not math.isinf(lo):
             inner = text if text == v else f"({text})"
-            text = f"{v} < {self.lo_macro} ? {self.lo_macro} : {inner}"
-        # The within-limits test is false for a NaN v. With both limits, `!(v > hi)` after `v >= lo` (v is a
-        # number there) is `v <= hi` and lets x86 compare against the constant in memory (one load fewer).
+            text = f"{v} < {lo_m} ? {lo_m} : {inner}"
+        # With both limits, `!(v > hi)` after `v >= lo` (v is a number there) is `v <= hi` and lets x86 compare
+        # against the constant in memory (one load fewer).
         if math.isinf(lo):
-            inside = f"{v} <= {self.hi_macro}" if not math.isinf(hi) else "1"
+            inside = f"{v} <= {hi_m}"
         elif math.isinf(hi):
-            inside = f"{v} >= {self.lo_macro}"
+            inside = f"{v} >= {lo_m}"
         else:
-            inside = f"{v} >= {self.lo_macro} && !({v} > {self.hi_macro})"
-        return _Clamp(text, _SUM - 1 if text != v else _ATOM, self.fmt, v=v, inside=inside)
+            inside = f"{v} >= {lo_m} && !({v} > {hi_m})"
+        st = f"{name}_status"
+        self._unsigned.add(st)
+        self.lines += [
+            f"{self.real} {name};",
+            f"unsigned int {st};",
+            f"if ({inside}) {{",
+            f"    {name} = {v};",
+            f"    {st} = 0u;",
+            "} else {",
+            f"    {name} = {text};",
+            f"    {st} = {self.status_macros[program.STATUS_SATURATED]};",
+            "}",
+        ]
+        return self.ref(name), self.ref(st)
 
+    def within(self, value, bound: float) -> str:
+        """``-E_MAX <= value <= E_MAX`` (false for a NaN); ``bound`` is printed as ``PREFIX_E_MAX``."""
+        v = self.to_expr(value)._wrap(_SUM)
+        return f"{v} <= {self.prefix}_E_MAX && {v} >= -{self.prefix}_E_MAX"
 
-@dataclass(frozen=True)
-class _Clamp(CExpr):
-    """A traced clamp: the conditional expression (``text``), its operand ``v`` and the within-limits test."""
+    def finite(self, value) -> str:
+        """``value`` is finite, without libm: a NaN fails every ordered comparison, ±inf lies beyond REAL_MAX."""
+        v = self.to_expr(value)._wrap(_SUM)
+        return f"{v} >= -{self.real_max} && {v} <= {self.real_max}"
 
-    v: str = ""
-    inside: str = ""
+    def branch(self, cond: str, then, orelse, names: tuple[str, ...]) -> tuple[CExpr, ...]:
+        """Emit ``if (cond) { …then…; names = … } else { …orelse…; names = … }`` and return the names.
+
+        Outputs not yet declared are declared before the ``if`` (``unsigned int`` for status values, else
+        REAL); an output already declared by an enclosing branch is assigned directly.
+        """
+        names = tuple(self.outputs.get(n, n) for n in names)
+        new = [n for n in names if n not in self._declared]
+        self._declared.update(new)
+        outer, blocks, unsigned = self.lines, [], set()
+        for fn in (then, orelse):
+            saved = set(self._declared)
+            self.lines = []
+            values = fn()
+            if len(values) != len(names):
+                raise RuntimeError(f"branch outputs {names} got {len(values)} values")
+            written: list[str] = []
+            for n, val in zip(names, values, strict=True):
+                if self._is_unsigned(val):
+                    unsigned.add(n)
+                text = self.text(val)
+                if any(w in text for w in written):
+                    raise RuntimeError(f"branch output {n} = {text} reads an output assigned before it")
+                if text != n:
+                    self.lines.append(f"{n} = {text};")
+                    written.append(n)
+            blocks.append(self.lines)
+            self._declared = saved
+        self.lines = outer
+        self._unsigned |= unsigned
+        reals = [n for n in new if n not in unsigned]
+        if reals:
+            self.lines.append(f"{self.real} {', '.join(reals)};")
+        if any(n in unsigned for n in new):
+            self.lines.append(f"unsigned int {', '.join(n for n in new if n in unsigned)};")
+        self.lines.append(f"if ({cond}) {{")
+        self.lines += ["    " + ln for ln in blocks[0]]
+        self.lines.append("} else {")
+        self.lines += ["    " + ln for ln in blocks[1]]
+        self.lines.append("}")
+        return tuple(self.ref(n) for n in names)

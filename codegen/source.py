@@ -2,9 +2,9 @@
 
 :func:`emit` is pure: the same discrete design gives byte-identical text on every call (no time stamps, no
 paths). The step body is :func:`eadrc.design.program.step_program` traced by :class:`~eadrc.codegen.printer.Tracer`,
-so the C controller is the analysed and simulated one. The wrapper around it adds what the Python reference
-:func:`eadrc.design.program.step` adds: a non-finite sample holds the last command, leaves the state untouched
-and sets ``STATUS_NONFINITE``; a clamped command sets ``STATUS_SATURATED``.
+so the C controller is the analysed and simulated one, with its checks (a NaN, infinite or implausible
+sample holds the command, a non-finite new state is reset bumplessly; the ``NAME_STATUS_*`` bits say which, see
+:mod:`eadrc.design.program`); ``NAME_reset`` is :func:`eadrc.design.program.reset_program` traced the same way.
 
 Examples
 --------
@@ -20,10 +20,18 @@ from __future__ import annotations
 
 import math
 import re
+import shlex
 
-from eadrc.design import Plant, StepOps, step_program
+from eadrc.design import Plant, step_program
 from eadrc.design.discrete import DiscreteDesign
-from eadrc.design.program import STATUS_NONFINITE, STATUS_SATURATED, plan, reset_program
+from eadrc.design.program import (
+    STATUS_IMPLAUSIBLE,
+    STATUS_NONFINITE,
+    STATUS_RESET,
+    STATUS_SATURATED,
+    plan,
+    reset_program,
+)
 
 from ..design import InputError
 from .printer import PRECISIONS, ConstantFormat, Tracer
@@ -33,13 +41,17 @@ __all__ = ["emit", "default_command", "C_FLAGS"]
 C_FLAGS = "-std=c99 -pedantic -Wall -Wextra -Wconversion -Wdouble-promotion"
 """Warning flags the generated code is tested with (plus ``-Werror``)."""
 
-_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]{0,47}$")
+_NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_]{0,47}$")
+_C99_KEYWORDS = frozenset(
+    "auto break case char const continue default do double else enum extern float for goto if inline int long "
+    "register restrict return short signed sizeof static struct switch typedef union unsigned void volatile while "
+    "_Bool _Complex _Imaginary".split())
 _WIDTH = 110
 
 
 def _wrap_sum(line: str, indent: str) -> list[str]:
     """Break a long assignment at top-level ``+``/``-`` signs (outside parentheses); the text is unchanged."""
-    if len(indent) + len(line) <= _WIDTH:
+    if len(indent) + len(line) <= _WIDTH or " = " not in line or not line.endswith(";"):
         return [indent + line]
     head, _, expr = line.partition(" = ")
     pieces, depth, start = [], 0, 0
@@ -79,7 +91,9 @@ def default_command(dd: DiscreteDesign, name: str, precision: str, out_dir: str 
         parts.append(f"--umax {dd.u_max!r}")
     if math.isfinite(dd.u_min) and not (math.isfinite(dd.u_max) and dd.u_min == -dd.u_max):
         parts.append(f"--umin {dd.u_min!r}")
-    parts += [f"--precision {precision}", f"--name {name}", f"--out {out_dir}"]
+    if dd.e_max != d.plant.measuring_range:
+        parts.append(f"--e-max {dd.e_max!r}")
+    parts += [f"--precision {precision}", f"--name {name}", f"--out {shlex.quote(str(out_dir))}"]
     return " ".join(parts)
 
 
@@ -102,6 +116,7 @@ def _design_comment(dd: DiscreteDesign, precision: str, command: str | None) -> 
         f"Ts             {dd.ts!r} s",
         f"discretisation {dd.method} (current observer in innovation form), control law {dd.law}",
         f"limits         [{dd.u_min!r}, {dd.u_max!r}] N m",
+        f"e_max          {dd.e_max!r} rad (plausibility bound of e)",
         f"precision      {precision}",
         "",
         "regenerate:    " + (command if command else "no command-line equivalent (custom plant, poles or "
@@ -109,13 +124,31 @@ def _design_comment(dd: DiscreteDesign, precision: str, command: str | None) -> 
         "",
         "e = r - theta1 [rad] is the input, the torque command tau [N m] the output. The state x is the",
         "predicted observer state; the saturated command is fed back to the observer (anti-windup).",
+        "Every command is finite and within the limits: a sample that is NaN, +-inf or beyond +-e_max holds the",
+        "last command and leaves the state untouched; a new state that is not finite is reset bumplessly from",
+        "the held command (status bits NAME_STATUS_*).",
     ]
     return lines
 
 
+def comment_text(text: str) -> str:
+    """``text`` made safe inside a C block comment: ``*/`` and ``/*`` (which end or warn in a comment) are
+    printed ``*\\/`` and ``/\\*``, ``??`` (a trigraph start) ``?\\?``, and control characters as escapes."""
+    text = "".join(ch if ch.isprintable() else repr(ch)[1:-1] for ch in text)
+    return text.replace("*/", "*\\/").replace("/*", "/\\*").replace("??", "?\\?")
+
+
 def _block_comment(lines: list[str]) -> str:
-    body = "\n".join((" * " + s).rstrip() for s in lines)
+    body = "\n".join((" * " + comment_text(s)).rstrip() for s in lines)
     return "/*\n" + body + "\n */\n"
+
+
+def _check_name(name: object) -> str:
+    rule = ("a C identifier [A-Za-z][A-Za-z0-9_]* of 1 to 48 characters that is not a C99 keyword (a leading '_' "
+            "would make the NAME_ macros reserved identifiers)")
+    if not isinstance(name, str) or not _NAME.match(name) or name in _C99_KEYWORDS:
+        raise InputError(f"name must be {rule}, got {name!r}")
+    return name
 
 
 def emit(dd: DiscreteDesign, name: str = "eadrc_ctrl", precision: str = "double",
@@ -127,8 +160,9 @@ def emit(dd: DiscreteDesign, name: str = "eadrc_ctrl", precision: str = "double"
     dd : DiscreteDesign
         The frozen discrete design (its step is printed).
     name : str
-        C identifier prefix (``[A-Za-z_][A-Za-z0-9_]*``, at most 48 characters); functions and types are
-        ``name_*``, macros ``NAME_*`` (upper case).
+        C identifier prefix: ``[A-Za-z][A-Za-z0-9_]*``, at most 48 characters, not a C99 keyword; functions and
+        types are ``name_*``, macros ``NAME_*`` (upper case). A leading ``_`` is refused: ``_x`` gives
+        ``_X_…`` macros, reserved for the implementation (``_`` alone gives ``__real``).
     precision : {"double", "float"}
         The type ``name_real`` of the state and of the arithmetic.
     command : str or None
@@ -142,8 +176,7 @@ def emit(dd: DiscreteDesign, name: str = "eadrc_ctrl", precision: str = "double"
     """
     if not isinstance(dd, DiscreteDesign):
         raise InputError(f"dd must be a DiscreteDesign, got {type(dd).__name__}")
-    if not isinstance(name, str) or not _NAME.match(name):
-        raise InputError(f"name must be a C identifier [A-Za-z_][A-Za-z0-9_]* of 1 to 48 characters, got {name!r}")
+    _check_name(name)
     if precision not in PRECISIONS:
         raise InputError(f"precision must be one of {PRECISIONS}, got {precision!r}")
     if command is None:
@@ -153,28 +186,18 @@ def emit(dd: DiscreteDesign, name: str = "eadrc_ctrl", precision: str = "double"
     ctype = "float" if precision == "float" else "double"
     fmt = ConstantFormat(precision)
     N = dd.order
-    p = plan(dd)
     d = dd.design
 
-    # -- the step body: the design stage's step program, traced ------------------------------------------
-    tr = Tracer(precision, real, f"{M}_U_MIN", f"{M}_U_MAX", f"{M}_STATUS_SATURATED")
-    xs = [tr.ref(f"s->x[{i}]") for i in range(N)]
-    out = step_program(dd, xs, tr.ref("e"), StepOps(let=tr.let, sat=tr.sat))
-    body = list(tr.lines)
-    for i, xn in enumerate(out.x):
-        body.append(f"const {real} xn{i} = {tr.to_expr(xn).text};")
-    body += [f"s->x[{i}] = xn{i};" for i in range(N)]
-    limited = not (math.isinf(p.lo) and math.isinf(p.hi))
-    u_name = tr.to_expr(out.u).text
-    body.append(f"s->u = {u_name};")
-    if tr.status_var is not None:
-        body.append(f"s->status = {tr.status_var};")
-    elif limited:
-        body.append(f"s->status = ({u_name} != {tr.to_expr(out.v).text}) ? {M}_STATUS_SATURATED : 0u;")
-    else:
-        body.append("s->status = 0u;")
-    body.append(f"return {u_name};")
-    body_text = "\n".join(ln for b in body for ln in _wrap_sum(b, "    "))
+    # -- the step and reset bodies: the design stage's programs, traced -------------------------------------
+    lvalues = {f"x{i}": f"s->x[{i}]" for i in range(N)} | {"u": "s->u", "status": "s->status"}
+    tr = Tracer(precision, real, M, outputs=lvalues)
+    out = step_program(dd, [tr.ref(f"s->x[{i}]") for i in range(N)], tr.ref("s->u"), tr.ref("e"), tr.ops)
+    assert [tr.text(v) for v in (*out.x, out.u, out.status)] == list(lvalues.values())
+    body = tr.lines + ["return s->u;"]
+    tr = Tracer(precision, real, M, outputs=lvalues)
+    out0 = reset_program(dd, tr.ref("e0"), tr.ref("u0"), tr.ops)
+    assert [tr.text(v) for v in out0] == list(lvalues.values())
+    reset_body = tr.lines + ["return s->status;"]
 
     # -- header ----------------------------------------------------------------------------------------------
     comment = _design_comment(dd, precision, command)
@@ -202,8 +225,16 @@ def emit(dd: DiscreteDesign, name: str = "eadrc_ctrl", precision: str = "double"
     for k, w in enumerate(d.wr):
         h.append(f"#define {M}_WR{k + 1} {fmt(w)} /* resonant frequency {k + 1} [rad/s] */")
     h.append(f"#define {M}_B0 {fmt(d.b0)} /* input gain estimate */")
-    h.append(f"#define {M}_STATUS_NONFINITE {STATUS_NONFINITE}u /* last e not finite: command held, state kept */")
-    h.append(f"#define {M}_STATUS_SATURATED {STATUS_SATURATED}u /* last command clamped to the limits */\n")
+    h.append(f"#define {M}_E_MAX (({real}){fmt(dd.e_max)}) /* plausibility bound of e [rad] */")
+    h.append(f"#define {M}_U_INIT (({real}){fmt(plan(dd).u_init)}) /* command of init and of a refused reset */\n")
+    h.append("/* Status bits of the last step (reset: of the last reset); one at most is set. */")
+    h.append(f"#define {M}_STATUS_NONFINITE {STATUS_NONFINITE}u  /* e NaN or +-inf: command held, state kept "
+             "(reset: e0 or u0, refused) */")
+    h.append(f"#define {M}_STATUS_SATURATED {STATUS_SATURATED}u  /* command clamped to the limits (reset: u0) */")
+    h.append(f"#define {M}_STATUS_IMPLAUSIBLE {STATUS_IMPLAUSIBLE}u /* |e| > E_MAX: command held, state kept "
+             "(reset: |e0|, refused) */")
+    h.append(f"#define {M}_STATUS_RESET {STATUS_RESET}u      /* new state not finite: command held, state reset "
+             "bumplessly from it and e */\n")
     h.append("/* Controller state, owned by the caller (no allocation, no globals).")
     h.append(f" * {state_doc} (predicted). */")
     h.append("typedef struct {")
@@ -211,43 +242,52 @@ def emit(dd: DiscreteDesign, name: str = "eadrc_ctrl", precision: str = "double"
     h.append(f"    {real} u;               /* last command [N m] */")
     h.append(f"    unsigned int status;   /* {M}_STATUS_* bits of the last step */")
     h.append(f"}} {name}_state;\n")
-    h.append("/* Zero state, zero command, no status bits. */")
+    h.append(f"/* Zero state, command {M}_U_INIT (0 unless the limits exclude it), no status bits. */")
     h.append(f"void {name}_init({name}_state *s);")
-    h.append("/* Bumpless start: the next step with e == e0 returns u0 (u0 should lie within the limits). */")
-    h.append(f"void {name}_reset({name}_state *s, {real} e0, {real} u0);")
-    h.append("/* One sample: e = r - theta1 [rad] in, saturated torque command [N m] out. */")
+    h.append("/* Bumpless start: the next step with e == e0 returns u0, clamped to the limits (status SATURATED).")
+    h.append(" * NaN or +-inf e0 or u0 (NONFINITE), or |e0| > E_MAX (IMPLAUSIBLE): refused, the state of init with")
+    h.append(" * that status. Returns the status (also in s->status). */")
+    h.append(f"unsigned int {name}_reset({name}_state *s, {real} e0, {real} u0);")
+    h.append("/* One sample: e = r - theta1 [rad] in, torque command [N m] out: always finite and within the limits")
+    h.append(f" * ({M}_STATUS_* in s->status say when it was held or clamped). */")
     h.append(f"{real} {name}_step({name}_state *s, {real} e);\n")
     h.append(f"#endif /* {M}_H */")
     header = "\n".join(h) + "\n"
 
     # -- source ----------------------------------------------------------------------------------------------
-    zero = fmt(0.0)
     big = "FLT_MAX" if precision == "float" else "DBL_MAX"
+
+    def block(lines: list[str]) -> str:
+        return "\n".join(ln for b in lines for ln in _wrap_sum(b.lstrip(), "    " + b[:len(b) - len(b.lstrip())]))
+
     c = [_block_comment(comment[:1] + ["", f"Design and regenerating command: see {name}.h."])]
-    c.append(f"#include <float.h> /* {big}: the finite check of the sample */")
+    c.append(f"#include <float.h> /* {big}: finite checks without libm */")
     c.append(f'#include "{name}.h"\n')
+    if precision == "float":
+        c.append("/* GCC >= 12 SLP-vectorises straight-line code at -O2; in float it packs the state update into")
+        c.append(" * vectors with more instructions than it saves (measured: 115 against 103 per RESO step; in")
+        c.append(" * double it pays, 100 against 104), so it is off for this step. Other compilers ignore this. */")
+        c.append("#if defined(__GNUC__) && !defined(__clang__)")
+        c.append(f"#define {M}_NO_SLP __attribute__((optimize(\"no-tree-slp-vectorize\")))")
+        c.append("#else")
+        c.append(f"#define {M}_NO_SLP")
+        c.append("#endif\n")
     c.append(f"void {name}_init({name}_state *s)\n{{")
     c.append("    int i;")
-    c.append(f"    for (i = 0; i < {M}_N_STATES; ++i) {{\n        s->x[i] = {zero};\n    }}")
-    c.append(f"    s->u = {zero};\n    s->status = 0u;\n}}\n")
-    c.append(f"void {name}_reset({name}_state *s, {real} e0, {real} u0)\n{{")
-    c.append(f"    {name}_init(s);")
-    c.append(f"    /* bumpless: x[{iF}] is the disturbance estimate that makes the law return u0 */")
-    for i, v in enumerate(reset_program(dd, tr.ref("e0"), tr.ref("u0"))):
-        if not isinstance(v, float):  # traced (nonzero) entries; init() zeroed the rest
-            c.append(f"    s->x[{i}] = {v.text};")
-    c.append("    s->u = u0;\n}\n")
-    c.append(f"{real} {name}_step({name}_state *s, {real} e)\n{{")
-    c.append(f"    /* Finite check without libm: a NaN fails every ordered comparison, +-inf lies beyond {big}.")
-    c.append("     * (`e > MAX` after `e >= -MAX` has excluded a NaN: two compares against constants.)")
-    c.append("     * Valid ISO C99 as long as the compiler is not told to assume finite math (no -ffast-math). */")
-    c.append(f"    if (!(e >= -{big}) || e > {big}) {{")
-    c.append(f"        s->status = {M}_STATUS_NONFINITE;")
-    c.append("        return s->u;\n    }")
-    c.append("    {")
-    c.append("        /* innovation nu, corrected state xh, law v, command u, next predicted state xn */")
-    c.append("\n".join("    " + ln if ln else ln for ln in body_text.split("\n")))
-    c.append("    }\n}")
+    c.append(f"    for (i = 0; i < {M}_N_STATES; ++i) {{\n        s->x[i] = {fmt(0.0)};\n    }}")
+    c.append(f"    s->u = {M}_U_INIT;\n    s->status = 0u;\n}}\n")
+    c.append(f"unsigned int {name}_reset({name}_state *s, {real} e0, {real} u0)\n{{")
+    c.append(f"    /* checks of e0 and u0; bumpless: x[{iF}] is the disturbance estimate that makes the law give u0 */")
+    c.append(block(reset_body))
+    c.append("}\n")
+    c.append(f"{f'{M}_NO_SLP ' if precision == 'float' else ''}{real} {name}_step({name}_state *s, {real} e)\n{{")
+    c.append("    /* innovation nu, corrected state xh, law v, clamped command usat, next predicted state xn.")
+    c.append(f"     * Checks without libm: a NaN fails every ordered comparison, +-inf lies beyond {big} (valid ISO")
+    c.append("     * C99 as long as the compiler is not told to assume finite math: no -ffast-math). |e| <= E_MAX")
+    c.append("     * rejects NaN, +-inf and implausible samples in one test; a non-finite new state (a NaN or")
+    c.append("     * infinite command reaches it through Bd*u) is caught by one test on the sum of its entries. */")
+    c.append(block(body))
+    c.append("}")
     source = "\n".join(c) + "\n"
 
     # -- example and Makefile fragment -----------------------------------------------------------------------

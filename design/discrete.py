@@ -35,6 +35,7 @@ import numpy as np
 import scipy.linalg
 
 from ._validate import InputError, choice, finite, positive
+from .limits import check
 from .numeric import Design
 
 if TYPE_CHECKING:  # python-control is imported where it is used: it costs seconds at start-up
@@ -145,6 +146,10 @@ class DiscreteDesign:
     law : {"francis", "naive"}
     u_min, u_max : float
         Command limits (−inf/inf when unlimited).
+    e_max : float
+        Plausibility bound of the measured error [rad] (the unit of the measured output): a sample with
+        ``|e| > e_max`` is rejected like a NaN (command held, state untouched; see
+        :mod:`eadrc.design.program`). Defaults to the plant's :attr:`~eadrc.design.Plant.measuring_range`.
     Ad, Bd, Lc, Lp, Kw : numpy.ndarray
         Read-only arrays (N × N, N, N, N, N); ``Kw`` is zero on the error states.
     kx : float
@@ -157,6 +162,7 @@ class DiscreteDesign:
     law: str
     u_min: float
     u_max: float
+    e_max: float
     Ad: np.ndarray
     Bd: np.ndarray
     Lc: np.ndarray
@@ -166,8 +172,10 @@ class DiscreteDesign:
 
     @classmethod
     def from_design(cls, design: Design, ts: float = 1e-3, method: str = "zoh", law: str | None = None,
-                    u_min: float | None = None, u_max: float | None = None) -> DiscreteDesign:
-        """Discretise ``design`` at ``ts``; limits default to ± the plant's torque limit (or unlimited).
+                    u_min: float | None = None, u_max: float | None = None,
+                    e_max: float | None = None) -> DiscreteDesign:
+        """Discretise ``design`` at ``ts``; limits default to ± the plant's torque limit (or unlimited), the
+        plausibility bound ``e_max`` [rad] to the plant's measuring range (``e_max`` in (0, 1e9] rad).
 
         ``law`` defaults to ``"francis"`` for ZOH; forward Euler has only the continuous law (``"naive"``).
         """
@@ -192,6 +200,7 @@ class DiscreteDesign:
             "u_min", u_min)
         if not lo < hi:
             raise InputError(f"u_min must be < u_max, got u_min={lo!r}, u_max={hi!r}")
+        e_max = float(check("e_max", design.plant.measuring_range if e_max is None else e_max))
         A, b, C = design.A, design.b, design.C
         N, n, iF = design.observer.order, design.observer.n, design.observer.disturbance_index
         kx = design.controller_gains[0] / design.b0
@@ -211,7 +220,7 @@ class DiscreteDesign:
                 Kw[n:] = francis_feedforward(Ad, Bd, n)
             else:
                 Kw[iF] = 1.0 / design.b0
-        dd = cls(design=design, ts=ts, method=method, law=law, u_min=float(lo), u_max=float(hi),
+        dd = cls(design=design, ts=ts, method=method, law=law, u_min=float(lo), u_max=float(hi), e_max=e_max,
                  Ad=_readonly(Ad), Bd=_readonly(Bd), Lc=_readonly(Lc), Lp=_readonly(Lp), Kw=_readonly(Kw),
                  kx=float(kx))
         if method == "euler" and not dd.pole_radius < 1.0:
@@ -278,5 +287,5 @@ class DiscreteDesign:
         """Plain-data summary of the discrete design."""
         out = self.design.describe()
         out.update({"ts": self.ts, "method": self.method, "law": self.law, "u_min": self.u_min,
-                    "u_max": self.u_max})
+                    "u_max": self.u_max, "e_max": self.e_max})
         return out

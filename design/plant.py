@@ -32,6 +32,7 @@ import numpy as np
 import sympy as sp
 
 from ._validate import InputError, finite, nonnegative, positive
+from .limits import check
 
 if TYPE_CHECKING:  # python-control is imported where it is used: it costs seconds at start-up
     import control
@@ -100,6 +101,13 @@ class Plant:
         Encoder counts per revolution for quantisation of θ1; None = ideal sensor.
     noise_std : float
         Standard deviation of white sensor noise on θ1 [rad], >= 0.
+    measuring_range : float
+        Largest |e| = |r − θ1| [rad] a healthy measurement can show, in (0, 1e9] rad: the default of the
+        controller's plausibility bound ``e_max`` (a sample beyond it is treated as a sensor fault). ECP 205a:
+        20π rad, ten revolutions of disc 1 away from the reference. The paper's experiments stay within
+        |r| <= 0.5 rad with mrad errors; the command saturates (±2 N·m at ωc = 8, k_x = ωc²·J1) from
+        |e| ≈ 8.4 rad on, so the bound keeps 7× the linear range; and a float32 angle below 64 rad still
+        resolves 4e-6 rad, 100× finer than the 16000-count encoder.
     """
 
     J1: float = 0.0037
@@ -118,6 +126,7 @@ class Plant:
     torque_limit: float | None = None
     encoder_counts: int | None = None
     noise_std: float = 0.0
+    measuring_range: float = 20.0 * math.pi
 
     def __post_init__(self) -> None:
         for name in ("J1", "J2", "J3", "kappa1", "kappa2"):
@@ -140,6 +149,7 @@ class Plant:
         object.__setattr__(self, "ripple_fraction", r)
         if self.torque_limit is not None:
             object.__setattr__(self, "torque_limit", positive("torque_limit", self.torque_limit))
+        object.__setattr__(self, "measuring_range", float(check("e_max", self.measuring_range, "measuring_range")))
         if self.encoder_counts is not None:
             n = self.encoder_counts
             if isinstance(n, bool) or not isinstance(n, int) or n < 1:

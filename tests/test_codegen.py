@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 from eadrc.codegen import C_FLAGS, ConstantFormat, Tracer, emit, write
 from eadrc.design import Design, Plant, StepOps, as_design, initial_state, reset, step, step_program
+from eadrc.design.program import FLOAT_OPS, STATUS_IMPLAUSIBLE, STATUS_NONFINITE, STATUS_SATURATED, reset_program
 
 GCC = shutil.which("gcc")
 needs_gcc = pytest.mark.skipif(GCC is None, reason="gcc not found on PATH (CI installs it)")
@@ -24,7 +25,7 @@ HARNESS = r"""
 #include <stdio.h>
 #include <stdlib.h>
 #include "NAME.h"
-/* prints, per input sample: command, status, predicted state; optional argv: reset e0 u0 */
+/* prints, per input sample: command, status, predicted state; optional argv: reset e0 u0 (its status first) */
 int main(int argc, char **argv)
 {
     NAME_state s;
@@ -32,7 +33,12 @@ int main(int argc, char **argv)
     int i;
     NAME_init(&s);
     if (argc == 3) {
-        NAME_reset(&s, (NAME_real)strtod(argv[1], NULL), (NAME_real)strtod(argv[2], NULL));
+        const unsigned int st = NAME_reset(&s, (NAME_real)strtod(argv[1], NULL), (NAME_real)strtod(argv[2], NULL));
+        printf("%.17g %u", (double)s.u, st);
+        for (i = 0; i < NAME_N_STATES_M; ++i) {
+            printf(" %.17g", (double)s.x[i]);
+        }
+        printf("\n");
     }
     while (scanf("%lf", &e) == 1) {
         const NAME_real u = NAME_step(&s, (NAME_real)e);
@@ -98,18 +104,29 @@ def reference():
     return {k: (f(), errors, python_trajectory(f(), errors)) for k, f in DESIGNS.items()} | {"errors": errors}
 
 
+f32 = np.float32
+
+
+def _sat32(_name, v, lo, hi):
+    u = min(max(v, f32(lo)), f32(hi))
+    return u, (STATUS_SATURATED if u != v else 0)
+
+
+F32_OPS = StepOps(let=FLOAT_OPS.let, sat=_sat32, within=lambda v, b: -f32(b) <= v <= f32(b),
+                  finite=lambda v: bool(np.isfinite(v)), branch=FLOAT_OPS.branch)
+"""The step program's operations in float32 (NumPy scalars; Python-float coefficients are rounded to float32 like
+the C ``f`` literals, NumPy 2 promotion rules)."""
+
+
 def float32_trajectory(dd, errors):
-    """The same step program evaluated in float32 arithmetic (NumPy scalars; Python-float coefficients are
-    rounded to float32 like the C ``f`` literals)."""
-    f32 = np.float32
-    ops = StepOps(let=lambda _n, v: v, sat=lambda v, lo, hi: min(max(v, f32(lo)), f32(hi)))
-    x = [f32(0.0)] * dd.order
+    """The same step program evaluated in float32 arithmetic."""
+    x, u = [f32(0.0)] * dd.order, f32(0.0)
     us = np.empty(len(errors))
-    for k, e in enumerate(errors):
-        out = step_program(dd, x, f32(e), ops)
-        assert isinstance(out.u, np.float32)
-        x = list(out.x)
-        us[k] = out.u
+    with np.errstate(all="ignore"):  # a rejected sample is computed too (then discarded)
+        for k, e in enumerate(errors):
+            out = step_program(dd, x, u, f32(e), F32_OPS)
+            x, u = list(out.x), out.u
+            us[k] = out.u
     return us
 
 
@@ -181,7 +198,10 @@ def test_reset_is_bumpless_and_matches_python(tmp_path, observer):
     e0, u0 = 0.0123, 0.75
     exe = build(tmp_path, dd, "ctl", "double")
     errs = [e0] + list(error_sequence(30))
-    u_c, _, x_c, _ = run_c(exe, errs, args=(repr(e0), repr(u0)))
+    u_c, st_c, x_c, _ = run_c(exe, errs, args=(repr(e0), repr(u0)))
+    assert st_c[0] == 0 and u_c[0] == u0  # the reset row
+    np.testing.assert_array_equal(x_c[0], reset(dd, e0, u0).x)
+    u_c, x_c = u_c[1:], x_c[1:]
     u_py, _, x_py = python_trajectory(dd, errs, state=reset(dd, e0, u0))
     assert abs(u_c[0] - u0) <= 1e-12 * abs(u0)
     assert np.max(np.abs(u_c - u_py)) <= 1e-12 * UMAX
@@ -190,33 +210,65 @@ def test_reset_is_bumpless_and_matches_python(tmp_path, observer):
 
 @needs_gcc
 @pytest.mark.parametrize("precision, big", [("double", 1.7976931348623157e308), ("float", 3.4028234663852886e38)])
-def test_largest_finite_sample_is_a_sample(tmp_path, precision, big):
-    """The finite check accepts +-REAL_MAX and the smallest subnormal (only NaN and +-inf are held)."""
+def test_extreme_samples(tmp_path, precision, big):
+    """+-REAL_MAX and +-(e_max + 1 ulp) are implausible (held), +-e_max, the smallest subnormal and -0 are samples."""
     dd = DESIGNS["reso"]()
     exe = build(tmp_path, dd, "ctl", precision)
     tiny = 5e-324 if precision == "double" else 1e-45
-    for last in (big, -big, tiny, -0.0):
+    emax = dd.e_max if precision == "double" else float(f32(dd.e_max))
+    above = math.nextafter(emax, math.inf) if precision == "double" else float(np.nextafter(f32(emax), f32(np.inf)))
+    for last, held in ((big, True), (-big, True), (above, True), (-above, True), (emax, False), (-emax, False),
+                       (tiny, False), (-0.0, False)):
         errs = list(error_sequence(10)) + [last]
         u_c, st_c, x_c, _ = run_c(exe, errs)
-        assert not st_c[-1] & 1, (last, st_c[-1])
-        if precision == "double":  # same IEEE overflow to inf/NaN as the Python step
+        assert (st_c[-1] == STATUS_IMPLAUSIBLE) == held, (last, st_c[-1])
+        if held:
+            assert u_c[-1] == u_c[-2] and np.array_equal(x_c[-1], x_c[-2])
+        if precision == "double":
             u_py, st_py, x_py = python_trajectory(dd, errs)
             np.testing.assert_array_equal(u_c, u_py)
             np.testing.assert_array_equal(st_c, st_py)
             np.testing.assert_array_equal(x_c, x_py)
 
 
+@needs_gcc
+@pytest.mark.parametrize("precision", ["double", "float"])
+def test_reset_checks_its_inputs_like_python(tmp_path, precision):
+    """NAME_reset refuses NaN, +-inf and |e0| > e_max (zero state, its status), clamps u0 to the limits."""
+    dd = DESIGNS["reso"]()
+    exe = build(tmp_path, dd, "ctl", precision)
+    cases = [(0.01, 0.5, 0), (0.01, 100.0, STATUS_SATURATED), (0.01, -100.0, STATUS_SATURATED),
+             (math.nan, 0.0, STATUS_NONFINITE), (0.0, math.nan, STATUS_NONFINITE), (math.inf, 0.0, STATUS_NONFINITE),
+             (0.0, -math.inf, STATUS_NONFINITE), (100.0, 0.0, STATUS_IMPLAUSIBLE), (-1e30, 1.0, STATUS_IMPLAUSIBLE)]
+    for e0, u0, status in cases:
+        rows_u, rows_st, rows_x, _ = run_c(exe, [e0 if math.isfinite(e0) and abs(e0) < 1 else 0.0],
+                                           args=(repr(e0), repr(u0)))
+        assert rows_st[0] == status, (e0, u0)
+        want = reset(dd, e0, u0)
+        assert want.status == status
+        if precision == "double":
+            assert rows_u[0] == want.u and list(rows_x[0]) == list(want.x)
+        else:
+            *x32, u32, st32 = reset_program(dd, f32(e0), f32(u0), F32_OPS)
+            assert st32 == status and rows_u[0] == float(u32) and list(rows_x[0]) == [float(v) for v in x32]
+        assert dd.u_min <= rows_u[0] <= dd.u_max
+        if status & (STATUS_NONFINITE | STATUS_IMPLAUSIBLE):
+            assert rows_u[0] == 0.0 and not np.any(rows_x[0])
+        else:  # bumpless: the next step at e0 returns the (clamped) command
+            assert rows_st[1] in (0, STATUS_SATURATED) and abs(rows_u[1] - min(max(u0, -UMAX), UMAX)) <= 1e-6
+
+
 CLAMP = r"""
 #include <stdio.h>
-#define LO (LO_VALUE)
-#define HI (HI_VALUE)
-#define SAT 2u
+#define T_U_MIN (LO_VALUE)
+#define T_U_MAX (HI_VALUE)
+#define T_STATUS_SATURATED 2u
 int main(void)
 {
     double v;
     while (scanf("%lf", &v) == 1) {
         BODY
-        printf("%.17g %u\n", u, status);
+        printf("%.17g %u\n", u, u_status);
     }
     return 0;
 }
@@ -227,9 +279,9 @@ int main(void)
 @pytest.mark.parametrize("lo, hi", [(-2.0, 2.0), (-math.inf, 2.0), (-0.5, math.inf)])
 def test_clamp_branch_is_min_max_and_sets_status(tmp_path, lo, hi):
     """The printed clamp branch equals ``min(max(v, lo), hi)`` with ``status = (u != v)``, NaN and -0 included."""
-    tr = Tracer("double", "double", "LO", "HI", "SAT")
-    tr.let("u", tr.sat(tr.ref("v"), lo, hi))
-    assert tr.status_var == "status"
+    tr = Tracer("double", "double", "T")
+    u, status = tr.sat("u", tr.ref("v"), lo, hi)
+    assert (u.text, status.text) == ("u", "u_status")
     src = (CLAMP.replace("LO_VALUE", repr(lo) if math.isfinite(lo) else "-1e300")
            .replace("HI_VALUE", repr(hi) if math.isfinite(hi) else "1e300")
            .replace("BODY", "\n        ".join(tr.lines)))
@@ -258,11 +310,12 @@ def test_emit_is_deterministic_and_structure_aware():
     n_mul = sum(ln.count(" * ") for ln in code)
     dd_nnz = (np.count_nonzero(dd.Lc) + np.count_nonzero(dd.Kw) + 1
               + sum(int(np.count_nonzero((r != 0) & (r != 1))) for r in dd.Ad) + np.count_nonzero(dd.Bd))
-    assert n_mul == dd_nnz
+    assert n_mul == dd_nnz + 1  # + k_x*e of the bumpless state on the reset path
     assert "malloc" not in src and "for (" not in body and "static" not in src
     assert "const ctl_real nu = e - s->x[0];" in src
     hdr = a["ctl.h"]
     for key in ("CTL_U_MIN ((ctl_real)-2.0)", "CTL_U_MAX ((ctl_real)2.0)", "CTL_TS ((ctl_real)0.001)",
+                "CTL_E_MAX ((ctl_real)62.831853071795862)", "CTL_STATUS_IMPLAUSIBLE 4u", "CTL_STATUS_RESET 8u",
                 "eadrc codegen --observer reso --wc 8.0 --wo 150.0", "precision      double", "b0 "):
         assert key in hdr
     f = emit(dd, name="ctl", precision="float")

@@ -5,13 +5,12 @@ Instruction counts under callgrind are deterministic, so one run of 10^4 steps g
 function is measured the same way: its own translation unit, ``gcc -O2 -std=c99``, constants baked in, one call
 per sample from the same kind of loop, instructions counted inclusively from function entry (``--toggle-collect``;
 the harness loop is not counted, CasADi's ``fmin``/``fmax`` calls into libm are). CasADi's function is built from
-the same ``step_program`` on CasADi symbols in the same precision (``casadi_real``); it computes ``[u; x_next]``
-only. Three columns:
+the same ``step_program`` (checks included) on CasADi symbols in the same precision (``casadi_real``); it computes
+``[u; x_next; status]`` from ``[x; u_prev; e]``. Two columns:
 
-* ``step``  -- the generated ``NAME_step`` (finite check, status, stores of state and last command);
-* ``prog``  -- the same printed step program alone, as CasADi's function has it (no finite check, no status,
-  no stored command; the state updated in place), i.e. like for like with CasADi;
-* ``CasADi`` -- CasADi SX code generation of that program (reads through ``arg``, writes through ``res``).
+* ``step``  -- the generated ``NAME_step`` (plausibility check of e, clamp, finiteness check of the new state,
+  status, stores of state and last command);
+* ``CasADi`` -- CasADi SX code generation of the same program (reads through ``arg``, writes through ``res``).
 """
 
 from __future__ import annotations
@@ -25,12 +24,12 @@ from pathlib import Path
 
 import casadi as ca
 import numpy as np
-from eadrc.codegen import Tracer, emit, write
-from eadrc.codegen.printer import ConstantFormat
-from eadrc.design import Design, StepOps, as_design, step_program
+from eadrc.analysis.simulation import CASADI_STEP_OPS
+from eadrc.codegen import emit, write
+from eadrc.design import Design, as_design, step_program
 
 N_STEPS = 10_000
-GOAL_INSTR, GOAL_RATIO = 100, 0.66
+GOAL_INSTR, GOAL_RATIO = 105, 0.66
 ARM_FLAGS = ["-mcpu=cortex-m4", "-mfpu=fpv4-sp-d16", "-mfloat-abi=hard", "-mthumb", "-O2", "-std=c99"]
 
 EADRC_MAIN = r"""
@@ -60,7 +59,7 @@ CASADI_MAIN = r"""
 int main(void)
 {
     static casadi_real e[NSTEPS];
-    casadi_real x[NX] = {0}, out[NX + 1], acc = 0;
+    casadi_real x[NX + 1] = {0}, out[NX + 2], acc = 0;
     const casadi_real *arg[2];
     casadi_real *res[1];
     casadi_int iw[64];
@@ -77,32 +76,13 @@ int main(void)
         arg[1] = &e[k];
         cas(arg, res, iw, w, 0);
         for (i = 0; i < NX; ++i) x[i] = out[i + 1];
+        x[NX] = out[0];
         acc += out[0];
     }
     printf("%.17g\n", (double)acc);
     return 0;
 }
 """
-
-PROG_MAIN = r"""
-#include <stdio.h>
-REAL prog_step(REAL *x, REAL e);
-int main(void)
-{
-    static REAL e[NSTEPS];
-    REAL x[NX] = {0}, acc = 0;
-    int k;
-    for (k = 0; k < NSTEPS; ++k) {
-        double v;
-        if (scanf("%lf", &v) != 1) return 1;
-        e[k] = (REAL)v;
-    }
-    for (k = 0; k < NSTEPS; ++k) acc += prog_step(x, e[k]);
-    printf("%.17g\n", (double)acc);
-    return 0;
-}
-"""
-
 
 def _run(cmd, **kw):
     res = subprocess.run(cmd, capture_output=True, text=True, **kw)
@@ -122,35 +102,16 @@ def callgrind_per_step(exe: Path, func: str, inputs: str, tmp: Path) -> tuple[fl
 
 
 def casadi_step_source(dd, precision: str, tmp: Path) -> Path:
-    """CasADi SX function [x, e] -> [u; x_next] of the same step, generated as C (constants baked in)."""
-    x = ca.SX.sym("x", dd.order)
+    """CasADi SX function [x; u_prev], e -> [u; x_next; status] of the same step, generated as C (constants baked
+    in)."""
+    x = ca.SX.sym("x", dd.order + 1)
     e = ca.SX.sym("e")
-    ops = StepOps(let=lambda _n, v: v, sat=lambda v, lo, hi: ca.fmin(ca.fmax(v, lo), hi))
-    out = step_program(dd, [x[i] for i in range(dd.order)], e, ops)
-    f = ca.Function("cas", [x, e], [ca.vertcat(out.u, *out.x)])
+    out = step_program(dd, [x[i] for i in range(dd.order)], x[dd.order], e, CASADI_STEP_OPS)
+    f = ca.Function("cas", [x, e], [ca.vertcat(out.u, *out.x, out.status)])
     cg = ca.CodeGenerator("cas.c", {"with_header": True, "casadi_real": precision})
     cg.add(f)
     cg.generate(str(tmp) + "/")
     return tmp / "cas.c"
-
-
-def program_source(dd, precision: str, tmp: Path) -> Path:
-    """The step program printed by the code generator's tracer, alone: ``REAL prog_step(REAL *x, REAL e)``."""
-    real = "float" if precision == "float" else "double"
-    fmt = ConstantFormat(precision)
-    tr = Tracer(precision, real, "U_MIN", "U_MAX", "2u")
-    out = step_program(dd, [tr.ref(f"x[{i}]") for i in range(dd.order)], tr.ref("e"), StepOps(tr.let, tr.sat))
-    lines = [f"#define U_MIN (({real}){fmt(dd.u_min)})", f"#define U_MAX (({real}){fmt(dd.u_max)})",
-             f"{real} prog_step({real} *x, {real} e);", f"{real} prog_step({real} *x, {real} e)", "{"]
-    lines += ["    " + ln for ln in tr.lines]
-    lines += [f"    const {real} xn{i} = {tr.to_expr(xn).text};" for i, xn in enumerate(out.x)]
-    lines += [f"    x[{i}] = xn{i};" for i in range(dd.order)]
-    if tr.status_var is not None:
-        lines.append(f"    (void){tr.status_var};")
-    lines += [f"    return {tr.to_expr(out.u).text};", "}", ""]
-    path = tmp / "prog.c"
-    path.write_text("\n".join(lines))
-    return path
 
 
 def main() -> int:
@@ -166,27 +127,18 @@ def main() -> int:
                "gpio": as_design("gpio", wc=8, wo=150).discretize(1e-3, u_max=2.0)}
     print(f"instructions per step, gcc -O2, callgrind, {N_STEPS} steps (goal <= {GOAL_INSTR} and "
           f"<= {GOAL_RATIO}x CasADi)")
-    print(f"{'design':8s} {'precision':9s} {'step':>6s} {'prog':>6s} {'CasADi':>7s} {'step/CasADi':>12s} "
-          f"{'prog/CasADi':>12s}")
+    print(f"{'design':8s} {'precision':9s} {'step':>6s} {'CasADi':>7s} {'step/CasADi':>12s}")
     ok = same_as_cas = True
     with tempfile.TemporaryDirectory() as d:
         tmp = Path(d)
         for key, dd in designs.items():
             for precision in ("double", "float"):
-                real = "float" if precision == "float" else "double"
                 csrc = casadi_step_source(dd, precision, tmp)
                 cmain = tmp / "cas_main.c"
                 cmain.write_text(CASADI_MAIN.replace("NSTEPS", str(N_STEPS)).replace("NX", str(dd.order)))
                 cexe = tmp / "cas_main"
                 _run(["gcc", "-O2", "-std=c99", "-o", str(cexe), str(cmain), str(csrc), "-lm"])  # fmin/fmax: libm
                 n_cas, sum_cas = callgrind_per_step(cexe, "cas", inputs, tmp)
-                psrc = program_source(dd, precision, tmp)
-                pmain = tmp / "prog_main.c"
-                pmain.write_text(PROG_MAIN.replace("NSTEPS", str(N_STEPS)).replace("NX", str(dd.order))
-                                 .replace("REAL", real))
-                pexe = tmp / "prog_main"
-                _run(["gcc", "-O2", "-std=c99", "-o", str(pexe), str(pmain), str(psrc)])
-                n_prog, sum_prog = callgrind_per_step(pexe, "prog_step", inputs, tmp)
                 name = f"{key}_{precision[0]}"
                 write(emit(dd, name=name, precision=precision), tmp)
                 main_c = tmp / f"{name}_main.c"
@@ -194,14 +146,11 @@ def main() -> int:
                 exe = tmp / f"{name}_main"
                 _run(["gcc", "-O2", "-std=c99", "-o", str(exe), str(main_c), str(tmp / f"{name}.c")])
                 n, sum_step = callgrind_per_step(exe, f"{name}_step", inputs, tmp)
-                if sum_prog != sum_step:  # the same printed arithmetic must give the same commands
-                    raise RuntimeError(f"{name}: sum of u differs, step {sum_step} vs program alone {sum_prog}")
                 same_as_cas &= sum_cas == sum_step
                 ratio = n / n_cas
                 ok &= n <= GOAL_INSTR and ratio <= GOAL_RATIO
-                print(f"{key:8s} {precision:9s} {n:6.1f} {n_prog:6.1f} {n_cas:7.1f} {ratio:12.2f} "
-                      f"{n_prog / n_cas:12.2f}")
-        print("sum of the 10^4 commands: step == program alone (checked); == CasADi: "
+                print(f"{key:8s} {precision:9s} {n:6.1f} {n_cas:7.1f} {ratio:12.2f}")
+        print("sum of the 10^4 commands, step == CasADi: "
               + ("yes, bit for bit" if same_as_cas else "no (CasADi rounds differently)"))
         print()
         if shutil.which("arm-none-eabi-gcc") is None:
