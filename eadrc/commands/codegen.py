@@ -2,8 +2,8 @@
 
 Flags given on the command line override the values of ``--config FILE.toml``, whose keys are the flag
 names without dashes (``observer``, ``wc``, ``wo``, ``wr``, ``b0``, ``ts``, ``method``, ``law``, ``umax``,
-``umin``, ``precision``, ``name``, ``out``), at the top level or in a ``[design]`` table (the design keys, as in
-``eadrc tune``'s files) or a ``[codegen]`` table; an unknown key or table is an error.
+``umin``, ``precision``, ``name``, ``out``; ``e_max`` for ``--e-max``), at the top level or in a ``[design]``
+table (the design keys, as in ``eadrc tune``'s files) or a ``[codegen]`` table; an unknown key or table is an error.
 """
 
 from __future__ import annotations
@@ -13,9 +13,11 @@ import tomllib
 from pathlib import Path
 
 from eadrc.cli import CliError, Outputs, add_design_flags, designs_from_args, parse_number, warn
+from eadrc.design import DiscreteDesign
 
 DEFAULTS = {"observer": "reso", "wc": "8", "wo": "150", "wr": None, "b0": None, "ts": 1e-3, "method": "zoh",
-            "law": None, "umax": None, "umin": None, "precision": "double", "name": "eadrc_ctrl", "out": "."}
+            "law": None, "umax": None, "umin": None, "precision": "double", "name": "eadrc_ctrl", "out": ".",
+            "e_max": None}
 
 
 def register(sub) -> None:
@@ -28,6 +30,9 @@ def register(sub) -> None:
                    help="discrete control law (default francis for zoh)")
     p.add_argument("--umax", default=None, help="upper command limit [N m] (default unlimited)")
     p.add_argument("--umin", default=None, help="lower command limit [N m] (default -umax)")
+    p.add_argument("--e-max", dest="e_max", default=None,
+                   help="plausibility bound of e [rad]: a sample beyond it holds the command (default: the plant's "
+                        "measuring range, 20*pi rad for the ECP 205a)")
     p.add_argument("--precision", choices=("double", "float"), default=None, help="C type (default double)")
     p.add_argument("--name", default=None, help="C identifier prefix (default eadrc_ctrl)")
     p.add_argument("--out", default=None, help="output directory (default .)")
@@ -80,8 +85,8 @@ def _config(path: str) -> tuple[dict, dict]:
                 form = "a number or a list of numbers" if key == "wr" else "a number"
                 raise CliError(f"{name} must be {form} [rad/s], got {v!r}")
             v = ",".join(repr(float(x)) if abs(x) < 1e300 else "inf" for x in items)
-        elif key in ("ts", "umax", "umin"):
-            parse_number(name, v, "ts" if key == "ts" else "command")
+        elif key in ("ts", "umax", "umin", "e_max"):
+            parse_number(name, v, key if key in ("ts", "e_max") else "command")
             v = float(v)
         elif key in CHOICES or key in ("name", "out"):
             if not isinstance(v, str):
@@ -116,13 +121,14 @@ def run(args) -> int:
     from eadrc.codegen import default_command, emit
 
     s, names = _settings(args)
-    for key in ("ts", "umax", "umin"):
+    for key in ("ts", "umax", "umin", "e_max"):
         if s[key] is not None:
-            s[key] = parse_number(names[key], s[key], "ts" if key == "ts" else "command")
+            s[key] = parse_number(names[key], s[key], key if key in ("ts", "e_max") else "command")
     out_dir = Outputs.directory(names["out"], s["out"])
     ns = argparse.Namespace(**{k: s[k] for k in ("observer", "wc", "wo", "wr", "b0")})
     design = designs_from_args(ns, names=names)
-    dd = design.discretize(ts=s["ts"], method=s["method"], law=s["law"], u_min=s["umin"], u_max=s["umax"])
+    dd = DiscreteDesign.from_design(design, ts=s["ts"], method=s["method"], law=s["law"], u_min=s["umin"],
+                                    u_max=s["umax"], e_max=s["e_max"])
     if dd.pole_radius >= 1.0 and not args.allow_unstable:
         raise CliError(f"the sampled loop with the nominal plant is unstable (largest |z| = {dd.pole_radius:.4g}); "
                        "--allow-unstable writes it anyway")
