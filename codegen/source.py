@@ -41,7 +41,7 @@ __all__ = ["emit", "default_command", "C_FLAGS"]
 C_FLAGS = "-std=c99 -pedantic -Wall -Wextra -Wconversion -Wdouble-promotion"
 """Warning flags the generated code is tested with (plus ``-Werror``)."""
 
-_NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_]{0,47}$")
+_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]{0,47}")
 _C99_KEYWORDS = frozenset(
     "auto break case char const continue default do double else enum extern float for goto if inline int long "
     "register restrict return short signed sizeof static struct switch typedef union unsigned void volatile while "
@@ -146,7 +146,7 @@ def _block_comment(lines: list[str]) -> str:
 def _check_name(name: object) -> str:
     rule = ("a C identifier [A-Za-z][A-Za-z0-9_]* of 1 to 48 characters that is not a C99 keyword (a leading '_' "
             "would make the NAME_ macros reserved identifiers)")
-    if not isinstance(name, str) or not _NAME.match(name) or name in _C99_KEYWORDS:
+    if not isinstance(name, str) or not _NAME.fullmatch(name) or name in _C99_KEYWORDS:
         raise InputError(f"name must be {rule}, got {name!r}")
     return name
 

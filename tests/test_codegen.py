@@ -11,7 +11,7 @@ from pathlib import Path
 import control
 import numpy as np
 import pytest
-from eadrc.codegen import C_FLAGS, ConstantFormat, Tracer, emit, write
+from eadrc.codegen import C_FLAGS, ConstantFormat, Tracer, default_command, emit, write
 from eadrc.design import Design, Plant, StepOps, as_design, initial_state, reset, step, step_program
 from eadrc.design.program import FLOAT_OPS, STATUS_IMPLAUSIBLE, STATUS_NONFINITE, STATUS_SATURATED, reset_program
 
@@ -334,12 +334,35 @@ def test_emit_is_deterministic_and_structure_aware():
 
 def test_emit_rejects_bad_input():
     dd = DESIGNS["reso"]()
-    with pytest.raises(ValueError, match="name must be a C identifier"):
-        emit(dd, name="1ctl")
+    for bad in ("1ctl", "_", "__x", "_X", "_x", "int", "while", "a" * 49, "a-b", "", "ctl\n", 3):
+        with pytest.raises(ValueError, match=r"^name must be a C identifier .* not a C99 keyword"):
+            emit(dd, name=bad)
     with pytest.raises(ValueError, match="precision must be one of"):
         emit(dd, precision="half")
     with pytest.raises(ValueError, match="dd must be a DiscreteDesign"):
         emit(Design())
+
+
+@needs_gcc
+@pytest.mark.parametrize("name", ["x", "X", "a" * 48, "int_", "ctl_"])
+def test_comment_text_is_escaped_and_edge_names_compile(tmp_path, name):
+    """A regenerating command with ``*/``, ``/*``, a trigraph and a newline stays inside the header comment."""
+    dd = DESIGNS["reso"]()
+    out = "o*/x /* y ??/\nz"
+    files = emit(dd, name=name, precision="float", command=default_command(dd, name, "float", out_dir=out))
+    hdr = files[f"{name}.h"]
+    comment = hdr[:hdr.index("\n */\n")]
+    assert "*/" not in comment and "/*" not in comment[2:] and "??" not in comment
+    assert r"'o*\/x /\* y ?\?/\nz'" in comment
+    write(files, tmp_path)
+    main = tmp_path / "main.c"
+    main.write_text(f'#include "{name}.h"\nint main(void)\n{{\n    {name}_state s;\n    {name}_init(&s);\n'
+                    f"    return {name}_step(&s, ({name}_real)0.01) > 1.0f\n"
+                    f"        || {name}_reset(&s, 0.0f, 0.0f) != 0u;\n}}\n")
+    res = subprocess.run([GCC, *WARN, "-Wcomment", "-Wtrigraphs", "-O2", "-o", str(tmp_path / "m"), str(main),
+                          str(tmp_path / f"{name}.c")], capture_output=True, text=True)
+    assert res.returncode == 0 and res.stderr == "", res.stderr
+    assert subprocess.run([str(tmp_path / "m")]).returncode == 0
 
 
 @needs_gcc

@@ -192,3 +192,50 @@ def test_invalid_sampling_is_refused_at_construction(kw, word):
     d = Design(wo=kw.pop("wo"), wr=(wr,) if wr else Design().wr)
     with pytest.raises(InputError, match=word.replace("*", r"\*")):
         d.discretize(ts, **kw)
+
+
+def test_e_max_defaults_to_the_measuring_range_and_is_validated():
+    from eadrc.design import DiscreteDesign, Plant
+
+    d = Design()
+    assert DiscreteDesign.from_design(d, TS).e_max == Plant().measuring_range == pytest.approx(20 * math.pi)
+    assert DiscreteDesign.from_design(d, TS, e_max=0.5).e_max == 0.5
+    for bad in (0.0, -1.0, float("nan"), float("inf"), 2e9):
+        with pytest.raises(ValueError, match=r"^e_max must be in \(0, 1e\+09\] rad"):
+            DiscreteDesign.from_design(d, TS, e_max=bad)
+    with pytest.raises(ValueError, match="^measuring_range must be"):
+        Plant(measuring_range=-3.0)
+
+
+def test_implausible_sample_is_held_and_a_non_finite_state_is_reset():
+    from eadrc.design import DiscreteDesign
+    from eadrc.design.program import STATUS_IMPLAUSIBLE, STATUS_RESET, ControllerState
+
+    dd = DiscreteDesign.from_design(Design(), TS, u_max=2.0, e_max=1.0)
+    st = step(dd, initial_state(dd), 0.01)
+    for e in (1.0000000000000002, -5.0, 1e308):
+        held = step(dd, st, e)
+        assert (held.u, held.x, held.status) == (st.u, st.x, STATUS_IMPLAUSIBLE)
+    assert step(dd, st, 1.0).status != STATUS_IMPLAUSIBLE
+    # a state that overflows: the command is held and the state is the bumpless one of (e, held command)
+    huge = ControllerState(x=(1e308,) + st.x[1:], u=0.7)
+    out = step(dd, huge, 0.02)
+    assert out.status == STATUS_RESET and out.u == 0.7
+    assert out.x == reset(dd, 0.02, 0.7).x
+    assert step(dd, out, 0.02).u == pytest.approx(0.7, rel=1e-12)
+
+
+def test_reset_refuses_non_finite_and_implausible_values_and_clamps_u0():
+    from eadrc.design.program import STATUS_IMPLAUSIBLE
+
+    dd = Design().discretize(TS, u_max=2.0)
+    for e0, u0, status in ((float("nan"), 0.0, STATUS_NONFINITE), (0.0, float("inf"), STATUS_NONFINITE),
+                           (1e3, 0.0, STATUS_IMPLAUSIBLE)):
+        st = reset(dd, e0, u0)
+        assert (st.x, st.u, st.status) == (initial_state(dd).x, 0.0, status)
+    st = reset(dd, 0.01, 100.0)
+    assert st.u == 2.0 and st.status == STATUS_SATURATED
+    assert step(dd, st, 0.01).u == pytest.approx(2.0, rel=1e-12)
+    # limits that exclude 0: the initial (and refused-reset) command is the nearest limit
+    dd_pos = Design().discretize(TS, u_min=0.5, u_max=2.0)
+    assert initial_state(dd_pos).u == 0.5 == reset(dd_pos, float("nan"), 1.0).u
