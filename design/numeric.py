@@ -198,11 +198,12 @@ class Design:
         }
 
     def discretize(self, ts: float = 1e-3, method: str = "zoh", law: str | None = None,
-                   u_min: float | None = None, u_max: float | None = None):
+                   u_min: float | None = None, u_max: float | None = None, e_max: float | None = None):
         """The discrete form at sampling time ``ts``; see :class:`eadrc.design.discrete.DiscreteDesign`."""
         from .discrete import DiscreteDesign
 
-        return DiscreteDesign.from_design(self, ts=ts, method=method, law=law, u_min=u_min, u_max=u_max)
+        return DiscreteDesign.from_design(self, ts=ts, method=method, law=law, u_min=u_min, u_max=u_max,
+                                          e_max=e_max)
 
 
 def as_design(observer: str | ObserverStructure = "reso", wc: float = 8.0, wo: float = 150.0,
