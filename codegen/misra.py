@@ -46,10 +46,6 @@ DEVIATIONS: tuple[Deviation, ...] = (
     Deviation("2.5", "advisory",
               "the header defines NAME_TS, NAME_WC, NAME_WO, NAME_WRk and NAME_B0 (and other design macros) for "
               "the caller's use (scheduling, logging, checks); the controller source does not need them"),
-    Deviation("12.1", "advisory",
-              "the step is printed as sums of products (a + k * b) and conjunctions of comparisons "
-              "(x >= lo && x <= hi), relying on the precedence of * over + and of relational operators "
-              "over &&; the text is generated, so the grouping is the one the design stage's program has"),
 )
 """The deviations of the generated ``NAME.c``/``NAME.h`` (every finding of :data:`CPPCHECK_ARGS`)."""
 

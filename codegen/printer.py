@@ -98,14 +98,19 @@ class CExpr:
     def _wrap(self, at_least: int) -> str:
         return self.text if self.prec >= at_least else f"({self.text})"
 
+    def _left(self) -> str:
+        """Left operand of ``+``/``-``: a sum as it is (left to right), a product in parentheses (MISRA C:2012
+        rule 12.1: precedence made explicit; the grouping is the one C gives anyway)."""
+        return self.text if self.prec != _PRODUCT else f"({self.text})"
+
     # -- arithmetic ----------------------------------------------------------------------------------------
     def __add__(self, other) -> CExpr:
         b = self._lift(other)
         if b is NotImplemented:
             return NotImplemented
         if b.neg is not None and b.text.startswith("-"):
-            return CExpr(f"{self.text} - {b.neg._wrap(_PRODUCT)}", _SUM, self.fmt)
-        return CExpr(f"{self.text} + {b._wrap(_PRODUCT)}", _SUM, self.fmt)
+            return CExpr(f"{self._left()} - {b.neg._wrap(_ATOM)}", _SUM, self.fmt)
+        return CExpr(f"{self._left()} + {b._wrap(_ATOM)}", _SUM, self.fmt)
 
     def __radd__(self, other) -> CExpr:
         a = self._lift(other)
@@ -115,7 +120,7 @@ class CExpr:
         b = self._lift(other)
         if b is NotImplemented:
             return NotImplemented
-        return CExpr(f"{self.text} - {b._wrap(_PRODUCT)}", _SUM, self.fmt)
+        return CExpr(f"{self._left()} - {b._wrap(_ATOM)}", _SUM, self.fmt)
 
     def __rsub__(self, other) -> CExpr:
         a = self._lift(other)
@@ -219,10 +224,10 @@ class Tracer:
         lo_m, hi_m = f"{self.prefix}_U_MIN", f"{self.prefix}_U_MAX"
         text = v
         if not math.isinf(hi):
-            text = f"{v} > {hi_m} ? {hi_m} : {text}"
+            text = f"({v} > {hi_m}) ? {hi_m} : {text}"
         if not math.isinf(lo):
             inner = text if text == v else f"({text})"
-            text = f"{v} < {lo_m} ? {lo_m} : {inner}"
+            text = f"({v} < {lo_m}) ? {lo_m} : {inner}"
         # With both limits, `!(v > hi)` after `v >= lo` (v is a number there) is `v <= hi` and lets x86 compare
         # against the constant in memory (one load fewer).
         if math.isinf(lo):
@@ -230,7 +235,7 @@ class Tracer:
         elif math.isinf(hi):
             inside = f"{v} >= {lo_m}"
         else:
-            inside = f"{v} >= {lo_m} && !({v} > {hi_m})"
+            inside = f"({v} >= {lo_m}) && !({v} > {hi_m})"
         st = f"{name}_status"
         self._unsigned.add(st)
         self.lines += [
@@ -249,12 +254,12 @@ class Tracer:
     def within(self, value, bound: float) -> str:
         """``-E_MAX <= value <= E_MAX`` (false for a NaN); ``bound`` is printed as ``PREFIX_E_MAX``."""
         v = self.to_expr(value)._wrap(_SUM)
-        return f"{v} <= {self.prefix}_E_MAX && {v} >= -{self.prefix}_E_MAX"
+        return f"({v} <= {self.prefix}_E_MAX) && ({v} >= -{self.prefix}_E_MAX)"
 
     def finite(self, value) -> str:
         """``value`` is finite, without libm: a NaN fails every ordered comparison, ±inf lies beyond REAL_MAX."""
         v = self.to_expr(value)._wrap(_SUM)
-        return f"{v} >= -{self.real_max} && {v} <= {self.real_max}"
+        return f"({v} >= -{self.real_max}) && ({v} <= {self.real_max})"
 
     def branch(self, cond: str, then, orelse, names: tuple[str, ...]) -> tuple[CExpr, ...]:
         """Emit ``if (cond) { …then…; names = … } else { …orelse…; names = … }`` and return the names.

@@ -34,6 +34,7 @@ from eadrc.design.program import (
 )
 
 from ..design import InputError
+from .misra import header_lines as misra_header_lines
 from .printer import PRECISIONS, ConstantFormat, Tracer
 
 __all__ = ["emit", "default_command", "C_FLAGS"]
@@ -200,7 +201,7 @@ def emit(dd: DiscreteDesign, name: str = "eadrc_ctrl", precision: str = "double"
     reset_body = tr.lines + ["return s->status;"]
 
     # -- header ----------------------------------------------------------------------------------------------
-    comment = _design_comment(dd, precision, command)
+    comment = _design_comment(dd, precision, command) + [""] + misra_header_lines()
 
     def lim(v: float) -> str:
         if math.isinf(v):
@@ -263,15 +264,6 @@ def emit(dd: DiscreteDesign, name: str = "eadrc_ctrl", precision: str = "double"
     c = [_block_comment(comment[:1] + ["", f"Design and regenerating command: see {name}.h."])]
     c.append(f"#include <float.h> /* {big}: finite checks without libm */")
     c.append(f'#include "{name}.h"\n')
-    if precision == "float":
-        c.append("/* GCC >= 12 SLP-vectorises straight-line code at -O2; in float it packs the state update into")
-        c.append(" * vectors with more instructions than it saves (measured: 115 against 103 per RESO step; in")
-        c.append(" * double it pays, 100 against 104), so it is off for this step. Other compilers ignore this. */")
-        c.append("#if defined(__GNUC__) && !defined(__clang__)")
-        c.append(f"#define {M}_NO_SLP __attribute__((optimize(\"no-tree-slp-vectorize\")))")
-        c.append("#else")
-        c.append(f"#define {M}_NO_SLP")
-        c.append("#endif\n")
     c.append(f"void {name}_init({name}_state *s)\n{{")
     c.append("    int i;")
     c.append(f"    for (i = 0; i < {M}_N_STATES; ++i) {{\n        s->x[i] = {fmt(0.0)};\n    }}")
@@ -280,7 +272,7 @@ def emit(dd: DiscreteDesign, name: str = "eadrc_ctrl", precision: str = "double"
     c.append(f"    /* checks of e0 and u0; bumpless: x[{iF}] is the disturbance estimate that makes the law give u0 */")
     c.append(block(reset_body))
     c.append("}\n")
-    c.append(f"{f'{M}_NO_SLP ' if precision == 'float' else ''}{real} {name}_step({name}_state *s, {real} e)\n{{")
+    c.append(f"{real} {name}_step({name}_state *s, {real} e)\n{{")
     c.append("    /* innovation nu, corrected state xh, law v, clamped command usat, next predicted state xn.")
     c.append(f"     * Checks without libm: a NaN fails every ordered comparison, +-inf lies beyond {big} (valid ISO")
     c.append("     * C99 as long as the compiler is not told to assume finite math: no -ffast-math). |e| <= E_MAX")
@@ -314,7 +306,12 @@ def emit(dd: DiscreteDesign, name: str = "eadrc_ctrl", precision: str = "double"
         f"# {name}: generated controller (include this fragment from a Makefile).",
         "# -ffp-contract=off: no fused multiply-add, so results match the Python reference bit for bit",
         "# (GCC's ISO mode implies it, Clang's default does not).",
-        f"{M}_CFLAGS ?= -std=c99 -O2 -ffp-contract=off -Wall -Wextra",
+        *(["# -fno-tree-slp-vectorize (GCC): from GCC 12 -O2 packs the float state update into vectors that cost",
+            "# more than they save (RESO step: 115 instructions with it, 103 without, x86-64); drop it for other",
+            "# compilers. In double the vectors pay, so the double fragment keeps them."]
+          if precision == "float" else []),
+        f"{M}_CFLAGS ?= -std=c99 -O2 -ffp-contract=off{' -fno-tree-slp-vectorize' if precision == 'float' else ''}"
+        " -Wall -Wextra",
         f"{M}_SRCS = {name}.c",
         "",
         f"{name}.o: {name}.c {name}.h",

@@ -26,6 +26,7 @@ import casadi as ca
 import numpy as np
 from eadrc.analysis.simulation import CASADI_STEP_OPS
 from eadrc.codegen import emit, write
+from eadrc.codegen.pil import controller_cflags
 from eadrc.design import Design, as_design, step_program
 
 N_STEPS = 10_000
@@ -125,8 +126,8 @@ def main() -> int:
     inputs = "\n".join(repr(float(v)) for v in errs) + "\n"
     designs = {"reso": Design().discretize(1e-3, u_max=2.0),
                "gpio": as_design("gpio", wc=8, wo=150).discretize(1e-3, u_max=2.0)}
-    print(f"instructions per step, gcc -O2, callgrind, {N_STEPS} steps (goal <= {GOAL_INSTR} and "
-          f"<= {GOAL_RATIO}x CasADi)")
+    print(f"instructions per step, gcc -O2 with the fragment's flags (NAME.mk), callgrind, {N_STEPS} steps "
+          f"(goal <= {GOAL_INSTR} and <= {GOAL_RATIO}x CasADi)")
     print(f"{'design':8s} {'precision':9s} {'step':>6s} {'CasADi':>7s} {'step/CasADi':>12s}")
     ok = same_as_cas = True
     with tempfile.TemporaryDirectory() as d:
@@ -140,11 +141,13 @@ def main() -> int:
                 _run(["gcc", "-O2", "-std=c99", "-o", str(cexe), str(cmain), str(csrc), "-lm"])  # fmin/fmax: libm
                 n_cas, sum_cas = callgrind_per_step(cexe, "cas", inputs, tmp)
                 name = f"{key}_{precision[0]}"
-                write(emit(dd, name=name, precision=precision), tmp)
+                files = emit(dd, name=name, precision=precision)
+                write(files, tmp)
                 main_c = tmp / f"{name}_main.c"
                 main_c.write_text(EADRC_MAIN.replace("NSTEPS", str(N_STEPS)).replace("NAME", name))
                 exe = tmp / f"{name}_main"
-                _run(["gcc", "-O2", "-std=c99", "-o", str(exe), str(main_c), str(tmp / f"{name}.c")])
+                # the generated code is built as its Makefile fragment says (-O2 and the fragment's flags)
+                _run(["gcc", *controller_cflags(files, name), "-o", str(exe), str(main_c), str(tmp / f"{name}.c")])
                 n, sum_step = callgrind_per_step(exe, f"{name}_step", inputs, tmp)
                 same_as_cas &= sum_cas == sum_step
                 ratio = n / n_cas
