@@ -4,7 +4,7 @@ Per sample ``k`` (``t_k = k·Ts``)::
 
     θ1_m = q·round(θ1/q) + n_k            encoder quantisation (q = 2π/counts, if set) and seeded white noise
     e_m  = r_k − θ1_m
-    u_k  = step_program(dd, x̄, u0, e_m)   the design stage's one step definition, on CasADi symbols
+    u_k  = step_program(dd, x̄, u_{k−1}, e_m)   the design stage's one step definition, on CasADi symbols
     x(t_{k+1}) = RK4(x(t_k), u_k, l_k)     physical plant (limit, ripple, friction, cogging, loads) over Ts
 
 The step function is ``mapaccum``-ed over the samples: :func:`loop_function` is the whole run as one CasADi
@@ -13,9 +13,8 @@ samples unrolled per SX function (:func:`block_function`, run by CasADi's SX vir
 needed), in chunks of samples, carrying the state (cheaper to build than one long graph, and it can report
 progress). Arrays go in and out through CasADi's buffer interface, without conversion.
 Load torques are sampled at ``t_k`` and held over the sample. The step's checks run too (a sample beyond
-``e_max`` is rejected, a non-finite state reset; :mod:`eadrc.design.program`); the state ``z`` carries no last
-command, so the command such a sample holds is the initial one ``u0`` (0 within the limits) here, where the
-Python reference and the C code hold the last one.
+``e_max`` is rejected, a non-finite state reset; :mod:`eadrc.design.program`): the state ``z`` carries the last
+command, which such a sample holds, as the Python reference and the C code do.
 
 Metrics (:class:`Metrics`) use the true error ``e = r − θ1`` (not the measured one). The steady-state window
 is the second half of the run unless ``ss_start`` is given; the control-noise RMS is the RMS, over the
@@ -36,7 +35,7 @@ import numpy as np
 import scipy.integrate
 import scipy.signal
 from eadrc.design import DiscreteDesign, Plant, StepOps, reset, step, step_program
-from eadrc.design.program import STATUS_SATURATED, plan
+from eadrc.design.program import STATUS_SATURATED
 
 from ..design import InputError
 from .physical import accel_numpy, dynamics_function, min_substeps, rk4_function
@@ -52,6 +51,7 @@ __all__ = [
     "step_function",
     "block_function",
     "loop_function",
+    "initial_z",
     "simulate",
     "simulate_plain",
     "compute_metrics",
@@ -177,21 +177,20 @@ def _quantum(plant: Plant) -> float | None:
 
 
 def step_function(dd: DiscreteDesign, plant: Plant, substeps: int = 4) -> ca.Function:
-    """CasADi ``f(z, w) -> (z⁺, y)`` of one sample; ``z = [x_plant(6); x̄(N)]``,
+    """CasADi ``f(z, w) -> (z⁺, y)`` of one sample; ``z = [x_plant(6); x̄(N); u_last]`` (:func:`initial_z`),
     ``w = [r, ṙ, r̈, noise, l1, l2, l3]``, ``y = [θ1..3, ω1..3, e_m, u, F, F̂, ê, saturated]``."""
     N = dd.order
     rk4 = rk4_function(plant, dd.ts, substeps)
     f = dynamics_function(plant)
-    z = ca.SX.sym("z", 6 + N)
+    z = ca.SX.sym("z", 6 + N + 1)
     w = ca.SX.sym("w", 7)
-    xp, xc = z[:6], z[6:]
+    xp, xc, u_last = z[:6], z[6:6 + N], z[6 + N]
     r, rd, rdd, noise, load = w[0], w[1], w[2], w[3], w[4:7]
     th1 = xp[0]
     q = _quantum(plant)
     th1m = q * ca.floor(th1 / q + 0.5) if q is not None else th1
     e_m = r - (th1m + noise)
-    # z carries no last command: a held command (rejected sample, reset state) is the initial one here
-    out = step_program(dd, [xc[i] for i in range(N)], plan(dd).u_init, e_m, CASADI_STEP_OPS)
+    out = step_program(dd, [xc[i] for i in range(N)], u_last, e_m, CASADI_STEP_OPS)
     u = out.u
     xnext = rk4(xp, u, load)
     acc = f(xp, u, load)[3]
@@ -202,12 +201,19 @@ def step_function(dd: DiscreteDesign, plant: Plant, substeps: int = 4) -> ca.Fun
     sat = ca.if_else(out.status == STATUS_SATURATED, 1.0, 0.0)
     y = ca.vertcat(xp, e_m, u, F_true, out.xhat[iF], out.xhat[0], sat)
     # merge the subexpressions the RK4 stages repeat (e.g. the limited torque): ~5 % fewer VM instructions
-    outs = ca.cse([ca.vertcat(xnext, *out.x), y])
+    outs = ca.cse([ca.vertcat(xnext, *out.x, u), y])
     return ca.Function("loop_step", [z, w], outs, ["z", "w"], ["z_next", "y"])
 
 
+def initial_z(dd: DiscreteDesign, e0: float) -> np.ndarray:
+    """The loop state of :func:`step_function` at rest: plant at zero, the controller's bumpless start for the
+    first measured error ``e0`` and a zero command (``[0]*6 + x̄ + [u]``)."""
+    st = reset(dd, e0, 0.0)
+    return np.concatenate([np.zeros(6), st.x, [st.u]])
+
+
 def loop_function(dd: DiscreteDesign, plant: Plant, n_steps: int, substeps: int = 4) -> ca.Function:
-    """The whole run as one CasADi Function ``F(z0, W[7 × n]) -> (Z[(6+N) × n], Y[12 × n])`` (mapaccum)."""
+    """The whole run as one CasADi Function ``F(z0, W[7 × n]) -> (Z[(6+N+1) × n], Y[12 × n])`` (mapaccum)."""
     return step_function(dd, plant, substeps).mapaccum("loop", int(n_steps))
 
 
@@ -369,7 +375,7 @@ def simulate(dd: DiscreteDesign, plant: Plant, reference, duration: float, *, se
     if ss_start is not None and not 0 <= float(ss_start) < (n - 1) * dd.ts:
         raise InputError(f"ss_start must be in [0, {(n - 1) * dd.ts:g}) s, got {ss_start!r}")
     t, W = _inputs(dd, plant, reference, loads, n, seed)
-    z0 = np.concatenate([np.zeros(6), reset(dd, W[0, 0], 0.0).x])
+    z0 = initial_z(dd, W[0, 0])
     show = _progress_wanted(progress)
     chunk = int(chunk)
     if chunk < 1:

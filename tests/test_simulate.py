@@ -12,13 +12,14 @@ from eadrc.analysis.references import harmonic, polynomial, samples
 from eadrc.analysis.simulation import (
     BLOCK,
     block_function,
+    initial_z,
     loop_function,
     simulate,
     simulate_plain,
     step_function,
     step_load,
 )
-from eadrc.design import Design, Plant, as_design, reset
+from eadrc.design import Design, Plant, as_design
 
 from eadrc.cli import main
 
@@ -95,7 +96,7 @@ def test_single_graph_equals_chunked_run():
     r, rd, rdd = ref.evaluate(t)
     noise = np.random.default_rng(1).normal(0.0, plant.noise_std, n)
     W = np.vstack([r, rd, rdd, noise, np.zeros((3, n))])
-    z0 = np.concatenate([np.zeros(6), reset(dd, r[0], 0.0).x])
+    z0 = initial_z(dd, r[0])
     F = loop_function(dd, plant, n)
     _, Y = F(z0, W)
     assert np.array_equal(np.asarray(Y)[7], res.u)
@@ -113,7 +114,7 @@ def test_block_function_is_the_step_repeated_bit_for_bit():
     f = step_function(dd, plant)
     g = block_function(dd, plant, block=BLOCK)
     rng = np.random.default_rng(7)
-    z0 = np.concatenate([rng.normal(0, 0.3, 6), rng.normal(0, 0.1, dd.order)])
+    z0 = np.concatenate([rng.normal(0, 0.3, 6), rng.normal(0, 0.1, dd.order), [0.05]])
     W = np.vstack([rng.normal(0, 0.5, (3, BLOCK)), rng.normal(0, 1e-4, (1, BLOCK)), rng.normal(0, 0.1, (3, BLOCK))])
     z, ys = z0, []
     for k in range(BLOCK):
@@ -125,6 +126,24 @@ def test_block_function_is_the_step_repeated_bit_for_bit():
     assert not np.array_equal(np.asarray(zb).ravel(), z0)  # the state moved
     with pytest.raises(ValueError, match="block"):
         block_function(dd, plant, block=0)
+
+
+def test_a_rejected_sample_holds_the_last_command_as_the_c_code_does():
+    """One implausible measurement (noise of 1e3 rad, beyond e_max): the loop step holds u_last and leaves the
+    observer state as it was, like the Python reference step."""
+    from eadrc.design import ControllerState, step
+
+    plant = ECP205A_PHYSICAL
+    dd = as_design("reso", plant=plant).discretize(TS)
+    f = step_function(dd, plant)
+    z0 = initial_z(dd, 0.01)
+    z0[6:-1] += np.linspace(-0.1, 0.1, dd.order)
+    z0[-1] = 0.7
+    z, y = f(z0, [0.0, 0.0, 0.0, 1e3, 0.0, 0.0, 0.0])
+    z, y = np.asarray(z).ravel(), np.asarray(y).ravel()
+    ref = step(dd, ControllerState(x=tuple(z0[6:-1]), u=0.7), float(y[6]))
+    assert y[7] == 0.7 == ref.u and z[-1] == 0.7
+    assert np.array_equal(z[6:-1], z0[6:-1]) and ref.x == tuple(z0[6:-1])
 
 
 @pytest.mark.parametrize("n, chunk", [(604, 2000), (1237, 130), (3, 2000)])
@@ -139,7 +158,7 @@ def test_run_length_not_a_multiple_of_the_block(n, chunk):
     r, rd, rdd = ref.evaluate(t)
     noise = np.random.default_rng(2).normal(0.0, plant.noise_std, n)
     W = np.vstack([r, rd, rdd, noise, np.zeros((3, n))])
-    z0 = np.concatenate([np.zeros(6), reset(dd, r[0], 0.0).x])
+    z0 = initial_z(dd, r[0])
     Z, Y = loop_function(dd, plant, n)(z0, W)
     assert np.array_equal(np.asarray(Y)[7], res.u)
     assert np.array_equal(np.asarray(Y)[0:3].T, res.theta)
