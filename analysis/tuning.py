@@ -82,11 +82,22 @@ Verification (:func:`verify`): the optimum's margins are recomputed by the exact
 and every constraint is re-evaluated on a dense grid and with the closed-loop eigenvalues. A violated
 constraint raises :class:`VerificationError` — never a result. An infeasible specification raises
 :class:`InfeasibleSpec` naming the binding constraint and the best value reachable for it.
+
+Infeasibility analysis (when no start of the main NLP ends feasible): each constraint in turn is dropped and
+pushed as far as the others allow. These solves start from points that meet the other constraints — the main
+solve's least-infeasible point, the optima of the earlier drop-one solves and a deterministic grid over the free
+parameters (the same whatever ``n_starts``) —, and only a solve that converged to a design meeting the others
+counts: a failed one is "unknown", never evidence of a conflict. The constraint furthest from its bound among the
+proven ones is named (``"unknown"`` when none is proven); a drop-one optimum that meets every constraint is
+handed back to the main NLP instead.
+
+Every constraint field of :class:`TuneSpec` accepts ``None`` (off); nominal stability is always imposed.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 import time
 from collections.abc import Callable, Sequence
@@ -110,6 +121,8 @@ from eadrc.design import (
 from eadrc.design.observer import b_0, omega_c, omega_o, s
 
 from ..design import InputError
+from ..design.discrete import ZOH_MAX_WO_TS
+from ..design.limits import LIMITS, check
 
 if TYPE_CHECKING:
     from .frequency import MarginResult
@@ -144,7 +157,8 @@ class InfeasibleSpec(InputError):
     Attributes
     ----------
     constraint : str
-        The binding constraint's name (``"combination"`` when no single one is to blame).
+        The binding constraint's name, or ``"unknown"`` when no drop-one solve of the analysis converged to a design
+        that shows one (bound and best are then nan).
     bound : float
         Its bound.
     best : float
@@ -181,53 +195,104 @@ def _opt_positive(name: str, v: object) -> float | None:
     return v
 
 
+def _in_range(name: str, v: object, lo: float, hi: float, unit: str, open_lo: bool = False,
+              open_hi: bool = False) -> float | None:
+    """``v`` as a float if it lies in the interval ``lo … hi`` (None passes), else a one-line InputError naming
+    ``name`` and the interval (so a huge finite value is refused here, never an OverflowError later)."""
+    if v is None:
+        return None
+    form = f"{'(' if open_lo else '['}{lo:g}, {hi:g}{')' if open_hi else ']'}{' ' + unit if unit else ''}"
+    x = _number(name, v, f"a number in {form}")
+    if not (math.isfinite(x) and (lo < x if open_lo else lo <= x) and (x < hi if open_hi else x <= hi)):
+        raise InputError(f"{name} must be in {form}, got {v!r}")
+    return x
+
+
+def _limit(key: str, v: object, name: str) -> float | int:
+    """``v`` checked against the toolkit's table of limits (:mod:`eadrc.design.limits`), numpy scalars accepted."""
+    if isinstance(v, np.integer):
+        v = int(v)
+    elif isinstance(v, np.floating):
+        v = float(v)
+    return check(key, v, name)
+
+
+SPEC_LIMITS: dict[str, tuple[float, float, str, bool, bool]] = {
+    "min_disk_margin": (0.0, 2.0, "", True, True),
+    "min_gm_db": (0.01, 100.0, "dB", False, False),
+    "max_gm_lower_db": (-100.0, -0.01, "dB", False, False),
+    "min_pm_deg": (0.01, 90.0, "deg", False, True),
+    "noise_std": (0.0, 1e3, "rad", True, False),
+    "max_noise_rms": (0.0, 1e9, "N m", True, False),
+    "max_noise_gain_db": (-200.0, 200.0, "dB", False, False),
+    "min_decay": (0.0, 1e6, "1/s", True, False),
+    "max_wo_ts": (0.0, 3.0, "", True, False),
+}
+"""Allowed ranges of the tuner's own constraint fields: ``(lo, hi, unit, lo excluded, hi excluded)`` (the
+frequencies, ``ts``, ``n_grid`` and ``n_starts`` use :data:`eadrc.design.limits.LIMITS`)."""
+
+CONSTRAINT_FIELDS = ("min_disk_margin", "min_gm_db", "max_gm_lower_db", "min_pm_deg", "noise_std", "max_noise_rms",
+                     "max_noise_gain_db", "noise_corner", "min_decay", "max_wo_ts")
+"""The constraint fields of :class:`TuneSpec`; ``None`` switches the constraint they belong to off."""
+
+
 @dataclass(frozen=True)
 class TuneSpec:
     """What the tuner must meet and what it optimises.
+
+    Every constraint field (:data:`CONSTRAINT_FIELDS`) accepts ``None``, which switches the constraint it belongs
+    to off: it is then neither in the NLP nor in the verification (``TuneResult.constraints`` has no entry for it).
+    Nominal closed-loop stability is always imposed and verified (with ``min_decay=None`` as a decay margin of 0).
 
     Parameters
     ----------
     min_disk_margin : float or None
         Balanced disk margin α_min in (0, 2) (:func:`disk_gm_db` gives the GM and PM it guarantees). Default 0.45.
+        None: no ``disk_margin`` constraint.
     min_gm_db : float or None
-        +GM minimum [dB], > 0.
+        +GM minimum [dB] in [0.01, 100]; None: no ``gm_upper`` constraint (the default).
     max_gm_lower_db : float or None
-        −GM maximum [dB], < 0 (the loop must tolerate a gain reduction down to this).
+        −GM maximum [dB] in [−100, −0.01] (the loop must tolerate a gain reduction down to this); None: no
+        ``gm_lower`` constraint (the default).
     min_pm_deg : float or None
-        PM minimum [deg] in (0, 90).
+        PM minimum [deg] in [0.01, 90); None: no ``pm`` constraint (the default).
     noise_std : float or None
-        Sensor-noise std [rad] (white, sampled at ``ts`` or 1 ms); with ``max_noise_rms`` a control-noise
-        RMS bound.
-    max_noise_rms : float
-        Control-noise RMS bound [N m] used when ``noise_std`` is given.
+        Sensor-noise std [rad] in (0, 1000] (white, sampled at ``ts`` or 1 ms); with ``max_noise_rms`` a
+        control-noise RMS bound. None (the default): no ``noise_rms`` constraint.
+    max_noise_rms : float or None
+        Control-noise RMS bound [N m] in (0, 1e9], used when ``noise_std`` is given; None: no ``noise_rms``
+        constraint.
     max_noise_gain_db : float or None
-        Bound on ``20 log10 |Gn(jω)|`` [dB re 1 N m/rad] for ω >= ``noise_corner``. Default 50 dB.
-    noise_corner : float
-        Noise corner [rad/s], > 0.
-    min_decay : float
-        Closed-loop pole-decay margin [1/s], > 0.
+        Bound on ``20 log10 |Gn(jω)|`` [dB re 1 N m/rad] in [−200, 200] for ω >= ``noise_corner``. Default 50 dB.
+        None: no ``noise_gain`` constraint.
+    noise_corner : float or None
+        Noise corner [rad/s] in (0, 1e6]; None: no ``noise_gain`` constraint.
+    min_decay : float or None
+        Closed-loop pole-decay margin [1/s] in (0, 1e6]; None: no ``decay`` constraint (stability only).
     ts : float or None
-        Sampling time [s]; None tunes the continuous loop. With ``ts``, ``max_wo_ts/ts`` must exceed
+        Sampling time [s] in [1e-7, 10]; None tunes the continuous loop. With ``ts``, ``max_wo_ts/ts`` must exceed
         ``wo_range[0]`` (else no ω_o is allowed).
-    max_wo_ts : float
-        Bound on ω_o·Ts (with ``ts``), in (0, 3].
+    max_wo_ts : float or None
+        Bound on ω_o·Ts (with ``ts``), in (0, 3]. None: no ``wo_ts`` constraint; ω_o·Ts is then bounded only by
+        the discrete design's validity limit :data:`eadrc.design.discrete.ZOH_MAX_WO_TS` (a variable bound).
     free : sequence of str
-        Free parameters, a subset of ``("wo", "wr", "wc", "b0")`` (``wr`` only for observers with resonances);
-        a list or tuple of names, not a single string.
+        Free parameters, a subset of ``("wo", "wr", "wc", "b0")`` (``wr`` only for observers with resonances:
+        :func:`tune` refuses it for an observer without one); a list or tuple of names, not a single string.
     objective : str
         One of :data:`OBJECTIVES`.
     w_ref, w_d, w_lf : float
-        Reference, load-disturbance and low-frequency-band frequencies [rad/s].
+        Reference, load-disturbance and low-frequency-band frequencies [rad/s], each in (0, 1e6].
     wo_range, wr_range, wc_range, b0_range : tuple of float
-        Bounds ``(lo, hi)`` of the free parameters, two numbers with ``0 < lo < hi`` (``b0_range`` as factors of
-        the nominal 1/J1).
+        Bounds ``(lo, hi)`` of the free parameters, two finite numbers with ``0 < lo < hi``; the frequency ranges
+        within (0, 1e6] rad/s, ``b0_range`` as factors of the nominal 1/J1 (the resulting b0 within the limit
+        ``"b0"`` of :data:`eadrc.design.limits.LIMITS`).
     n_grid : int
-        Frequency-grid points (log spaced), an integer >= 50.
+        Frequency-grid points (log spaced), an integer in [50, 10000].
 
     Raises
     ------
-    ValueError
-        One line naming the field and its allowed range or form.
+    InputError
+        One line naming the field and its allowed range or form (a ValueError).
     """
 
     min_disk_margin: float | None = 0.45
@@ -235,12 +300,12 @@ class TuneSpec:
     max_gm_lower_db: float | None = None
     min_pm_deg: float | None = None
     noise_std: float | None = None
-    max_noise_rms: float = 0.05
+    max_noise_rms: float | None = 0.05
     max_noise_gain_db: float | None = 50.0
-    noise_corner: float = 100.0
-    min_decay: float = 0.2
+    noise_corner: float | None = 100.0
+    min_decay: float | None = 0.2
     ts: float | None = None
-    max_wo_ts: float = 0.6
+    max_wo_ts: float | None = 0.6
     free: tuple[str, ...] = ("wo", "wr")
     objective: str = "rejection"
     w_ref: float = PAPER_WR
@@ -253,28 +318,15 @@ class TuneSpec:
     n_grid: int = 300
 
     def __post_init__(self) -> None:
-        a = _opt_positive("min_disk_margin", self.min_disk_margin)
-        if a is not None and not a < 2.0:
-            raise InputError(f"min_disk_margin must be in (0, 2), got {a!r}")
-        _opt_positive("min_gm_db", self.min_gm_db)
-        if self.max_gm_lower_db is not None:
-            y = _number("max_gm_lower_db", self.max_gm_lower_db, "a finite number < 0 dB")
-            if not (math.isfinite(y) and y < 0):
-                raise InputError(f"max_gm_lower_db must be a finite number < 0 dB, got {y!r}")
-        pm = _opt_positive("min_pm_deg", self.min_pm_deg)
-        if pm is not None and not pm < 90:
-            raise InputError(f"min_pm_deg must be in (0, 90), got {pm!r}")
-        _opt_positive("noise_std", self.noise_std)
-        _opt_positive("max_noise_rms", self.max_noise_rms)
-        if self.max_noise_gain_db is not None and not math.isfinite(
-                _number("max_noise_gain_db", self.max_noise_gain_db, "a finite number [dB]")):
-            raise InputError(f"max_noise_gain_db must be finite, got {self.max_noise_gain_db!r}")
-        for name in ("noise_corner", "min_decay", "w_ref", "w_d", "w_lf"):
-            _opt_positive(name, getattr(self, name))
-        _opt_positive("ts", self.ts)
-        m = _opt_positive("max_wo_ts", self.max_wo_ts)
-        if m > 3.0:
-            raise InputError(f"max_wo_ts must be in (0, 3], got {m!r}")
+        for name, (lo, hi, unit, open_lo, open_hi) in SPEC_LIMITS.items():
+            val = _in_range(name, getattr(self, name), lo, hi, unit, open_lo, open_hi)
+            object.__setattr__(self, name, val)
+        for name in ("w_ref", "w_d", "w_lf"):
+            object.__setattr__(self, name, float(_limit("frequency", getattr(self, name), name)))
+        if self.noise_corner is not None:
+            object.__setattr__(self, "noise_corner", float(_limit("frequency", self.noise_corner, "noise_corner")))
+        if self.ts is not None:
+            object.__setattr__(self, "ts", float(_limit("ts", self.ts, "ts")))
         form = f"a list of distinct names among {', '.join(FREE_NAMES)} (e.g. [\"wo\", \"wr\"])"
         if isinstance(self.free, str) or not isinstance(self.free, (list, tuple)):
             raise InputError(f"free must be {form}, got {self.free!r}")
@@ -288,21 +340,37 @@ class TuneSpec:
         for name in ("wo_range", "wr_range", "wc_range", "b0_range"):
             val = getattr(self, name)
             form = "two numbers [lo, hi] with 0 < lo < hi"
+            if name != "b0_range":
+                form += f" <= {LIMITS['frequency'].hi:g} rad/s"
             if isinstance(val, str) or not isinstance(val, (list, tuple)) or len(val) != 2:
                 raise InputError(f"{name} must be {form}, got {val!r}")
             if any(isinstance(x, bool) or not isinstance(x, (int, float, np.integer, np.floating)) for x in val):
                 raise InputError(f"{name} must be {form}, got {val!r}")
             lo, hi = float(val[0]), float(val[1])
-            if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo < hi):
+            top = LIMITS["frequency"].hi if name != "b0_range" else math.inf
+            if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo < hi <= top):
                 raise InputError(f"{name} must be {form}, got {val!r}")
             object.__setattr__(self, name, (lo, hi))
-        n = self.n_grid
-        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 50:
-            raise InputError(f"n_grid must be an integer >= 50, got {n!r}")
-        if self.ts is not None and not self.max_wo_ts / self.ts > self.wo_range[0]:
-            raise InputError(f"ts={self.ts:g} s allows wo <= max_wo_ts/ts = {self.max_wo_ts / self.ts:.4g} rad/s, "
-                             f"not above wo_range[0] = {self.wo_range[0]:g} rad/s: ts must be < "
-                             f"max_wo_ts/wo_range[0] = {self.max_wo_ts / self.wo_range[0]:.4g} s")
+        object.__setattr__(self, "n_grid", int(_limit("n_grid", self.n_grid, "n_grid")))
+        if self.ts is not None:
+            m = self.wo_ts_limit()
+            if not m / self.ts > self.wo_range[0]:
+                what = "max_wo_ts" if self.max_wo_ts is not None else "ZOH_MAX_WO_TS"
+                raise InputError(f"ts={self.ts:g} s allows wo <= {what}/ts = {m / self.ts:.4g} rad/s, "
+                                 f"not above wo_range[0] = {self.wo_range[0]:g} rad/s: ts must be < "
+                                 f"{what}/wo_range[0] = {m / self.wo_range[0]:.4g} s")
+
+    def wo_ts_limit(self) -> float:
+        """The bound on ω_o·Ts: ``max_wo_ts``, or the discrete design's validity limit when it is None."""
+        return self.max_wo_ts if self.max_wo_ts is not None else ZOH_MAX_WO_TS
+
+    def noise_gain_on(self) -> bool:
+        """Whether the ``noise_gain`` constraint is imposed (``max_noise_gain_db`` and ``noise_corner`` set)."""
+        return self.max_noise_gain_db is not None and self.noise_corner is not None
+
+    def noise_rms_on(self) -> bool:
+        """Whether the ``noise_rms`` constraint is imposed (``noise_std`` and ``max_noise_rms`` set)."""
+        return self.noise_std is not None and self.max_noise_rms is not None
 
     def replace(self, **changes) -> TuneSpec:
         """A copy with some fields changed (validated again)."""
@@ -546,9 +614,16 @@ class _Problem:
         self.spec, self.base = spec, base
         st = base.observer
         self.structure = st
-        self.free = tuple(f for f in spec.free if not (f == "wr" and st.n_resonances == 0))
-        if st.n_resonances > 1 and "wr" in self.free:
-            raise InputError("free wr is supported for one resonance only")
+        if "wr" in spec.free and st.n_resonances == 0:
+            raise InputError(f"free contains wr but the {st.name} observer has no resonant frequency "
+                             f"(allowed for it: {', '.join(f for f in FREE_NAMES if f != 'wr')})")
+        if st.n_resonances > 1 and "wr" in spec.free:
+            raise InputError(f"free contains wr but the {st.name} observer has {st.n_resonances} resonant "
+                             "frequencies (wr is tunable for one resonance only)")
+        self.free = tuple(spec.free)
+        if "b0" in self.free:
+            for f in spec.b0_range:
+                _limit("b0", f * base.plant.b, "b0_range")
         self.np_, self.dp_ = _plant_polys(base.plant)
 
     # parameter vector ↔ design
@@ -573,7 +648,7 @@ class _Problem:
             if name == "b0":
                 a, b = a * self.base.plant.b, b * self.base.plant.b
             if name == "wo" and sp_.ts:
-                b = min(b, sp_.max_wo_ts / sp_.ts)
+                b = min(b, sp_.wo_ts_limit() / sp_.ts)
             lo.append(math.log(a))
             hi.append(math.log(b))
         return np.array(lo), np.array(hi)
@@ -849,7 +924,7 @@ def evaluate(design: Design, spec: TuneSpec, n_dense: int = 20000) -> Evaluation
     w = np.logspace(math.log10(spec.grid()[0]), math.log10(spec.grid()[-1]), n_dense)
     st, gn, _, _ = _quantities(prob, v, w, np)
     dm = 2.0 / math.sqrt(float(np.max(st)))
-    hi = w >= spec.noise_corner
+    hi = w >= (spec.noise_corner if spec.noise_corner is not None else math.inf)
     ng = 10 * math.log10(float(np.max(gn[hi]))) if np.any(hi) else -math.inf
     rms = None
     if spec.noise_std is not None:
@@ -873,10 +948,33 @@ class _Nlp:
     ffun: object
 
 
+NLP_CACHE_SIZE = 16
+"""NLPs kept by :func:`_build_nlp` (building one costs 0.5–5 s; the same problem recurs across calls)."""
+_NLP_CACHE: dict[tuple, _Nlp] = {}
+
+
 def _build_nlp(prob: _Problem, w: np.ndarray, norm: dict, *, drop: str | None = None,
                maximise: str | None = None, verbose: bool = False, targets: dict | None = None) -> _Nlp:
     """The NLP in log-variables; ``drop`` leaves one constraint group out, ``maximise`` makes its value the
-    objective (used for the infeasibility report)."""
+    objective (used for the infeasibility report).
+
+    Built NLPs are kept (at most :data:`NLP_CACHE_SIZE`, the oldest dropped first) under everything they depend
+    on: the spec, the start design, the grid, the normalisation, ``drop``, ``maximise`` and the targets. An IPOPT
+    solve keeps no state between calls, so a kept NLP gives the same solutions as a new one."""
+    key = (prob.spec, prob.base, np.asarray(w, float).tobytes(), tuple(sorted(norm.items())), drop, maximise,
+           verbose, None if targets is None else tuple(sorted(targets.items())))
+    nlp = _NLP_CACHE.get(key)
+    if nlp is None:
+        nlp = _make_nlp(prob, w, norm, drop=drop, maximise=maximise, verbose=verbose, targets=targets)
+        while len(_NLP_CACHE) >= NLP_CACHE_SIZE:
+            del _NLP_CACHE[next(iter(_NLP_CACHE))]
+        _NLP_CACHE[key] = nlp
+    return nlp
+
+
+def _make_nlp(prob: _Problem, w: np.ndarray, norm: dict, *, drop: str | None = None,
+              maximise: str | None = None, verbose: bool = False, targets: dict | None = None) -> _Nlp:
+    """Build the NLP of :func:`_build_nlp` (uncached)."""
     spec = prob.spec
     nx = len(prob.free)
     x = ca.SX.sym("x", nx)
@@ -902,11 +1000,11 @@ def _build_nlp(prob: _Problem, w: np.ndarray, norm: dict, *, drop: str | None = 
         # log10 |S − T| <= log10(2/α)  ⇔  α_grid := 2/|S − T| >= α
         lg = 0.5 * ca.log10(st)
         values["disk_margin"] = (lg, "max", math.log10(2 / req[0]))
-    if spec.max_noise_gain_db is not None:
+    if spec.noise_gain_on():
         hi = w >= spec.noise_corner
         if np.any(hi):
             values["noise_gain"] = (10 * ca.log10(gn[np.flatnonzero(hi).tolist()]), "max", noise_db)
-    if spec.noise_std is not None:
+    if spec.noise_rms_on():
         wts = _noise_weights(spec, w)
         var = ca.dot(ca.DM(wts), gn) * spec.noise_std**2
         values["noise_rms"] = (0.5 * ca.log10(var), "max", math.log10(targets.get("noise_rms", spec.max_noise_rms)))
@@ -928,7 +1026,11 @@ def _build_nlp(prob: _Problem, w: np.ndarray, norm: dict, *, drop: str | None = 
         q = q / q[0]
         return ca.vertcat(*_routh_first_column([q[i] for i in range(deg + 1)])[1:])
 
-    values["decay"] = (routh(decay), "min", 0.0)
+    # nominal stability is always imposed: as the decay margin, or (min_decay None) as a margin of 0
+    if spec.min_decay is not None:
+        values["decay"] = (routh(decay), "min", 0.0)
+    else:
+        values["stability"] = (routh(0.0), "min", 0.0)
 
     for name, (expr, kind, bound) in values.items():
         if name == drop:
@@ -936,7 +1038,7 @@ def _build_nlp(prob: _Problem, w: np.ndarray, norm: dict, *, drop: str | None = 
         if kind == "max":
             add(name, expr, -ca.inf, bound)
         else:
-            add(name, expr, bound if name != "decay" else 1e-12, ca.inf)
+            add(name, expr, bound if name not in ("decay", "stability") else 1e-12, ca.inf)
     terms = _objective_terms(prob, v, ca)
     f = sum(terms[k] / norm[k] for k in terms)
     t_bounds = (-1e6, 1e6)
@@ -951,7 +1053,7 @@ def _build_nlp(prob: _Problem, w: np.ndarray, norm: dict, *, drop: str | None = 
         x = ca.vertcat(x, t)
         add("slack", routh(t), 1e-12, ca.inf)
         f = -t
-        t_bounds = (-100.0, 1e4)
+        t_bounds = (0.0, 1e4)  # σ >= 0: the loop stays stable (the other constraints mean nothing otherwise)
     elif maximise is not None:
         expr, kind, bound = values[maximise]
         t = ca.SX.sym("t")
@@ -1062,54 +1164,195 @@ def constraint_values(design: Design, spec: TuneSpec, margins_result: MarginResu
         add("gm_lower", spec.max_gm_lower_db, _verified_margin("gm_lower", m), "max")
     if spec.min_pm_deg is not None:
         add("pm", spec.min_pm_deg, _verified_margin("pm", m), "min")
-    if spec.max_noise_gain_db is not None:
+    if spec.noise_gain_on():
         peak = _peak_abs(gn, spec.noise_corner, w_hi, spec.ts) if spec.noise_corner < w_hi else 0.0
         add("noise_gain", spec.max_noise_gain_db, 20 * math.log10(peak) if peak > 0 else -math.inf, "max")
-    if spec.noise_std is not None:
+    if spec.noise_rms_on():
         if spec.ts:
             P = scipy.linalg.solve_discrete_lyapunov(gn.A, gn.B @ gn.B.T)
             var = float((gn.C @ P @ gn.C.T + gn.D @ gn.D.T)[0, 0])
             add("noise_rms", spec.max_noise_rms, spec.noise_std * math.sqrt(var), "max")
         else:
             add("noise_rms", spec.max_noise_rms, evaluate(design, spec).noise_rms, "max")
-    add("decay", spec.min_decay, decay, "min")
-    if spec.ts:
+    if spec.min_decay is not None:
+        add("decay", spec.min_decay, decay, "min")
+    if spec.ts and spec.max_wo_ts is not None:
         add("wo_ts", spec.max_wo_ts, design.wo * spec.ts, "max")
     return tuple(out)
 
 
-def _infeasibility(prob: _Problem, w: np.ndarray, norm: dict, starts: list[np.ndarray], targets: dict
-                   ) -> InfeasibleSpec:
+_CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+"""IPOPT return statuses that count as a converged solve (anything else is "unknown")."""
+ANALYSIS_POINTS = 64
+"""Size of the deterministic start set of the infeasibility analysis: a full grid over the free parameters' log
+box with ``max(3, round(ANALYSIS_POINTS ** (1/n_free)))`` cell centres per axis (plus the start design)."""
+ANALYSIS_GRID_STARTS = 3
+"""Drop-one solves started from the deterministic set: its best points for the dropped constraint among those
+that meet all the others."""
+
+
+def _violation(nlp: _Nlp, gv: np.ndarray, skip: str | None = None) -> float:
+    """Sum over the constraint groups (except ``skip``) of each group's largest violation (inf if not finite)."""
+    if not np.all(np.isfinite(gv)):
+        return math.inf
+    tot = 0.0
+    for name, sl in nlp.groups:
+        if name != skip:
+            v = gv[sl]
+            tot += float(np.max(np.maximum(nlp.lbg[sl] - v, v - nlp.ubg[sl]), initial=0.0))
+    return tot
+
+
+def _analysis_points(prob: _Problem) -> list[np.ndarray]:
+    """The analysis's deterministic start set (independent of ``n_starts``): the start design, then a full grid
+    of cell centres over the free parameters' log box (:data:`ANALYSIS_POINTS`)."""
+    lo, hi = prob.bounds()
+    k = max(3, round(ANALYSIS_POINTS ** (1 / len(lo))))
+    axes = [lo[i] + (hi[i] - lo[i]) * (np.arange(k) + 0.5) / k for i in range(len(lo))]
+    return [_starts(prob, 1)[0], *(np.array(p) for p in itertools.product(*axes))]
+
+
+def _slack_value(nlp: _Nlp, group: str, x: np.ndarray) -> tuple[float | None, float]:
+    """For a drop-one NLP at ``x``: the best value ``t`` of the dropped constraint's variable for which the slack
+    constraint holds (None: none within its bounds), slightly backed off into the interior, and the violation of
+    the remaining constraints (which do not depend on ``t``)."""
+    sl = dict(nlp.groups)["slack"]
+    lo_t, hi_t = float(nlp.lbx[-1]), float(nlp.ubx[-1])
+
+    def g(t: float) -> np.ndarray:
+        return np.asarray(nlp.gfun(np.append(x, t))).ravel()
+
+    if group in RAY_NAMES or group == "decay":  # feasible for t <= t* (decay) or c >= c* (rays): bisection
+        def ok(gv):
+            return bool(np.all(np.isfinite(gv[sl])) and np.all(gv[sl] >= nlp.lbg[sl]))
+
+        good, bad = (lo_t, hi_t) if group == "decay" else (hi_t, lo_t)
+        g0 = g(good)
+        viol = _violation(nlp, g0, skip="slack")
+        if not ok(g0):
+            return None, viol
+        if ok(g(bad)):
+            return bad, viol
+        for _ in range(40):
+            mid = 0.5 * (good + bad)
+            if ok(g(mid)):
+                good = mid
+            else:
+                bad = mid
+        back = 1e-3 * (1 + abs(good))
+        return (max(good - back, lo_t) if group == "decay" else min(good + back, hi_t)), viol
+    gv = g(0.0)  # "max" kinds: the slack is value − t <= 0
+    viol = _violation(nlp, gv, skip="slack")
+    t = float(np.max(gv[sl])) if np.all(np.isfinite(gv[sl])) else math.nan
+    if not (math.isfinite(t) and t <= hi_t):
+        return None, viol
+    return max(t + 1e-6 * (1 + abs(t)), lo_t), viol
+
+
+def _drop_one(prob: _Problem, w: np.ndarray, norm: dict, targets: dict, group: str, seeds: list[np.ndarray],
+              grid: list[np.ndarray]) -> tuple[tuple[float, np.ndarray] | None, list[str]]:
+    """Drop ``group`` and push it as far as the other constraints allow.
+
+    Starts: the ``seeds`` (the main solve's least-infeasible point, the other drop-one optima) and the best
+    :data:`ANALYSIS_GRID_STARTS` points of ``grid`` for the dropped constraint, each only if it meets every other
+    constraint; when none does, the grid point nearest to meeting them. A solve counts only if IPOPT converged to
+    a point that meets the others.
+
+    Returns
+    -------
+    tuple
+        ``((t, x), statuses)``: the best converged value of the NLP's variable ``t`` and its parameters, or None
+        when no solve converged to such a point; the IPOPT statuses of the solves.
+    """
+    nlp = _build_nlp(prob, w, norm, drop=group, maximise=group, targets=targets)
+    sign = -1.0 if group == "decay" else 1.0  # decay: t is maximised; the others: t minimised
+    starts: list[tuple[np.ndarray, float]] = []
+
+    def known(x):
+        return any(float(np.max(np.abs(x - y))) < 1e-6 for y, _ in starts)
+
+    for x in seeds:
+        t, viol = _slack_value(nlp, group, x)
+        if t is not None and viol <= 1e-6 and not known(x):
+            starts.append((x, t))
+    ranked, fallback = [], []
+    for i, x in enumerate(grid):
+        t, viol = _slack_value(nlp, group, x)
+        if t is not None and viol <= 1e-6:
+            ranked.append((sign * t, i, x, t))
+        else:
+            lenient = float(nlp.lbx[-1] if group == "decay" else nlp.ubx[-1]) if t is None else t
+            fallback.append((viol, i, x, lenient))
+    if ranked or starts:
+        pool, limit = sorted(ranked, key=lambda r: r[:2]), ANALYSIS_GRID_STARTS
+    else:  # no known point meets the others: one solve from the grid point nearest to meeting them
+        pool, limit = sorted(fallback, key=lambda r: r[:2]), 1
+    n_grid_starts = 0
+    for _, _, x, t in pool:
+        if n_grid_starts == limit:
+            break
+        if not known(x):
+            starts.append((x, t))
+            n_grid_starts += 1
+    best: tuple[float, np.ndarray] | None = None
+    statuses = []
+    for x0, t0 in starts:
+        sol = nlp.solver(x0=np.append(x0, t0), lbx=nlp.lbx, ubx=nlp.ubx, lbg=nlp.lbg, ubg=nlp.ubg)
+        status = str(nlp.solver.stats().get("return_status"))
+        statuses.append(status)
+        xs = np.asarray(sol["x"]).ravel()
+        if status not in _CONVERGED or not _feasible(nlp, xs, 1e-5):
+            continue  # unknown: neither evidence of a conflict nor of the best value
+        if best is None or sign * xs[-1] < sign * best[0]:
+            best = (float(xs[-1]), xs[:-1])
+    return best, statuses
+
+
+def _infeasibility(prob: _Problem, w: np.ndarray, norm: dict, main_best: np.ndarray | None, targets: dict,
+                   main: _Nlp, say: Callable[[str], None] | None = None) -> InfeasibleSpec | list[np.ndarray]:
     """Find the binding constraint: for each one, the best value reachable with the others imposed.
 
-    A GM/PM constraint is maximised on its grid restriction; the best design found is then rechecked by the exact
-    margin finder and that value is the one reported (and compared with the bound)."""
+    Each constraint in turn is dropped and pushed as far as the others allow (:func:`_drop_one`), from points that
+    meet the others: the main solve's least-infeasible point ``main_best``, the optima of the drop-one solves
+    before it, and a deterministic set (:func:`_analysis_points`), so the result does not depend on ``n_starts``.
+    A solve that does not converge to a point meeting the others is "unknown", never evidence that they conflict;
+    a constraint is named only when a converged solve shows it cannot reach its bound. A GM/PM constraint is
+    maximised on its grid restriction; the best design found is then rechecked by the exact margin finder and that
+    value is the one reported (and compared with the bound).
+
+    Returns
+    -------
+    InfeasibleSpec or list of ndarray
+        The report, or the drop-one optima that meet every constraint of ``main`` (the main solve missed them).
+    """
     from .frequency import margins as exact_margins
 
+    say = say or (lambda _msg: None)
     spec = prob.spec
     groups = [g for g, on in (("disk_margin", spec.min_disk_margin is not None),
                               ("gm_upper", spec.min_gm_db is not None),
                               ("gm_lower", spec.max_gm_lower_db is not None),
                               ("pm", spec.min_pm_deg is not None),
-                              ("noise_gain", spec.max_noise_gain_db is not None),
-                              ("noise_rms", spec.noise_std is not None),
-                              ("decay", True)) if on]
+                              ("noise_gain", spec.noise_gain_on()),
+                              ("noise_rms", spec.noise_rms_on()),
+                              ("decay", spec.min_decay is not None)) if on]
+    grid = _analysis_points(prob)
+    optima: list[np.ndarray] = []
+    feasible: list[np.ndarray] = []
     failing = []  # (relative shortfall, exception)
+    unknown = []
     for group in groups:
-        nlp = _build_nlp(prob, w, norm, drop=group, maximise=group, targets=targets)
-        t0 = 100.0 if group in RAY_NAMES else 0.0
-        best, best_x = None, None
-        for x0 in starts:
-            sol = nlp.solver(x0=np.append(x0, t0), lbx=nlp.lbx, ubx=nlp.ubx, lbg=nlp.lbg, ubg=nlp.ubg)
-            xs = np.asarray(sol["x"]).ravel()
-            if not _feasible(nlp, xs, 1e-5):
-                continue
-            t = xs[-1]
-            better = best is None or (t > best if group == "decay" else t < best)
-            if better:
-                best, best_x = t, xs[:-1]
-        if best is None:
-            continue  # the other constraints conflict among themselves: this one is not the binding one
+        seeds = ([main_best] if main_best is not None else []) + optima
+        res, statuses = _drop_one(prob, w, norm, targets, group, seeds, grid)
+        if res is None:
+            say(f"{group} dropped: no converged solve meets the others ({', '.join(statuses) or 'no start'})")
+            unknown.append(group)
+            continue
+        best, best_x = res
+        optima.append(best_x)
+        if _feasible(main, best_x):
+            feasible.append(best_x)
+            continue
         bound = _bound(spec, group)
         if group == "disk_margin":
             reach = 2 / 10**best
@@ -1128,8 +1371,11 @@ def _infeasibility(prob: _Problem, w: np.ndarray, norm: dict, starts: list[np.nd
         else:  # decay: the slowest closed-loop pole of the best design, by the verification path
             reach = _closed_loop_decay(prob.design(best_x), spec)
             short = (bound - reach) / bound
+        say(f"{group} dropped: best reachable {reach:.4g}{_UNITS[group]} (bound {bound:g})")
         if short > 1e-6:
             failing.append((short, _infeasible_message(group, spec, reach, prob, prob.design(best_x))))
+    if feasible:
+        return feasible
     if failing:
         # the binding constraint: the one furthest (relatively) from its bound with the others imposed
         failing.sort(key=lambda p: -p[0])
@@ -1137,9 +1383,14 @@ def _infeasibility(prob: _Problem, w: np.ndarray, norm: dict, starts: list[np.nd
         others = [f[1].constraint for f in failing[1:]]
         if others:
             exc.args = (exc.args[0] + f"; also not reachable with the others imposed: {', '.join(others)}",)
+        if unknown:
+            exc.args = (exc.args[0] + f" (analysis inconclusive for {', '.join(unknown)})",)
         return exc
-    return InfeasibleSpec("combination", math.nan, math.nan,
-                          "no design meets the constraints: dropping any single one leaves the others in conflict")
+    free = ",".join(prob.free)
+    return InfeasibleSpec("unknown", math.nan, math.nan,
+                          f"infeasible: no design found over free {free} that meets every constraint, and no single "
+                          f"one is shown to be binding (with each of {', '.join(groups)} dropped in turn, no solve "
+                          "converged to a design meeting the others); relax several constraints or widen the ranges")
 
 
 def _bound(spec: TuneSpec, name: str) -> float:
@@ -1196,7 +1447,8 @@ def tune(spec: TuneSpec | None = None, design: Design | None = None, *, n_starts
     design : Design, optional
         Start and fixed values of the parameters that are not free; the baseline the result is compared to.
     n_starts : int
-        Multi-start runs (the first from ``design``, the others spread over the ω_o range).
+        Multi-start runs, an integer in [1, 64] (the first from ``design``, the others spread over the ω_o range).
+        The infeasibility analysis does not depend on it beyond its first start (see :func:`_infeasibility`).
     verify_result : bool
         Recheck every constraint with the exact margin finder and dense grids (raises
         :class:`VerificationError` if one fails).
@@ -1214,8 +1466,7 @@ def tune(spec: TuneSpec | None = None, design: Design | None = None, *, n_starts
     """
     spec = spec or TuneSpec()
     base = design or Design()
-    if isinstance(n_starts, bool) or not isinstance(n_starts, (int, np.integer)) or n_starts < 1:
-        raise InputError(f"n_starts must be an integer >= 1, got {n_starts!r}")
+    n_starts = int(_limit("n_starts", n_starts, "n_starts"))
     say = progress or (lambda _msg: None)
     prob = _Problem(spec, base)
     t0 = time.perf_counter()
@@ -1230,11 +1481,15 @@ def tune(spec: TuneSpec | None = None, design: Design | None = None, *, n_starts
     for _refine in range(max_refine + 1):
         nlp = _build_nlp(prob, w, norm, targets=targets)
         best_x, best_f = None, math.inf
+        least: tuple[float, np.ndarray] | None = None  # the least-infeasible point (the analysis's first start)
         for i, x0 in enumerate(starts):
             sol = nlp.solver(x0=x0, lbx=nlp.lbx, ubx=nlp.ubx, lbg=nlp.lbg, ubg=nlp.ubg)
             xs = np.asarray(sol["x"]).ravel()
             f = float(sol["f"])
             ok = _feasible(nlp, xs)
+            viol = _violation(nlp, np.asarray(nlp.gfun(xs)).ravel())
+            if least is None or viol < least[0]:
+                least = (viol, xs)
             stats = nlp.solver.stats()
             history.append({"start": i, "x": [math.exp(a) for a in xs], "objective": f, "feasible": ok,
                             "status": stats.get("return_status"), "iterations": stats.get("iter_count")})
@@ -1244,7 +1499,16 @@ def tune(spec: TuneSpec | None = None, design: Design | None = None, *, n_starts
                 best_x, best_f = xs, f
         if best_x is None:
             say("no feasible start: looking for the binding constraint")
-            raise _infeasibility(prob, w, norm, _starts(prob, n_starts), targets)
+            found = _infeasibility(prob, w, norm, None if least is None else least[1], targets, nlp, say)
+            if isinstance(found, InfeasibleSpec):
+                raise found
+            say(f"the analysis found {len(found)} design(s) meeting every constraint: solving from them")
+            for x0 in found:  # each meets every constraint itself: the solve from it can only improve
+                sol = nlp.solver(x0=x0, lbx=nlp.lbx, ubx=nlp.ubx, lbg=nlp.lbg, ubg=nlp.ubg)
+                for cand in (np.asarray(sol["x"]).ravel(), x0):
+                    f = float(nlp.ffun(cand))
+                    if _feasible(nlp, cand) and f < best_f:
+                        best_x, best_f = cand, f
         d = prob.design(best_x)
         # 1. the NLP grid may miss a peak: add the dense-grid worst frequencies
         ev = evaluate(d, spec)
@@ -1307,7 +1571,8 @@ def _peak_frequencies(d: Design, spec: TuneSpec, n_dense: int = 20000) -> np.nda
     v = prob.values([math.log(d.wo)])
     w = np.logspace(math.log10(spec.grid()[0]), math.log10(spec.grid()[-1]), n_dense)
     st, gn, _, _ = _quantities(prob, v, w, np)
-    i, j = int(np.argmax(st)), int(np.argmax(np.where(w >= spec.noise_corner, gn, -np.inf)))
+    corner = spec.noise_corner if spec.noise_corner is not None else math.inf
+    i, j = int(np.argmax(st)), int(np.argmax(np.where(w >= corner, gn, -np.inf)))
     pts = [w[i], w[j]]
     return np.array(sorted({float(p) * f for p in pts for f in (0.999, 1.0, 1.001)}))
 

@@ -10,10 +10,22 @@ import pytest
 from eadrc.analysis import tuning as T
 from eadrc.analysis.frequency import margins
 from eadrc.analysis.physical import ECP205A_PHYSICAL
-from eadrc.design import Design, as_design, gpio
+from eadrc.design import Design, InputError, as_design, gpio
 
 from eadrc.cli import main
 from eadrc.commands.tune import TuneJob, build, emitted_controller
+
+_INFEASIBLE: dict = {}
+
+
+def _infeasible(n_starts, **kw):
+    """The InfeasibleSpec of ``tune(TuneSpec(**kw), n_starts=n_starts)``, computed once per session."""
+    key = (n_starts, tuple(sorted(kw.items())))
+    if key not in _INFEASIBLE:
+        with pytest.raises(T.InfeasibleSpec) as ei:
+            T.tune(T.TuneSpec(**kw), n_starts=n_starts)
+        _INFEASIBLE[key] = ei.value
+    return _INFEASIBLE[key]
 
 
 @pytest.fixture(scope="module")
@@ -98,10 +110,17 @@ def test_free_wc_keeps_constraints():
 
 
 def test_gpio_tunes_wo_only():
-    spec = T.TuneSpec(free=("wo", "wr"), min_disk_margin=0.3, max_noise_gain_db=40.0)
+    spec = T.TuneSpec(free=("wo",), min_disk_margin=0.3, max_noise_gain_db=40.0)
     res = T.tune(spec, as_design("gpio"), n_starts=2)
     assert res.design.observer == gpio() and res.design.wr == ()
     assert all(c.holds for c in res.constraints)
+
+
+@pytest.mark.parametrize("free", [("wo", "wr"), ("wr",), ("wc", "wr", "b0")])
+def test_free_wr_without_resonance_is_refused(free):
+    # wr used to be dropped silently for the GPIO observer
+    with pytest.raises(InputError, match=r"^free contains wr but the gpio observer has no resonant frequency"):
+        T.tune(T.TuneSpec(free=free), as_design("gpio"), n_starts=1)
 
 
 def test_grid_search_is_not_better_than_optimiser():
@@ -222,9 +241,7 @@ def _coarse_feasible_grid(spec, n=6):
 @pytest.mark.parametrize("kw,name", [({"min_pm_deg": 60.0}, "pm"), ({"max_gm_lower_db": -40.0}, "gm_lower")])
 def test_infeasible_gm_pm_best_is_not_beaten(kw, name):
     spec = T.TuneSpec(**kw)
-    with pytest.raises(T.InfeasibleSpec) as ei:
-        T.tune(spec, n_starts=1)
-    e = ei.value
+    e = _infeasible(1, **kw)
     assert e.constraint == name and f"constraint {name}" in str(e)
     pick = {"pm": lambda m: m.pm_deg, "gm_lower": lambda m: -m.gain_interval_db[0]}[name]
     best = e.best if name == "pm" else -e.best
@@ -328,9 +345,7 @@ def test_emitted_controller_equals_the_simulated_one(wo, wr):
 
 def test_infeasible_decay_reports_the_best_decay_reached():
     spec = T.TuneSpec(min_decay=3.0)
-    with pytest.raises(T.InfeasibleSpec) as ei:
-        T.tune(spec, n_starts=2)
-    e = ei.value
+    e = _infeasible(2, min_decay=3.0)
     assert e.constraint == "decay" and e.bound == 3.0
     assert "best reachable" in str(e) and f"{e.best:.4g} 1/s" in str(e)
     # independently: the slowest pole of the reported design by python-control, the others constraints met
@@ -396,12 +411,13 @@ def test_peak_search_finds_a_narrow_resonance(ts):
 @pytest.mark.parametrize("text,word", [
     ("[tune]\nwo_range = [1]\n", "wo_range must be two numbers [lo, hi]"),
     ("[tune]\nwo_range = [1, \"a\"]\n", "wo_range must be two numbers [lo, hi]"),
-    ("[tune]\nn_grid = \"x\"\n", "n_grid must be an integer >= 50"),
-    ("[tune]\nn_grid = 100.5\n", "n_grid must be an integer >= 50"),
+    ("[tune]\nn_grid = \"x\"\n", "n_grid must be an integer in [50, 10000]"),
+    ("[tune]\nn_grid = 100.5\n", "n_grid must be an integer in [50, 10000]"),
+    ("[tune]\nn_grid = 100000000\n", "n_grid must be an integer in [50, 10000]"),
     ("[tune]\nfree = \"wo\"\n", "free must be a list of distinct names among wo, wr, wc, b0"),
     ("[tune]\nn_starts = \"x\"\n", "n_starts must be an integer >= 1"),
-    ("[tune]\nw_ref = \"fast\"\n", "w_ref must be a finite number > 0"),
-    ("[constraints]\nnoise_corner = true\n", "noise_corner must be a finite number > 0"),
+    ("[tune]\nw_ref = \"fast\"\n", "w_ref must be a number in (0, 1e+06] rad/s"),
+    ("[constraints]\nnoise_corner = true\n", "noise_corner must be a number in (0, 1e+06] rad/s"),
     ("[design]\nwc = \"x\"\n", "design.wc must be a number"),
     ("[design]\nwr = [\"x\"]\n", "design.wr must be a number or a list of numbers"),
 ])
@@ -449,3 +465,131 @@ def test_disk_guarantee_matches_python_control():
 def test_spec_docstring_states_the_noise_default():
     assert T.TuneSpec().max_noise_gain_db == 50.0 and "Default 50 dB" in T.TuneSpec.__doc__
     assert "tried" not in T.__doc__
+
+
+# -- hardening: infeasibility analysis independent of the start count ------------------------------------------
+@pytest.mark.slow
+@pytest.mark.parametrize("kw,name,lo,hi", [({"min_decay": 3.0}, "decay", 1.3, 1.7),
+                                           ({"min_pm_deg": 60.0}, "pm", 27.0, 31.0)])
+def test_infeasibility_report_does_not_depend_on_the_start_count(kw, name, lo, hi):
+    # with 2 starts the decay case used to be reported as "combination": the drop-one solves now start from
+    # points that meet the other constraints (a deterministic set) and a failed solve is "unknown", not a conflict
+    reports = {n: _infeasible(n, **kw) for n in (1, 2, 4)}
+    for n, e in reports.items():
+        assert e.constraint == name, (n, str(e))
+        assert lo < e.best < hi, (n, e.best)
+        assert e.best == pytest.approx(reports[1].best, rel=0.01), n
+        assert f"{e.best:.4g}" in str(e) and e.design is not None
+
+
+def test_failed_drop_one_solves_count_as_unknown(monkeypatch):
+    # no drop-one solve converges: no constraint is named (and none is blamed on a "combination")
+    monkeypatch.setattr(T, "_CONVERGED", ())
+    with pytest.raises(T.InfeasibleSpec) as ei:
+        T.tune(T.TuneSpec(min_decay=3.0, n_grid=100), n_starts=1)
+    e = ei.value
+    assert e.constraint == "unknown" and math.isnan(e.best) and e.design is None
+    assert "no single one is shown to be binding" in str(e) and len(str(e).splitlines()) == 1
+
+
+def test_analysis_start_set_is_deterministic_and_independent_of_n_starts():
+    prob = T._Problem(T.TuneSpec(), Design())
+    a, b = T._analysis_points(prob), T._analysis_points(prob)
+    assert len(a) == 1 + 8 * 8 and all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
+    lo, hi = prob.bounds()
+    assert all(np.all(x >= lo) and np.all(x <= hi) for x in a)
+    np.testing.assert_allclose(np.exp(a[0]), [150.0, T.PAPER_WR], rtol=1e-12)
+
+
+# -- hardening: None switches any constraint off ----------------------------------------------------------------
+# field -> (the constraint it belongs to, the spec where it is on)
+_SWITCHES = {
+    "min_disk_margin": ("disk_margin", {}),
+    "min_gm_db": ("gm_upper", {"min_gm_db": 3.0}),
+    "max_gm_lower_db": ("gm_lower", {"max_gm_lower_db": -3.0}),
+    "min_pm_deg": ("pm", {"min_pm_deg": 20.0}),
+    "noise_std": ("noise_rms", {"noise_std": 1e-4}),
+    "max_noise_rms": ("noise_rms", {"noise_std": 1e-4}),
+    "max_noise_gain_db": ("noise_gain", {}),
+    "noise_corner": ("noise_gain", {}),
+    "min_decay": ("decay", {}),
+    "max_wo_ts": ("wo_ts", {"ts": 1e-3}),
+}
+
+
+def test_every_constraint_field_has_a_switch():
+    assert set(_SWITCHES) == set(T.CONSTRAINT_FIELDS)
+
+
+@pytest.mark.parametrize("field", sorted(_SWITCHES))
+def test_none_switches_the_constraint_off(field):
+    name, on = _SWITCHES[field]
+    spec_on = T.TuneSpec(n_grid=50, **on)
+    spec_off = spec_on.replace(**{field: None})
+    assert getattr(spec_off, field) is None
+    d = Design()
+    assert name in {c.name for c in T.constraint_values(d, spec_on)}
+    assert name not in {c.name for c in T.constraint_values(d, spec_off)}
+    if name == "wo_ts":  # a variable bound, not a constraint group: without it only the validity limit bounds wo
+        bounds = [math.exp(T._Problem(s, d).bounds()[1][0]) for s in (spec_on, spec_off)]
+        assert bounds == pytest.approx([600.0, 1000.0], rel=1e-12)
+        return
+    groups = [{g for g, _ in T._make_nlp(T._Problem(s, d), s.grid(), {"ref": 1.0, "d": 1.0, "lf": 1.0}).groups}
+              for s in (spec_on, spec_off)]
+    assert name in groups[0] and name not in groups[1]
+    assert ("stability" in groups[1]) == (field == "min_decay")  # stability stays imposed without the decay margin
+
+
+@pytest.mark.parametrize("field,kw", [("min_decay", {}), ("noise_corner", {}), ("max_noise_rms", {"noise_std": 1e-4}),
+                                      ("max_wo_ts", {"ts": 1e-3})])
+def test_tune_with_a_constraint_switched_off(field, kw):
+    # these four raised TypeError when the CLI mapped `constraint = false` to None
+    spec = T.TuneSpec(n_grid=100, **kw, **{field: None})
+    res = T.tune(spec, n_starts=1)
+    names = {c.name for c in res.constraints}
+    assert _SWITCHES[field][0] not in names and "disk_margin" in names
+    assert all(c.holds for c in res.constraints)
+    assert margins(res.design, ts=spec.ts).stable
+
+
+# -- hardening: size and magnitude limits ------------------------------------------------------------------------
+@pytest.mark.parametrize("kw,word", [
+    ({"n_grid": 100_000_000}, "n_grid"), ({"n_grid": 49}, "n_grid"), ({"n_grid": 100.0}, "n_grid"),
+    ({"n_grid": True}, "n_grid"),
+    ({"wo_range": (1.0, 1e308)}, "wo_range"), ({"wo_range": (math.nan, 10.0)}, "wo_range"),
+    ({"wr_range": (10.0, 5.0)}, "wr_range"), ({"wr_range": (5.0, 5.0)}, "wr_range"),
+    ({"wc_range": (-1.0, 5.0)}, "wc_range"), ({"wc_range": (1.0, 2e6)}, "wc_range"),
+    ({"b0_range": (0.0, 1.0)}, "b0_range"), ({"b0_range": (1.0, math.inf)}, "b0_range"),
+    ({"w_ref": 1e308}, "w_ref"), ({"w_d": 0.0}, "w_d"), ({"w_lf": -1.0}, "w_lf"), ({"w_ref": 1.000001e6}, "w_ref"),
+    ({"noise_corner": 1e308}, "noise_corner"), ({"noise_corner": 0.0}, "noise_corner"),
+    ({"ts": 1e308}, "ts"), ({"ts": 0.0}, "ts"), ({"ts": 10.5}, "ts"), ({"ts": math.inf}, "ts"),
+    ({"min_decay": 1e308}, "min_decay"), ({"min_gm_db": 1e308}, "min_gm_db"), ({"min_gm_db": 1e-300}, "min_gm_db"),
+    ({"max_gm_lower_db": -1e308}, "max_gm_lower_db"), ({"max_noise_gain_db": 1e308}, "max_noise_gain_db"),
+    ({"noise_std": 1e308}, "noise_std"), ({"max_noise_rms": 1e308}, "max_noise_rms"),
+    ({"min_pm_deg": 1e308}, "min_pm_deg"), ({"max_wo_ts": 1e308}, "max_wo_ts"),
+    ({"min_disk_margin": 1e308}, "min_disk_margin"),
+])
+def test_spec_limits_are_named(kw, word):
+    with pytest.raises(InputError, match=rf"^{word} must be") as ei:
+        T.TuneSpec(**kw)
+    assert len(str(ei.value).splitlines()) == 1
+
+
+@pytest.mark.parametrize("kw", [{"n_grid": 50}, {"n_grid": 10_000}, {"n_grid": np.int64(80)}, {"w_ref": 1e6},
+                                {"wo_range": (1e-3, 1e6)}, {"ts": 10.0, "wo_range": (0.01, 1.0)}])
+def test_spec_limits_admit_their_ends(kw):
+    spec = T.TuneSpec(**kw)
+    for k, v in kw.items():
+        assert getattr(spec, k) == v
+
+
+@pytest.mark.parametrize("n", [0, 65, 1e308, 2.0, True])
+def test_n_starts_limits(n):
+    with pytest.raises(InputError, match=r"^n_starts must be an integer in \[1, 64\]"):
+        T.tune(T.TuneSpec(), n_starts=n)
+
+
+def test_b0_range_resulting_b0_is_checked():
+    b = Design().plant.b
+    with pytest.raises(InputError, match=r"^b0_range must be in .*, 1e\+09\]"):
+        T._Problem(T.TuneSpec(free=("wo", "b0"), b0_range=(1.0, 2e9 / b)), Design())
