@@ -73,6 +73,10 @@ LIMITS: dict[str, Limit] = {
     "samples": Limit(2, 10_000_000, integer=True, why="samples of one simulated run (memory: about 100 B each)"),
     "csv_rows": Limit(16, 10_000_000, integer=True, why="rows of a CSV signal file"),
     "seed": Limit(0, 2**32 - 1, integer=True, why="noise seed"),
+    "derive_order": Limit(1, 10, integer=True,
+                          why="states n + m + 2K of one `eadrc derive` (about 10 s at 10, minutes at 12)"),
+    "eso_order": Limit(2, 6, integer=True,
+                       why="states n + m of one `eadrc derive --observer eso` (output-based: slower, 10 s at 6)"),
     "grid": Limit(1, 1000, integer=True, why="designs of one `eadrc margins` grid (time)"),
     "fs": Limit(0.0, 1e9, "Hz", open_lo=True, why="sampling frequency of a CSV signal (`eadrc identify --fs`)"),
 }

@@ -6,7 +6,9 @@ import json
 
 import sympy as sp
 
+from eadrc.cli import parse_int
 from eadrc.design import ObserverStructure, controller_tf_symbolic
+from eadrc.design.limits import check
 
 PRESETS = {"reso": (2, 1, 1, "error"), "gpio": (2, 3, 0, "error"), "eso": (2, 1, 0, "output")}
 
@@ -15,9 +17,9 @@ def register(sub) -> None:
     """Add the ``derive`` subcommand to ``sub``."""
     p = sub.add_parser("derive", help="symbolic observer matrices, char. polynomial and gains")
     p.add_argument("--observer", choices=tuple(PRESETS), default="reso", help="family preset (default reso)")
-    p.add_argument("--plant-order", type=int, default=None, metavar="N", help="plant order n >= 1")
-    p.add_argument("--poly-order", type=int, default=None, metavar="M", help="polynomial extended states m >= 1")
-    p.add_argument("--harmonics", type=int, default=None, metavar="K", help="resonant frequencies K >= 0")
+    p.add_argument("--plant-order", default=None, metavar="N", help="plant order n in [1, 8]")
+    p.add_argument("--poly-order", default=None, metavar="M", help="polynomial extended states m in [1, 8]")
+    p.add_argument("--harmonics", default=None, metavar="K", help="resonant frequencies K in [0, 8]")
     p.add_argument("--format", choices=("text", "latex", "json"), default="text")
     p.set_defaults(func=run)
 
@@ -25,9 +27,14 @@ def register(sub) -> None:
 def structure_from_args(args) -> ObserverStructure:
     """The family member the flags describe: the preset of ``--observer`` with the orders overridden."""
     n, m, k, kind = PRESETS[args.observer]
-    n = n if args.plant_order is None else args.plant_order
-    m = m if args.poly_order is None else args.poly_order
-    k = k if args.harmonics is None else args.harmonics
+    n = n if args.plant_order is None else parse_int("--plant-order", args.plant_order, "plant_order")
+    m = m if args.poly_order is None else parse_int("--poly-order", args.poly_order, "poly_order")
+    k = k if args.harmonics is None else parse_int("--harmonics (n_resonances)", args.harmonics, "harmonics")
+    if kind == "output":
+        check("eso_order", n + m, f"the observer order n + m (--plant-order {n}, --poly-order {m})")
+    else:
+        check("derive_order", n + m + 2 * k, f"the observer order n + m + 2K (--plant-order {n}, --poly-order {m}, "
+                                             f"--harmonics {k})")
     return ObserverStructure(n=n, m=m, n_resonances=k, kind=kind)
 
 
