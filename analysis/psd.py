@@ -82,20 +82,43 @@ def welch_psd(x, fs: float, nperseg: int | None = None) -> PSDResult:
     return PSDResult(f=f, pxx=pxx, dominant_hz=float(f[k]), resolution_hz=fs / n, fs=fs, nperseg=n)
 
 
-def read_csv_column(path: str | Path, column: str) -> np.ndarray:
-    """The numeric column ``column`` of a CSV file with a header row."""
-    with open(path, newline="") as fh:
-        rows = list(csv.reader(fh))
-    if not rows:
-        raise InputError(f"{path}: empty CSV")
-    header = [h.strip() for h in rows[0]]
-    if column not in header:
-        raise InputError(f"column {column!r} not in {path} (columns: {', '.join(header)})")
-    j = header.index(column)
-    try:
-        return np.array([float(r[j]) for r in rows[1:] if r], dtype=float)
-    except (ValueError, IndexError) as exc:
-        raise InputError(f"column {column!r} of {path} is not numeric: {exc}") from None
+def read_csv_column(path: str | Path, column: str, max_rows: int | None = None) -> np.ndarray:
+    """The numeric column ``column`` of a CSV file with a header row.
+
+    At most ``max_rows`` data rows (default ``LIMITS["csv_rows"]``); a malformed file (a field longer than the
+    csv module's limit, bytes that are not UTF-8 text) is an :class:`InputError` naming the file and the line.
+    """
+    from ..design.limits import LIMITS
+
+    max_rows = int(LIMITS["csv_rows"].hi) if max_rows is None else int(max_rows)
+    values: list[float] = []
+    with open(path, newline="", encoding="utf-8") as fh:
+        reader = csv.reader(fh)
+        try:
+            header = next(reader, None)
+            if header is None:
+                raise InputError(f"{path}: empty CSV")
+            header = [h.strip() for h in header]
+            if column not in header:
+                shown = ", ".join(header) if len(", ".join(header)) <= 200 else ", ".join(header)[:200] + "..."
+                raise InputError(f"column {column!r} not in {path} (columns: {shown})")
+            j = header.index(column)
+            for r in reader:
+                if not r:
+                    continue
+                if len(values) >= max_rows:
+                    raise InputError(f"{path}: at most {max_rows} data rows (limit csv_rows), got more")
+                try:
+                    values.append(float(r[j]))
+                except (ValueError, IndexError) as exc:
+                    text = str(exc)[:80]
+                    raise InputError(f"column {column!r} of {path} is not numeric at line {reader.line_num}: "
+                                     f"{text}") from None
+        except csv.Error as exc:
+            raise InputError(f"{path}: not a valid CSV file at line {reader.line_num}: {exc}") from None
+        except UnicodeDecodeError:
+            raise InputError(f"{path}: not a UTF-8 text file (line {reader.line_num + 1})") from None
+    return np.array(values, dtype=float)
 
 
 def open_loop_run(plant: Plant = ECP205A_PHYSICAL, freq_hz: float = PAPER_FREQ_HZ, amplitude: float = 0.3,

@@ -7,8 +7,7 @@ the plant modes, the hand-tuned design's gains and a short report of the tuned d
 from __future__ import annotations
 
 import json
-from pathlib import Path
-
+from eadrc.cli import Outputs, warn_unstable
 from eadrc.design import Design
 
 
@@ -26,10 +25,11 @@ def run(args) -> int:
     from eadrc.analysis.physical import ECP205A_PHYSICAL
     from eadrc.analysis.plot_tuning import plot_tuning
     from eadrc.analysis.tuning import TuneSpec, tune
-    from eadrc.codegen import emit, write
+    from eadrc.codegen import emit
     from eadrc.commands.tune import report_lines, result_dict, simulate_exp1
 
-    out = Path(args.out)
+    names = ("tune.json", "tuning.png", "lmi.json", *(f"eadrc_tuned{x}" for x in (".h", ".c", "_example.c", ".mk")))
+    out = Outputs.directory("--out", args.out, names=names)
     d = Design()
     modes = d.plant.modes()
     p = d.plant
@@ -45,18 +45,22 @@ def run(args) -> int:
     res = tune(spec, d)
     exp1 = None if args.no_simulate else simulate_exp1(res)
     doc = result_dict(res, exp1)
-    out.mkdir(parents=True, exist_ok=True)
     # the controller that Exp1 simulated: the physical plant's torque limits (anti-windup) are part of it
     dd = res.design.replace(plant=ECP205A_PHYSICAL).discretize(spec.ts)
+    warn_unstable(dd)
     files = emit(dd, name="eadrc_tuned", command="eadrc demo")
-    write(files, out)
     doc["emitted"] = sorted(files)
-    plot_tuning(res, out / "tuning.png")
-    (out / "tune.json").write_text(json.dumps(doc, indent=2) + "\n")
     lmi = lmi_observer(Design(wo=res.design.wo, wr=res.design.wr))
     rows = compare_observers({"lmi": lmi.design, "placement": res.design}, ts=spec.ts)
-    (out / "lmi.json").write_text(json.dumps({"gains": list(lmi.gains), "poles": [[z.real, z.imag] for z in lmi.poles],
-                                              "comparison": [r.__dict__ for r in rows]}, indent=2) + "\n")
+    with Outputs() as staged:  # every file under a temporary name, renamed when all are written
+        for fname, text in files.items():
+            staged.stage(out / fname).write_text(text, encoding="utf-8", newline="\n")
+        plot_tuning(res, staged.stage(out / "tuning.png"))
+        staged.stage(out / "tune.json").write_text(json.dumps(doc, indent=2) + "\n")
+        staged.stage(out / "lmi.json").write_text(json.dumps({"gains": list(lmi.gains),
+                                                              "poles": [[z.real, z.imag] for z in lmi.poles],
+                                                              "comparison": [r.__dict__ for r in rows]},
+                                                             indent=2) + "\n")
     print("tuned observer gains L: " + ", ".join(f"{x:.6g}" for x in res.design.observer_gains))
     print("\n".join(report_lines(doc)))
     for r in rows:

@@ -18,6 +18,7 @@ Constraint keys set to ``false`` switch that constraint off (e.g. ``max_noise_ga
 
 from __future__ import annotations
 
+import argparse
 import json
 import math
 import sys
@@ -26,7 +27,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from eadrc.cli import CliError
+from eadrc.cli import CliError, InputError, Outputs, warn_unstable
 
 if TYPE_CHECKING:
     from eadrc.analysis.tuning import TuneResult, TuneSpec
@@ -76,10 +77,10 @@ def register(sub) -> None:
     p.add_argument("--max-noise-rms", type=float, default=None, help="control-noise RMS bound [N m] (0.05)")
     p.add_argument("--max-noise-gain-db", type=float, default=None, help="|Gn| bound above the noise corner (50)")
     p.add_argument("--min-decay", type=float, default=None, help="closed-loop pole-decay margin [1/s] (0.2)")
-    p.add_argument("--ts", type=float, default=None, help="sampling time [s]: verify on the sampled loop")
+    p.add_argument("--ts", default=None, help="sampling time [s]: verify on the sampled loop")
     p.add_argument("--free", default=None, help="free parameters, comma list of wo,wr,wc,b0 (default wo,wr)")
     p.add_argument("--objective", default=None, help="rejection (default), tracking or ise")
-    p.add_argument("--starts", type=int, default=None, help="multi-start runs (default 4)")
+    p.add_argument("--starts", default=None, help="multi-start runs (default 4)")
     p.add_argument("--no-simulate", action="store_true", help="skip the simulated Exp1 comparison")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.add_argument("--emit-c", default=None, metavar="DIR", help="write the tuned controller's C code to DIR")
@@ -90,9 +91,13 @@ def register(sub) -> None:
 def read_spec_file(path: str) -> dict[str, dict]:
     """Read and check a TOML specification: only the known sections and keys."""
     try:
-        data = tomllib.loads(Path(path).read_text())
+        data = tomllib.loads(Path(path).read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise CliError(f"FILE not found: {path}") from None
+    except IsADirectoryError:
+        raise CliError(f"FILE {path!r} is a directory, not a TOML file") from None
+    except UnicodeDecodeError:
+        raise CliError(f"FILE {path!r} is not a UTF-8 text file") from None
     except tomllib.TOMLDecodeError as exc:
         raise CliError(f"FILE is not valid TOML: {str(exc).splitlines()[0]}") from None
     for section, body in data.items():
@@ -106,54 +111,129 @@ def read_spec_file(path: str) -> dict[str, dict]:
     return data
 
 
+FLAG_KEYS = {"min_disk_margin": "--min-disk-margin", "min_gm_db": "--min-gm-db",
+             "max_gm_lower_db": "--max-gm-lower-db", "min_pm_deg": "--min-pm-deg", "noise_std": "--noise-std",
+             "max_noise_rms": "--max-noise-rms", "max_noise_gain_db": "--max-noise-gain-db",
+             "min_decay": "--min-decay", "ts": "--ts", "objective": "--objective", "free": "--free",
+             "n_starts": "--starts"}
+"""TuneSpec field (or n_starts) -> the flag that sets it."""
+
+
+def _number(name: str, v: object) -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        raise CliError(f"{name} must be a finite number, got {v!r}")
+    return float(v)
+
+
+def _tune_value(key: str, v: object, name: str) -> object:
+    """A [tune] value of the right type and, where the limits table has one, within its range."""
+    from eadrc.cli import parse_int, parse_number
+
+    if key == "ts":
+        return parse_number(name, v, "ts")
+    if key in ("n_grid", "n_starts"):
+        return parse_int(name, v, key)
+    if key in ("w_ref", "w_d", "w_lf"):
+        return parse_number(name, v, "frequency")
+    if key == "objective":
+        if not isinstance(v, str):
+            raise CliError(f"{name} must be a string, got {v!r}")
+        return v
+    if key == "free":
+        if not isinstance(v, list) or not v or not all(isinstance(x, str) for x in v):
+            raise CliError(f"{name} must be a non-empty list of names among wo, wr, wc, b0, got {v!r}")
+        return tuple(v)
+    if key.endswith("_range"):
+        if not isinstance(v, list) or len(v) != 2:
+            raise CliError(f"{name} must be two numbers [lo, hi] with 0 < lo < hi, got {v!r}")
+        lo, hi = (_number(f"{name}[{i}]", x) for i, x in enumerate(v))
+        if key != "b0_range":  # b0_range is factors of the nominal 1/J1
+            lo, hi = (parse_number(f"{name}[{i}]", x, "frequency") for i, x in enumerate((lo, hi)))
+        if not 0 < lo < hi:
+            raise CliError(f"{name} must be two numbers [lo, hi] with 0 < lo < hi, got {v!r}")
+        return (lo, hi)
+    raise CliError(f"unknown key {name}")  # pragma: no cover - read_spec_file refuses it first
+
+
 def build(args) -> TuneJob:
     """The tuning job from the file and the flags (flags override the file).
 
+    Every value is checked (type, limits) before the tuner runs; an error names the flag (``--ts``) or the key
+    (``tune.ts``).
+
     Raises
     ------
-    CliError, ValueError
-        A value of the wrong type or out of range, named by its key.
+    CliError, InputError
+        A value of the wrong type or out of range, named by its flag or key.
     """
     from eadrc.analysis.tuning import TuneSpec
-    from eadrc.design import Plant, as_design
+    from eadrc.cli import designs_from_args, parse_int, parse_number
+    from eadrc.design import Plant
 
     data = read_spec_file(args.file) if args.file else {}
     des = dict(data.get("design", {}))
     kw: dict = {}
+    names: dict[str, str] = {}
     for key, val in data.get("constraints", {}).items():
-        kw[key] = None if val is False else val
+        names[key] = f"constraints.{key}"
+        if val is False:  # false switches the constraint off
+            kw[key] = None
+        elif isinstance(val, bool) or not isinstance(val, (int, float)) or not math.isfinite(val):
+            raise CliError(f"constraints.{key} must be a finite number, or false to switch it off, got {val!r}")
+        else:
+            kw[key] = float(val)
     tune_sec = dict(data.get("tune", {}))
-    n_starts = tune_sec.pop("n_starts", 4)
+    n_starts = 4
     for key, val in tune_sec.items():
-        kw[key] = tuple(val) if isinstance(val, list) else val
+        names[key] = f"tune.{key}"
+        val = _tune_value(key, val, f"tune.{key}")
+        if key == "n_starts":
+            n_starts = val
+        else:
+            kw[key] = val
     flags = {"min_disk_margin": args.min_disk_margin, "min_gm_db": args.min_gm_db,
              "max_gm_lower_db": args.max_gm_lower_db, "min_pm_deg": args.min_pm_deg, "noise_std": args.noise_std,
              "max_noise_rms": args.max_noise_rms, "max_noise_gain_db": args.max_noise_gain_db,
-             "min_decay": args.min_decay, "ts": args.ts, "objective": args.objective}
-    kw.update({k: v for k, v in flags.items() if v is not None})
+             "min_decay": args.min_decay}
+    for key, v in flags.items():
+        if v is not None:
+            kw[key], names[key] = _number(FLAG_KEYS[key], v), FLAG_KEYS[key]
+    if args.ts is not None:
+        kw["ts"], names["ts"] = parse_number("--ts", args.ts, "ts"), "--ts"
+    if args.objective is not None:
+        kw["objective"], names["objective"] = args.objective, "--objective"
     if args.free is not None:
-        kw["free"] = tuple(p.strip() for p in args.free.split(","))
+        kw["free"], names["free"] = tuple(p.strip() for p in args.free.split(",")), "--free"
     if args.starts is not None:
-        n_starts = args.starts
-    if isinstance(n_starts, bool) or not isinstance(n_starts, int) or n_starts < 1:
-        raise CliError(f"n_starts must be an integer >= 1, got {n_starts!r}")
-    for key in ("wc", "wo", "b0"):
+        n_starts, names["n_starts"] = parse_int("--starts", args.starts, "n_starts"), "--starts"
+    observer = des.get("observer", "reso")
+    if not isinstance(observer, str) or observer not in ("reso", "gpio"):
+        raise CliError(f"design.observer must be \"reso\" or \"gpio\", got {observer!r}")
+    if observer == "gpio" and "wr" in kw.get("free", ("wo", "wr")):
+        where = names.get("free", "free (default wo,wr)")
+        raise CliError(f"{where} must not contain wr for observer gpio (it has no resonant frequency); "
+                       "e.g. --free wo")
+    text = {}
+    for key in ("wc", "wo", "wr", "b0"):
         v = des.get(key)
-        if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float))):
-            raise CliError(f"design.{key} must be a number, got {v!r}")
-    for key in ("min_disk_margin", "min_gm_db", "max_gm_lower_db", "min_pm_deg", "noise_std", "max_noise_rms",
-                "max_noise_gain_db", "min_decay", "ts"):
-        v = kw.get(key)
-        if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v)):
-            raise CliError(f"{key} must be a finite number, got {v!r}")
-    spec = TuneSpec(**kw)
-    wr = des.get("wr")
-    if wr is not None:
-        wr = tuple(wr) if isinstance(wr, list) else (wr,)
-    if wr is not None and any(isinstance(x, bool) or not isinstance(x, (int, float)) for x in wr):
-        raise CliError(f"design.wr must be a number or a list of numbers [rad/s], got {des['wr']!r}")
-    design = as_design(des.get("observer", "reso"), wc=des.get("wc", 8.0), wo=des.get("wo", 150.0), wr=wr,
-                       b0=des.get("b0"), plant=Plant())
+        if v is None:
+            continue
+        items = v if key == "wr" and isinstance(v, list) else [v]
+        if not items or any(isinstance(x, bool) or not isinstance(x, (int, float)) for x in items):
+            form = "a number or a list of numbers [rad/s]" if key == "wr" else "a number"
+            raise CliError(f"design.{key} must be {form}, got {v!r}")
+        text[key] = ",".join(repr(float(x)) if abs(x) < 1e300 else "inf" for x in items)
+    ns = argparse.Namespace(observer=observer, wc=text.get("wc", "8"), wo=text.get("wo", "150"),
+                            wr=text.get("wr"), b0=text.get("b0"))
+    design = designs_from_args(ns, prefix="design.", plant=Plant())
+    try:
+        spec = TuneSpec(**kw)
+    except InputError as exc:  # name the flag or the key the value came from
+        msg = str(exc)
+        key = msg.split(" ", 1)[0]
+        if key in names and names[key] != key:
+            msg = names[key] + msg[len(key):]
+        raise CliError(msg) from None
     return TuneJob(spec=spec, design=design, n_starts=n_starts)
 
 
@@ -245,6 +325,9 @@ def run(args) -> int:
 
     job = build(args)
     spec, design, n_starts = job.spec, job.design, job.n_starts
+    c_names = tuple(f"{C_NAME}{x}" for x in (".h", ".c", "_example.c", ".mk"))
+    emit_dir = Outputs.directory("--emit-c", args.emit_c, names=c_names) if args.emit_c is not None else None
+    plot = Outputs.file("--plot", args.plot, plot=True) if args.plot is not None else None
     tty = sys.stderr.isatty()
     progress = (lambda msg: print(f"tune: {msg}", file=sys.stderr)) if tty else None
     try:
@@ -260,19 +343,23 @@ def run(args) -> int:
             print("tune: simulating Exp1 (tuned and baseline)", file=sys.stderr)
         exp1 = simulate_exp1(res)
     doc = result_dict(res, exp1)
-    if args.emit_c:
-        from eadrc.codegen import default_command, emit, write
+    with Outputs() as staged:
+        if emit_dir is not None:
+            from eadrc.codegen import default_command, emit
 
-        dd = emitted_controller(res)
-        command = default_command(dd, C_NAME, "double", out_dir=args.emit_c)
-        files = emit(dd, name=C_NAME, command=command)
-        write(files, args.emit_c)
-        doc["emitted"] = sorted(files)
-        doc["emit_command"] = command
-    if args.plot:
-        from eadrc.analysis.plot_tuning import plot_tuning
+            dd = emitted_controller(res)
+            warn_unstable(dd)
+            command = default_command(dd, C_NAME, "double", out_dir=args.emit_c)
+            files = emit(dd, name=C_NAME, command=command)
+            Outputs.directory("--emit-c", args.emit_c, names=tuple(files))
+            for fname, text in files.items():
+                staged.stage(emit_dir / fname).write_text(text, encoding="utf-8", newline="\n")
+            doc["emitted"] = sorted(files)
+            doc["emit_command"] = command
+        if plot is not None:
+            from eadrc.analysis.plot_tuning import plot_tuning
 
-        plot_tuning(res, args.plot)
+            plot_tuning(res, staged.stage(plot))
     if args.json:
         print(json.dumps(doc, indent=2))
     else:
