@@ -163,7 +163,7 @@ class Outputs:
         p = Path(path)
         if str(path) == "" or p.name in ("", ".", ".."):
             raise CliError(f"{flag} must be a file name, got {path!r}")
-        if p.is_dir():
+        if p.is_dir() or str(path).endswith(("/", os.sep)):
             raise CliError(f"{flag}: {path!r} is a directory, not a file")
         if plot:
             allowed = _plot_suffixes()

@@ -84,7 +84,7 @@ def _config(path: str) -> tuple[dict, dict]:
             if not items or any(isinstance(x, bool) or not isinstance(x, (int, float)) for x in items):
                 form = "a number or a list of numbers" if key == "wr" else "a number"
                 raise CliError(f"{name} must be {form} [rad/s], got {v!r}")
-            v = ",".join(repr(float(x)) if abs(x) < 1e300 else "inf" for x in items)
+            v = ",".join(repr(float(x)) if isinstance(x, float) or abs(x) < 1e300 else str(x) for x in items)
         elif key in ("ts", "umax", "umin", "e_max"):
             parse_number(name, v, key if key in ("ts", "e_max") else "command")
             v = float(v)
@@ -132,11 +132,14 @@ def run(args) -> int:
     if dd.pole_radius >= 1.0 and not args.allow_unstable:
         raise CliError(f"the sampled loop with the nominal plant is unstable (largest |z| = {dd.pole_radius:.4g}); "
                        "--allow-unstable writes it anyway")
+    notes = []  # one warning line, however many reasons
     if design.wo <= design.wc:
-        warn(f"wo = {design.wo:g} <= wc = {design.wc:g}: the observer is not faster than the loop")
+        notes.append(f"wo = {design.wo:g} <= wc = {design.wc:g}: the observer is not faster than the loop")
     if dd.pole_radius >= 1.0:
-        warn(f"the sampled loop with the nominal plant is unstable (largest |z| = {dd.pole_radius:.4g}); "
-             "written because of --allow-unstable")
+        notes.append(f"the sampled loop with the nominal plant is unstable (largest |z| = {dd.pole_radius:.4g}); "
+                     "written because of --allow-unstable")
+    if notes:
+        warn("; ".join(notes))
     command = default_command(dd, s["name"], s["precision"], out_dir=s["out"])
     files = emit(dd, name=s["name"], precision=s["precision"], command=command)
     Outputs.directory(names["out"], s["out"], names=tuple(files))

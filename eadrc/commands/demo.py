@@ -7,6 +7,7 @@ the plant modes, the hand-tuned design's gains and a short report of the tuned d
 from __future__ import annotations
 
 import json
+
 from eadrc.cli import Outputs, warn_unstable
 from eadrc.design import Design
 

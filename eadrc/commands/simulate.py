@@ -15,7 +15,6 @@ from eadrc.cli import (
     parse_int,
     parse_number,
     warn,
-    warn_unstable,
 )
 from eadrc.design.limits import LIMITS
 
@@ -74,9 +73,13 @@ def run(args) -> int:
         raise CliError("--csv and --plot name the same file")
     design = designs_from_args(args)
     dd = design.discretize(ts, method=args.method, law=args.law)  # Nyquist, wo*ts: before the long run
+    notes = []  # one warning line, however many reasons
     if design.wo <= design.wc:
-        warn(f"wo = {design.wo:g} <= wc = {design.wc:g}: the observer is not faster than the loop")
-    warn_unstable(dd)
+        notes.append(f"wo = {design.wo:g} <= wc = {design.wc:g}: the observer is not faster than the loop")
+    if dd.pole_radius >= 1.0:
+        notes.append(f"the sampled loop with the nominal plant is unstable (largest |z| = {dd.pole_radius:.4g})")
+    if notes:
+        warn("; ".join(notes))
     wr = design.wr[0] if design.wr else None
     b0 = None if args.b0 is None else design.b0
     from eadrc.analysis.experiments import run_experiment

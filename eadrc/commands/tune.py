@@ -222,7 +222,7 @@ def build(args) -> TuneJob:
         if not items or any(isinstance(x, bool) or not isinstance(x, (int, float)) for x in items):
             form = "a number or a list of numbers [rad/s]" if key == "wr" else "a number"
             raise CliError(f"design.{key} must be {form}, got {v!r}")
-        text[key] = ",".join(repr(float(x)) if abs(x) < 1e300 else "inf" for x in items)
+        text[key] = ",".join(repr(float(x)) if isinstance(x, float) or abs(x) < 1e300 else str(x) for x in items)
     ns = argparse.Namespace(observer=observer, wc=text.get("wc", "8"), wo=text.get("wo", "150"),
                             wr=text.get("wr"), b0=text.get("b0"))
     design = designs_from_args(ns, prefix="design.", plant=Plant())

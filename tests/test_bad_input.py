@@ -1,0 +1,301 @@
+"""The CLI's bad-input contract, table-driven over every command.
+
+Each row: exit code 2 with exactly one stderr line ``eadrc: error: …`` naming the flag or TOML key (or, for
+valid but suspicious input, exit 0 with exactly one ``eadrc: warning: …`` line), no traceback, and no file left
+behind in the row's directory. Every error row fails before any heavy work.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pytest
+
+from eadrc.cli import main
+
+E, W = "error", "warning"
+BIG_FIELD = "x" * 200_000
+
+# (argv with {d} = the row's directory, kind, text the message must contain, files to create first)
+ROWS: list[tuple[list[str], str, str, dict[str, str]]] = []
+
+
+def row(argv: str | list[str], needle: str, kind: str = E, files: dict[str, str] | None = None) -> None:
+    ROWS.append((argv.split() if isinstance(argv, str) else argv, kind, needle, files or {}))
+
+
+# --- design flags of every command: huge, NaN, inf, negative, zero, text, too many values ---------------------
+for cmd, extra in (("margins", ""), ("simulate", " --experiment exp1 --duration 0.5"), ("codegen", " --out {d}/c")):
+    for flag in ("--wc", "--wo", "--wr"):
+        for bad in ("1e308", "nan", "inf", "-inf", "-1", "0", "abc", "1e7", ""):
+            row(f"{cmd} {flag}".split() + [bad] + extra.split(), flag)
+    for bad in ("1e308", "-1", "0", "nan", "1e-300", "x", "1e10"):
+        row(f"{cmd} --b0 {bad}{extra}", "--b0")
+    row(f"{cmd} --observer eso{extra}", "--observer")
+    row(f"{cmd} --observer gpio --wr -3{extra}", "--wr")
+for cmd, extra in (("simulate", " --experiment exp1 --duration 0.5"), ("codegen", " --out {d}/c")):
+    row(f"{cmd} --wc 8,9{extra}", "--wc")
+    row(f"{cmd} --wo 100,200{extra}", "--wo")
+    row(f"{cmd} --wr 10,20{extra}", "--wr")
+    for bad in ("1e308", "-1e-3", "0", "nan", "inf", "1e-9", "11", "x"):
+        row(f"{cmd} --ts {bad}{extra}", "--ts")
+    row(f"{cmd} --ts 0.2{extra}", "wo*ts")                      # ZOH bound wo*ts <= 20
+    row(f"{cmd} --ts 1e-3 --wr 4000{extra}", "Nyquist")         # wr above pi/ts
+    row(f"{cmd} --ts 0.02 --method euler{extra}", "wo*ts")
+    row(f"{cmd} --method rk4{extra}", "--method")
+    row(f"{cmd} --law pid{extra}", "--law")
+    row(f"{cmd} --wo 1e6{extra}", "wo*ts")
+
+# --- margins ----------------------------------------------------------------------------------------------------
+for bad in ("1e308", "-1e-3", "0", "nan", "1e-3,2e-3", "abc", "20"):
+    row(f"margins --ts {bad}", "--ts")
+row("margins --ts 1e-3 --wr 4000", "Nyquist")
+row("margins --ts 10", "wo*ts")
+row("margins --method euler", "--method")                       # needs --ts
+row("margins --ts 1e-3 --method rk4", "--method")
+row("margins --wo " + ",".join(str(100 + i) for i in range(40)) + " --wc " + ",".join(str(1 + i) for i in range(30)),
+    "grid")
+row("margins --plot {d}/fig.xyz", "--plot")
+row("margins --plot {d}/fig", "--plot")
+row("margins --plot {d}", "--plot")                             # a folder
+row("margins --plot {d}/adir", "--plot", files={"adir/keep": ""})
+row("margins --plot {d}/missing/fig.png", "--plot")
+row("margins --plot /proc/eadrc-nowhere.png", "--plot")
+row("margins --observer gpio --wc 10 --wo 5", "wo = 5 <= wc = 10", W)
+row("margins --bogus 1", "--bogus")
+
+# --- simulate ---------------------------------------------------------------------------------------------------
+X1 = "simulate --experiment exp1"
+row("simulate --experiment exp9", "--experiment")
+row("simulate", "--experiment")
+for bad in ("-1", "0", "nan", "inf", "1e9", "x", "1e308"):
+    row(f"{X1} --duration {bad}", "--duration")
+row(f"{X1} --ts 1e-9", "--ts")                                   # default 20 s: 2e10 samples
+row(f"{X1} --ts 1e-7", "--ts")                                   # default 20 s: 2e8 samples
+row(f"{X1} --duration 1e-4", "--duration")                       # fewer than 2 samples
+for bad in ("-3", "1.5", "x", "99999999999", "1e3"):
+    row(f"{X1} --seed {bad}", "--seed")
+for bad in ("{d}/out.csv/", "{d}", "{d}/missing/o.csv"):
+    row(f"{X1} --duration 0.01 --csv {bad}", "--csv")
+for bad in ("{d}/p.xyz", "{d}/p", "{d}", "{d}/missing/p.png"):
+    row(f"{X1} --duration 0.01 --plot {bad}", "--plot")
+row(f"{X1} --duration 0.01 --plot {{d}}/p.xyz --csv {{d}}/o.csv", "--plot")   # the CSV is not written either
+row(f"{X1} --duration 0.01 --csv {{d}}/same.png --plot {{d}}/same.png", "same file")
+row(f"{X1} --duration 0.01 --b0 1000", "unstable (largest |z| = 1.002)", W)
+
+# --- codegen ----------------------------------------------------------------------------------------------------
+CG = "codegen --out {d}/c"
+for bad in ("1e308", "-1e308", "nan", "x", "1e10"):
+    row(f"{CG} --umax {bad}", "--umax")
+    row(f"{CG} --umin {bad} --umax 2", "--umin")
+row(f"{CG} --umax 1 --umin 2", "u_min must be < u_max")
+row(f"{CG} --precision half", "--precision")
+row(f"{CG} --b0 1000", "largest |z| = 1.002")                     # b0 wrong by 10x: unstable, refused
+row(f"{CG} --b0 9.26", "--allow-unstable")
+row(f"{CG} --wc 200", "unstable")
+row(f"{CG} --wc 200 --wo 150", "unstable")
+row(f"{CG} --ts 0.2 --wo 750", "wo*ts")                           # wo*Ts = 150
+row(f"{CG} --ts 1e-3 --wr 3200", "Nyquist")
+row("codegen --out {d}/file.txt", "--out", files={"file.txt": "x"})
+row("codegen --out {d}/c --name ctl", "--out", files={"c/ctl.h/keep": ""})   # a target is a folder
+row("codegen --out /proc/eadrc-nowhere/x", "/proc/eadrc-nowhere")
+row("codegen --config {d}/missing.toml --out {d}/c", "--config")
+row("codegen --config {d}/bad.toml --out {d}/c", "--config", files={"bad.toml": "wc = = 3"})
+row("codegen --config {d}/bin.toml --out {d}/c", "--config", files={"bin.toml": "\udcff"})
+for body, needle in (
+    ('wc = "x"', "wc"), ("wc = true", "wc"), ("wr = []", "wr"), ("observer = 5", "observer"),
+    ('observer = "eso"', "observer"), ("wo = 1e308", "wo"), ("wo = -150", "wo"), ("wc = nan", "wc"),
+    ("wc = inf", "wc"), ("b0 = 0", "b0"), ("b0 = [1, 2]", "b0"), ("wr = [1, 2]", "wr"), ('wr = ["a"]', "wr"),
+    ("ts = 1e308", "ts"), ('ts = "fast"', "ts"), ("ts = -1e-3", "ts"), ("ts = true", "ts"), ("umax = 1e308", "umax"),
+    ('umin = "low"', "umin"), ("precision = 5", "precision"), ('precision = "half"', "precision"),
+    ('method = "rk4"', "method"), ('law = "pid"', "law"), ("name = 3", "name"), ("out = 3", "out"),
+    ("bandwidth = 3", "bandwidth"), ("[design]\nts = 1e-3", "design.'ts'"), ("[design]\nwo = 1e308", "design.wo"),
+    ('[design]\nwc = "8"', "design.wc"), ("[codegen]\nts = 0", "codegen.ts"), ("[codegen]\nfoo = 1", "codegen.'foo'"),
+    ("design = 3", "design"), ("[other]\nx = 1", "other"), ("wc = 8\n[design]\nwc = 9", "twice"),
+    ("wo = 1e6", "wo*ts"), ("wr = 4000", "Nyquist"), ("b0 = 1000", "unstable"),
+):
+    row("codegen --config {d}/c.toml --out {d}/c", needle, files={"c.toml": body})
+row(f"{CG} --b0 1000 --allow-unstable", "largest |z| = 1.002", W)
+row(f"{CG} --wc 200 --wo 150 --allow-unstable", "wo = 150 <= wc = 200", W)
+
+# --- derive -----------------------------------------------------------------------------------------------------
+for flag in ("--plant-order", "--poly-order", "--harmonics"):
+    for bad in ("100000", "-1", "x", "1.5", "1e3", ""):
+        row(["derive", flag, bad], flag)
+row("derive --plant-order 0", "--plant-order")
+row("derive --poly-order 0", "--poly-order")
+row("derive --harmonics 1000000", "--harmonics")
+row("derive --plant-order 8 --poly-order 8 --harmonics 8", "--plant-order 8")
+row("derive --observer eso --plant-order 8", "--plant-order 8")
+row("derive --observer pid", "--observer")
+row("derive --format yaml", "--format")
+
+# --- identify ---------------------------------------------------------------------------------------------------
+SIG = "t,theta1\n" + "".join(f"{k / 1000:.3f},{np.sin(k / 10):.6f}\n" for k in range(64))
+for bad in ("-1", "0", "nan", "inf", "1e308", "x", "1e10"):
+    row(f"identify {{d}}/s.csv --column theta1 --fs {bad}", "--fs", files={"s.csv": SIG})
+for bad in ("x", "-5", "4", "1.5", "100000"):
+    row(f"identify {{d}}/s.csv --column theta1 --fs 1000 --nperseg {bad}", "--nperseg", files={"s.csv": SIG})
+row("identify {d}/s.csv --column nope --fs 1000", "column 'nope'", files={"s.csv": SIG})
+row("identify {d}/s.csv --fs 1000", "--column", files={"s.csv": SIG})
+row("identify {d}/s.csv --column theta1", "--fs", files={"s.csv": SIG})
+row("identify --column theta1", "FILE")
+row("identify {d}/none.csv --column x --fs 1", "none.csv")
+row("identify {d} --column x --fs 1", "identify")                       # a folder
+row("identify {d}/long.csv --column a --fs 1000", "long.csv", files={"long.csv": "a\n" + BIG_FIELD + "\n"})
+row("identify {d}/bin.csv --column a --fs 1000", "bin.csv", files={"bin.csv": "a\n\udcff\n"})
+row("identify {d}/e.csv --column a --fs 1000", "empty", files={"e.csv": ""})
+row("identify {d}/t.csv --column a --fs 1000", "not numeric", files={"t.csv": "a\n1\nx\n"})
+row("identify {d}/n.csv --column a --fs 1000", "at least 16", files={"n.csv": "a\n1\n2\n3\n"})
+row("identify {d}/i.csv --column a --fs 1000", "finite", files={"i.csv": "a\n" + "inf\n" * 20})
+
+# --- tune (the checks run before the tuner) ---------------------------------------------------------------------
+for flag, bad in (("--ts", "1e308"), ("--ts", "-1e-3"), ("--ts", "0"), ("--ts", "nan"), ("--starts", "0"),
+                  ("--starts", "100000"), ("--starts", "x"), ("--min-disk-margin", "nan"),
+                  ("--min-disk-margin", "5"), ("--min-gm-db", "-3"), ("--max-gm-lower-db", "6"),
+                  ("--min-pm-deg", "120"), ("--noise-std", "-1"), ("--min-decay", "inf"), ("--objective", "speed"),
+                  ("--free", "wo,zeta"), ("--free", "wo,wo"), ("--free", "")):
+    row(["tune", flag, bad], flag)
+row("tune --emit-c {d}/f.txt", "--emit-c", files={"f.txt": ""})
+row("tune --emit-c /proc/eadrc-nowhere/x", "--emit-c")
+row("tune --plot {d}/t.xyz", "--plot")
+row("tune --plot {d}", "--plot")
+row("tune {d}/missing.toml", "FILE")
+row("tune {d}", "FILE")
+row("tune {d}/b.toml", "TOML", files={"b.toml": "[tune\n"})
+for body, needle in (
+    ("[tune]\nn_grid = 100000000", "tune.n_grid"), ("[tune]\nn_grid = 10", "tune.n_grid"),
+    ("[tune]\nn_grid = 3.5", "tune.n_grid"), ("[tune]\nn_starts = 1000", "tune.n_starts"),
+    ("[tune]\nn_starts = true", "tune.n_starts"), ("[tune]\nts = 1e308", "tune.ts"), ('[tune]\nts = "x"', "tune.ts"),
+    ("[tune]\nfree = \"wo\"", "tune.free"), ("[tune]\nfree = [1]", "tune.free"), ('[tune]\nfree = ["zeta"]', "free"),
+    ("[tune]\nwo_range = [1000, 20]", "tune.wo_range"), ("[tune]\nwo_range = [1, 1e308]", "tune.wo_range"),
+    ("[tune]\nwo_range = [20]", "tune.wo_range"), ('[tune]\nwr_range = ["a", "b"]', "tune.wr_range"),
+    ("[tune]\nb0_range = [0, 2]", "tune.b0_range"), ("[tune]\nw_ref = -1", "tune.w_ref"),
+    ("[tune]\nw_d = 1e308", "tune.w_d"), ("[tune]\nobjective = 3", "tune.objective"),
+    ('[tune]\nobjective = "speed"', "tune.objective"), ("[tune]\nbogus = 1", "tune.bogus"),
+    ("[design]\nobserver = 5", "design.observer"), ('[design]\nobserver = "eso"', "design.observer"),
+    ('[design]\nwc = "x"', "design.wc"), ("[design]\nwc = true", "design.wc"), ("[design]\nwr = []", "design.wr"),
+    ("[design]\nwo = 1e308", "design.wo"), ("[design]\nwr = 1e308", "design.wr"), ("[design]\nb0 = 1e308", "design.b0"),
+    ("[design]\nwo = nan", "design.wo"), ("[design]\nfoo = 1", "design.foo"),
+    ('[design]\nobserver = "gpio"', "free"), ('[design]\nobserver = "gpio"\n[tune]\nfree = ["wo", "wr"]', "tune.free"),
+    ("[constraints]\nmin_disk_margin = true", "constraints.min_disk_margin"),
+    ('[constraints]\nmin_pm_deg = "x"', "constraints.min_pm_deg"),
+    ("[constraints]\nmin_pm_deg = 120", "constraints.min_pm_deg"), ("[constraints]\nmin_decay = nan", "min_decay"),
+    ("[constraints]\nbogus = 1", "constraints.bogus"), ("[extra]\nx = 1", "[extra]"), ("design = 1", "design"),
+):
+    row("tune {d}/s.toml", needle, files={"s.toml": body})
+row("tune --observer gpio", "--observer")                               # not a tune flag
+row(["tune", "--free", "wo,wr", "{d}/g.toml"], "--free", files={"g.toml": '[design]\nobserver = "gpio"'})
+
+# --- demo -------------------------------------------------------------------------------------------------------
+row("demo --out {d}/f.txt", "--out", files={"f.txt": ""})
+row("demo --out {d}/o", "--out", files={"o/tune.json/keep": ""})
+row("demo --out /proc/eadrc-nowhere/x", "--out")
+row("demo --bogus", "--bogus")
+
+# --- top level --------------------------------------------------------------------------------------------------
+row("frobnicate", "frobnicate")
+row("", "COMMAND")
+
+
+def _listing(d) -> list[str]:
+    return sorted(os.path.relpath(os.path.join(r, f), d) for r, ds, fs in os.walk(d) for f in fs + ds)
+
+
+def _write(d, files: dict[str, str]) -> None:
+    for name, text in files.items():
+        p = d / name
+        p.parent.mkdir(parents=True, exist_ok=True)
+        if name.endswith("/keep") or name.endswith("keep"):
+            continue
+        p.write_bytes(text.encode("utf-8", "surrogateescape"))
+
+
+@pytest.mark.parametrize("argv, kind, needle, files", ROWS, ids=[f"{i}:{' '.join(r[0])[:60]}" for i, r in
+                                                                 enumerate(ROWS)])
+def test_bad_input(tmp_path, capsys, argv, kind, needle, files):
+    _write(tmp_path, files)
+    before = _listing(tmp_path)
+    argv = [a.replace("{d}", str(tmp_path)) for a in argv]
+    rc = main(argv)
+    err = capsys.readouterr().err
+    lines = err.splitlines()
+    assert "Traceback" not in err
+    assert len(lines) == 1, err
+    assert needle in lines[0], err
+    if kind == E:
+        assert rc == 2 and lines[0].startswith("eadrc: error: "), err
+        assert _listing(tmp_path) == before  # no file left behind
+    else:
+        assert rc == 0 and lines[0].startswith("eadrc: warning: "), err
+        assert not [f for f in _listing(tmp_path) if ".tmp" in f]
+
+
+def test_the_table_is_large_enough():
+    assert len(ROWS) >= 150
+
+
+@pytest.mark.parametrize("exc", [RuntimeError("boom"), np.linalg.LinAlgError("SVD did not converge"),
+                                 ValueError("a library bug, not bad input")])
+def test_internal_error_is_exit_1_one_line_and_traceback_with_debug(monkeypatch, capsys, exc):
+    import eadrc.commands.margins as margins_cmd
+
+    def broken(args):
+        raise exc
+
+    monkeypatch.setattr(margins_cmd, "run", broken)
+    assert main(["margins"]) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("eadrc: internal error: ") and type(exc).__name__ in err
+    assert "Traceback" not in err
+    assert main(["--debug", "margins"]) == 1
+    err = capsys.readouterr().err
+    assert "Traceback" in err and err.splitlines()[-1].startswith("eadrc: internal error: ")
+
+
+def test_simulate_knows_the_experiments_and_their_default_duration():
+    from eadrc.analysis import experiments
+
+    from eadrc.commands import simulate
+
+    assert simulate.EXPERIMENT_NAMES == tuple(experiments.EXPERIMENTS)
+    assert simulate.DEFAULT_DURATION == experiments.DEFAULT_DURATION
+
+
+def test_outputs_are_renamed_at_the_end_and_removed_on_error(tmp_path):
+    from eadrc.cli import Outputs
+
+    with Outputs() as out:
+        out.stage(tmp_path / "new" / "a.txt").write_text("a")
+        assert not (tmp_path / "new" / "a.txt").exists()
+    assert (tmp_path / "new" / "a.txt").read_text() == "a"
+    with pytest.raises(RuntimeError), Outputs() as out:
+        out.stage(tmp_path / "other" / "b.txt").write_text("b")
+        raise RuntimeError
+    assert sorted(os.listdir(tmp_path)) == ["new"] and os.listdir(tmp_path / "new") == ["a.txt"]
+
+
+def test_toml_false_switches_a_constraint_off(tmp_path):
+    import argparse
+
+    from eadrc.commands.tune import build
+
+    f = tmp_path / "s.toml"
+    f.write_text("[constraints]\nmax_noise_gain_db = false\nmin_disk_margin = 0.5\n")
+    args = argparse.Namespace(file=str(f), **{k: None for k in (
+        "min_disk_margin", "min_gm_db", "max_gm_lower_db", "min_pm_deg", "noise_std", "max_noise_rms",
+        "max_noise_gain_db", "min_decay", "ts", "free", "objective", "starts")})
+    job = build(args)
+    assert job.spec.max_noise_gain_db is None and job.spec.min_disk_margin == 0.5
+
+
+def test_margins_method_euler_differs_from_zoh(capsys):
+    import json
+
+    rows = {}
+    for m in ("zoh", "euler"):
+        assert main(["margins", "--json", "--ts", "1e-3", "--method", m, "--wo", "100"]) == 0
+        rows[m] = json.loads(capsys.readouterr().out)["rows"][0]
+    assert rows["zoh"]["stable"] and rows["euler"]["stable"]
+    assert rows["zoh"]["pm_deg"] != pytest.approx(rows["euler"]["pm_deg"], rel=1e-6)
