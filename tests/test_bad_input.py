@@ -178,7 +178,7 @@ for body, needle in (
     ('[design]\nwc = "x"', "design.wc"), ("[design]\nwc = true", "design.wc"), ("[design]\nwr = []", "design.wr"),
     ("[design]\nwo = 1e308", "design.wo"), ("[design]\nwr = 1e308", "design.wr"), ("[design]\nb0 = 1e308", "design.b0"),
     ("[design]\nwo = nan", "design.wo"), ("[design]\nfoo = 1", "design.foo"),
-    ('[design]\nobserver = "gpio"', "free"), ('[design]\nobserver = "gpio"\n[tune]\nfree = ["wo", "wr"]', "tune.free"),
+    ('[design]\nobserver = "gpio"\n[tune]\nfree = ["wo", "wr"]', "tune.free"),
     ("[constraints]\nmin_disk_margin = true", "constraints.min_disk_margin"),
     ('[constraints]\nmin_pm_deg = "x"', "constraints.min_pm_deg"),
     ("[constraints]\nmin_pm_deg = 120", "constraints.min_pm_deg"), ("[constraints]\nmin_decay = nan", "min_decay"),
@@ -288,6 +288,9 @@ def test_toml_false_switches_a_constraint_off(tmp_path):
         "max_noise_gain_db", "min_decay", "ts", "free", "objective", "starts")})
     job = build(args)
     assert job.spec.max_noise_gain_db is None and job.spec.min_disk_margin == 0.5
+    f.write_text('[design]\nobserver = "gpio"\n')  # GPIO has no wr: its default free parameters are wo alone
+    job = build(args)
+    assert job.spec.free == ("wo",) and job.design.observer.name == "gpio"
 
 
 def test_margins_method_euler_differs_from_zoh(capsys):

@@ -6,8 +6,8 @@ Schema (every key optional; an unknown key is an error naming it)::
     [design]       observer = "reso" | "gpio", wc, wo, wr, b0         # start point and fixed values
     [constraints]  min_disk_margin, min_gm_db, max_gm_lower_db, min_pm_deg, noise_std, max_noise_rms,
                    max_noise_gain_db, noise_corner, min_decay, max_wo_ts
-    [tune]         ts, free = ["wo", "wr"], objective, w_ref, w_d, w_lf, wo_range = [lo, hi], wr_range,
-                   wc_range, b0_range, n_grid, n_starts
+    [tune]         ts, free = ["wo", "wr"] (["wo"] for gpio), objective, w_ref, w_d, w_lf,
+                   wo_range = [lo, hi], wr_range, wc_range, b0_range, n_grid, n_starts
 
 Constraint keys set to ``false`` switch that constraint off (e.g. ``max_noise_gain_db = false``).
 
@@ -78,7 +78,8 @@ def register(sub) -> None:
     p.add_argument("--max-noise-gain-db", type=float, default=None, help="|Gn| bound above the noise corner (50)")
     p.add_argument("--min-decay", type=float, default=None, help="closed-loop pole-decay margin [1/s] (0.2)")
     p.add_argument("--ts", default=None, help="sampling time [s]: verify on the sampled loop")
-    p.add_argument("--free", default=None, help="free parameters, comma list of wo,wr,wc,b0 (default wo,wr)")
+    p.add_argument("--free", default=None,
+                   help="free parameters, comma list of wo,wr,wc,b0 (default wo,wr; wo for gpio)")
     p.add_argument("--objective", default=None, help="rejection (default), tracking or ise")
     p.add_argument("--starts", default=None, help="multi-start runs (default 4)")
     p.add_argument("--no-simulate", action="store_true", help="skip the simulated Exp1 comparison")
@@ -209,10 +210,10 @@ def build(args) -> TuneJob:
     observer = des.get("observer", "reso")
     if not isinstance(observer, str) or observer not in ("reso", "gpio"):
         raise CliError(f"design.observer must be \"reso\" or \"gpio\", got {observer!r}")
-    if observer == "gpio" and "wr" in kw.get("free", ("wo", "wr")):
-        where = names.get("free", "free (default wo,wr)")
-        raise CliError(f"{where} must not contain wr for observer gpio (it has no resonant frequency); "
-                       "e.g. --free wo")
+    if observer == "gpio":
+        if "wr" in kw.setdefault("free", ("wo",)):  # the default: the free parameters that GPIO has
+            raise CliError(f"{names.get('free', 'free')} must not contain wr for observer gpio (it has no resonant "
+                           "frequency); e.g. --free wo")
     text = {}
     for key in ("wc", "wo", "wr", "b0"):
         v = des.get(key)
