@@ -24,9 +24,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from eadrc.design import PAPER_WR, Design, DiscreteDesign, Plant, as_design
-
-from ..design import InputError
+from ..design import PAPER_WR, Design, DiscreteDesign, InputError, Plant, as_design
 from .physical import ECP205A_PHYSICAL
 from .references import harmonic
 from .simulation import Load, SimResult, simulate, step_load

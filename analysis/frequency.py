@@ -35,10 +35,9 @@ from functools import lru_cache
 
 import control
 import numpy as np
-from eadrc.design import Design, Plant
 from scipy import optimize, signal
 
-from ..design import InputError
+from ..design import Design, InputError, Plant
 
 __all__ = [
     "Crossing",
@@ -59,7 +58,7 @@ __all__ = [
 
 ROW_KEYS = ("observer", "wc", "wo", "wr", "gm_upper_db", "gm_lower_db", "pm_deg", "w_gc", "disk_margin",
             "delay_margin_s", "stable", "crossings")
-"""Keys of :meth:`MarginResult.to_row` (the JSON row of ``eadrc margins --json``)."""
+"""Keys of :meth:`MarginResult.to_dict` (the JSON row of ``eadrc margins --json``)."""
 
 # poles this close (relative) to the stability boundary are taken as lying on it (s = jω or |z| = 1): the
 # design puts them there exactly (integrator, resonant model, rigid-body mode); eigen-solvers return ~1e-16 off.
@@ -485,7 +484,7 @@ class MarginResult:
     delay_margin_s: float | None = None
     crossings: tuple[Crossing, ...] = field(default=())
 
-    def to_row(self) -> dict:
+    def to_dict(self) -> dict:
         """The plain-data row of ``eadrc margins --json`` (keys :data:`ROW_KEYS`, plus ts and unstable poles)."""
         fin = lambda x: None if x is None or not math.isfinite(x) else float(x)  # noqa: E731
         row = {
@@ -602,7 +601,7 @@ def margins(design: Design, plant: Plant | None = None, ts: float | None = None,
 def paper_grid(wc: float) -> list[Design]:
     """The designs of the paper's Table 1 (wc = 10) or Table 2 (wc = 20): GPIO and RESO ωr ∈ {4, 16, 32}, ωo ∈
     {8, 16, 24}·ωc (12 designs), ordered by ωo, then GPIO before RESO, then ωr."""
-    from eadrc.design import as_design
+    from ..design import as_design
 
     out = []
     for f in (8, 16, 24):

@@ -31,9 +31,8 @@ from dataclasses import dataclass
 
 import cvxpy as cp
 import numpy as np
-from eadrc.design import PAPER_WR, Design
 
-from ..design import InputError
+from ..design import PAPER_WR, Design, InputError
 
 __all__ = ["LmiResult", "lmi_observer", "noise_to_estimate_hinf", "ObserverComparison", "compare_observers"]
 

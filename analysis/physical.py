@@ -26,9 +26,8 @@ from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
-from eadrc.design import Plant
 
-from ..design import InputError
+from ..design import InputError, Plant
 
 __all__ = [
     "COULOMB_SMOOTHING",

@@ -1,23 +1,22 @@
 """Figures like the paper's Figs 5–7 (|Ge|, |Gd|, |Gn| of RESO vs GPIO) and a Nyquist/Bode view of W.
 
-Plotting only: computation (:mod:`eadrc.analysis.frequency`) never imports this module. Matplotlib's Agg backend
-is selected here so the figures render headless.
+Plotting only: computation (:mod:`eadrc.analysis.frequency`) never imports this module. The backend is
+matplotlib's choice (Agg where there is no display, inline figures in a notebook).
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.axes import Axes
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from eadrc.analysis.frequency import MarginResult, closed_loop_maps  # noqa: E402
-from eadrc.design import Design  # noqa: E402
-from matplotlib.axes import Axes  # noqa: E402
-
-from ..design import InputError
+from ..design import (
+    Design,
+    InputError,
+)
+from .frequency import MarginResult, closed_loop_maps
 
 __all__ = ["sensitivity_plot", "loop_bode_plot", "margins_table_text"]
 
@@ -77,6 +76,6 @@ def loop_bode_plot(design: Design, result: MarginResult, omega=None, ts: float |
 
 def margins_table_text(results: Sequence[MarginResult]) -> str:
     """The paper-style table (rows +GM, −GM, PM; one column per design) as text."""
-    from eadrc.analysis.frequency import format_table
+    from .frequency import format_table
 
     return format_table(results)

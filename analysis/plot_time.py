@@ -1,15 +1,12 @@
-"""Time plots like the paper's Figs 10–15 (matplotlib, Agg). Computation never imports this module."""
+"""Time plots like the paper's Figs 10–15 (matplotlib). Computation never imports this module."""
 
 from __future__ import annotations
 
-import matplotlib
+import matplotlib.pyplot as plt
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
-
-from .experiments import ExperimentResult, Run  # noqa: E402
-from .psd import PSDResult  # noqa: E402
+from .experiments import ExperimentResult, Run
+from .psd import PSDResult
 
 __all__ = ["plot_run", "plot_experiment", "plot_psd"]
 

@@ -1,4 +1,4 @@
-"""Figures of a tuning result (matplotlib, Agg backend). Computation never imports this module."""
+"""Figures of a tuning result (matplotlib). Computation never imports this module."""
 
 from __future__ import annotations
 
@@ -7,15 +7,13 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import control
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
 if TYPE_CHECKING:
-    from eadrc.analysis.tuning import TuneResult
     from matplotlib.figure import Figure
+
+    from .tuning import TuneResult
 
 __all__ = ["tuning_figure", "plot_tuning"]
 

@@ -15,9 +15,8 @@ from pathlib import Path
 
 import numpy as np
 import scipy.signal
-from eadrc.design import Plant
 
-from ..design import InputError
+from ..design import InputError, Plant
 from .physical import ECP205A_PHYSICAL, rk4_function
 from .references import PAPER_FREQ_HZ
 
@@ -58,7 +57,7 @@ class PSDResult:
     fs: float
     nperseg: int
 
-    def as_dict(self) -> dict:
+    def to_dict(self) -> dict:
         """Plain data (JSON), without the spectrum."""
         return {"dominant_hz": self.dominant_hz, "dominant_rad_s": 2 * math.pi * self.dominant_hz,
                 "resolution_hz": self.resolution_hz, "fs": self.fs, "nperseg": self.nperseg}

@@ -23,9 +23,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.interpolate
-from eadrc.design import PAPER_WR
 
-from ..design import InputError
+from ..design import PAPER_WR, InputError
 
 __all__ = ["Reference", "harmonic", "polynomial", "samples", "PAPER_FREQ_HZ", "PAPER_AMPLITUDE"]
 

@@ -34,10 +34,9 @@ import casadi as ca
 import numpy as np
 import scipy.integrate
 import scipy.signal
-from eadrc.design import DiscreteDesign, Plant, StepOps, reset, step, step_program
-from eadrc.design.program import STATUS_SATURATED
 
-from ..design import InputError
+from ..design import DiscreteDesign, InputError, Plant, StepOps, reset, step, step_program
+from ..design.program import STATUS_SATURATED
 from .physical import accel_numpy, dynamics_function, min_substeps, rk4_function
 from .references import Reference, samples
 
@@ -142,7 +141,7 @@ class Metrics:
     disturbance_error_rms: float
     saturated_fraction: float
 
-    def as_dict(self) -> dict[str, float | None]:
+    def to_dict(self) -> dict[str, float | None]:
         """Plain dict (JSON); a metric that is not defined (NaN, e.g. the control noise when the sampling is
         too slow to separate it above the corner) is None."""
         return {k: (float(v) if math.isfinite(v) else None) for k, v in self.__dict__.items()}

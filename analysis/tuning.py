@@ -110,19 +110,19 @@ import control
 import numpy as np
 import scipy.linalg
 import sympy as sp
-from eadrc.design import (
+
+from ..design import (
     PAPER_WR,
     Design,
+    InputError,
     ObserverStructure,
     Plant,
     controller_state_space_symbolic,
     controller_tf_symbolic,
 )
-from eadrc.design.observer import b_0, omega_c, omega_o, s
-
-from ..design import InputError
 from ..design.discrete import ZOH_MAX_WO_TS
 from ..design.limits import LIMITS, check
+from ..design.observer import b_0, omega_c, omega_o, s
 
 if TYPE_CHECKING:
     from .frequency import MarginResult

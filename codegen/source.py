@@ -22,9 +22,9 @@ import math
 import re
 import shlex
 
-from eadrc.design import Plant, step_program
-from eadrc.design.discrete import DiscreteDesign
-from eadrc.design.program import (
+from ..design import InputError, Plant, step_program
+from ..design.discrete import DiscreteDesign
+from ..design.program import (
     STATUS_IMPLAUSIBLE,
     STATUS_NONFINITE,
     STATUS_RESET,
@@ -32,8 +32,6 @@ from eadrc.design.program import (
     plan,
     reset_program,
 )
-
-from ..design import InputError
 from .misra import header_lines as misra_header_lines
 from .printer import PRECISIONS, ConstantFormat, Tracer
 

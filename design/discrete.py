@@ -283,9 +283,9 @@ class DiscreteDesign:
         Ac, Bc, Cc, Dc = self.controller_matrices()
         return control.ss(Ac, Bc, Cc, [[Dc]], self.ts)
 
-    def describe(self) -> dict:
+    def to_dict(self) -> dict:
         """Plain-data summary of the discrete design."""
-        out = self.design.describe()
+        out = self.design.to_dict()
         out.update({"ts": self.ts, "method": self.method, "law": self.law, "u_min": self.u_min,
                     "u_max": self.u_max, "e_max": self.e_max})
         return out

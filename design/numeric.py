@@ -184,7 +184,7 @@ class Design:
         import control
         return control.ss2tf(self.controller_ss())
 
-    def describe(self) -> dict:
+    def to_dict(self) -> dict:
         """A plain-data summary (for JSON and headers)."""
         return {
             "observer": self.observer.name,

@@ -319,6 +319,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     file that cannot be read or written, 130 interrupted.
     """
     argv = list(sys.argv[1:] if argv is None else argv)
+    os.environ.setdefault("MPLBACKEND", "Agg")  # the command line only writes figures to files: no window
     debug = "--debug" in argv
     argv = [a for a in argv if a != "--debug"]
     try:

@@ -204,7 +204,7 @@ def test_unstable_loop_reported_without_margins():
     r = margins(d)
     assert not r.stable and r.unstable_poles and all(p.real >= 0 for p in r.unstable_poles)
     assert r.pm_deg is None and r.gm_upper_db is None and r.disk_margin is None and r.crossings == ()
-    row = r.to_row()
+    row = r.to_dict()
     assert set(ROW_KEYS) <= set(row) and row["stable"] is False and row["pm_deg"] is None
     assert row["unstable_poles"]
 
@@ -217,7 +217,7 @@ def test_plant_mismatch_changes_the_loop():
 
 
 def test_row_and_crossings_are_plain_data(results):
-    row = results[0].to_row()
+    row = results[0].to_dict()
     assert set(ROW_KEYS) <= set(row)
     assert all(set(c) == {"kind", "omega", "value"} for c in row["crossings"])
     kinds = [c["kind"] for c in row["crossings"]]

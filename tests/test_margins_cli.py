@@ -20,7 +20,7 @@ def test_json_rows_one_per_combination_and_equal_to_the_library(capsys):
     assert [(r["wo"], r["wr"]) for r in rows] == [(80.0, [4.0]), (80.0, [16.0]), (160.0, [4.0]), (160.0, [16.0])]
     for r in rows:
         assert set(ROW_KEYS) <= set(r) and r["stable"] is True
-        ref = margins(as_design("reso", wc=10, wo=r["wo"], wr=tuple(r["wr"]))).to_row()
+        ref = margins(as_design("reso", wc=10, wo=r["wo"], wr=tuple(r["wr"]))).to_dict()
         for k in ("gm_upper_db", "gm_lower_db", "pm_deg", "w_gc", "disk_margin", "delay_margin_s"):
             assert r[k] == pytest.approx(ref[k], rel=1e-12)
         assert len(r["crossings"]) == len(ref["crossings"])

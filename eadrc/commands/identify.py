@@ -56,7 +56,7 @@ def run(args) -> int:
         raise CliError(f"--nperseg must be in [8, {x.size}] (the record's length), got {nperseg}")
     res = welch_psd(x, fs, nperseg)
     if args.json:
-        json.dump({"source": source, **res.as_dict()}, sys.stdout, indent=2)
+        json.dump({"source": source, **res.to_dict()}, sys.stdout, indent=2)
         print()
     else:
         print(f"{source}: dominant {res.dominant_hz:.4g} Hz ({2 * math.pi * res.dominant_hz:.4g} rad/s), "

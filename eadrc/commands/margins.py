@@ -44,7 +44,7 @@ def run(args) -> int:
         with Outputs() as out:
             _plot(designs, ts, method, out.stage(plot))
     if args.json:
-        print(json.dumps({"rows": [r.to_row() for r in results]}, indent=1))
+        print(json.dumps({"rows": [r.to_dict() for r in results]}, indent=1))
     else:
         print(format_table(results))
     return 0

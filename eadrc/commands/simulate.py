@@ -112,7 +112,7 @@ def _row(run) -> dict:
     d = run.design
     return {"label": run.label, "observer": d.observer.name if hasattr(d.observer, "name") else str(d.observer),
             "wc": d.wc, "wo": d.wo, "wr": list(d.wr)[0] if len(d.wr) else None, "b0": d.b0,
-            "metrics": run.result.metrics.as_dict()}
+            "metrics": run.result.metrics.to_dict()}
 
 
 def _write_csv(path: str, out) -> None:

@@ -261,7 +261,7 @@ def result_dict(res, exp1: dict | None = None) -> dict:
                    "wr": list(res.baseline.wr), "b0": res.baseline.b0, "ts": res.spec.ts}
     out = {
         "design": res.design_dict(),
-        "margins": res.margins.to_row(),
+        "margins": res.margins.to_dict(),
         "objective": res.objective,
         "objective_terms": {k: v / ev_b.terms[k] for k, v in ev_t.terms.items()},
         "constraints": [c.to_dict() for c in res.constraints],
@@ -269,7 +269,7 @@ def result_dict(res, exp1: dict | None = None) -> dict:
         "starts": res.starts,
         "baseline": {
             "design": base_design,
-            "margins": res.baseline_margins.to_row(),
+            "margins": res.baseline_margins.to_dict(),
             "objective": res.baseline_objective,
             "constraints": [c.to_dict() for c in res.baseline_constraints],
         },
@@ -291,7 +291,7 @@ def simulate_exp1(res: TuneResult) -> dict:
     for label, d in (("tuned", res.design), ("baseline", res.baseline)):
         r = run_experiment("exp1", observer=d.observer.name, wc=d.wc, wo=d.wo, wr=d.wr[0] if d.wr else None,
                            b0=d.b0, ts=res.spec.ts or 1e-3, jit=True, progress=False)
-        m = r.runs[0].result.metrics.as_dict()
+        m = r.runs[0].result.metrics.to_dict()
         out[label] = {k: m[k] for k in EXP1_KEYS}
     return out
 
