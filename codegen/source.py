@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import math
 import re
-import shlex
 
 from ..design import InputError, Plant, step_program
 from ..design.discrete import DiscreteDesign
@@ -74,26 +73,10 @@ def _wrap_sum(line: str, indent: str) -> list[str]:
 
 
 def default_command(dd: DiscreteDesign, name: str, precision: str, out_dir: str = ".") -> str | None:
-    """The ``eadrc codegen`` command line that regenerates ``dd``, or None when no flags describe it.
+    """Deprecated: moved to :func:`eadrc.cli.codegen_command_line` (CLI text; removed once no caller is left)."""
+    from eadrc.cli import codegen_command_line
 
-    The CLI covers the nominal plant, the RESO (one resonance) and GPIO members with all observer poles
-    at ``-ω_o``; other designs are regenerated from Python with :func:`emit`.
-    """
-    d = dd.design
-    if d.plant != Plant() or d.poles is not None or d.observer.name not in ("reso", "gpio"):
-        return None
-    parts = ["eadrc codegen", f"--observer {d.observer.name}", f"--wc {d.wc!r}", f"--wo {d.wo!r}"]
-    if d.observer.name == "reso":
-        parts.append("--wr " + ",".join(repr(w) for w in d.wr))
-    parts += [f"--b0 {d.b0!r}", f"--ts {dd.ts!r}", f"--method {dd.method}", f"--law {dd.law}"]
-    if math.isfinite(dd.u_max):
-        parts.append(f"--umax {dd.u_max!r}")
-    if math.isfinite(dd.u_min) and not (math.isfinite(dd.u_max) and dd.u_min == -dd.u_max):
-        parts.append(f"--umin {dd.u_min!r}")
-    if dd.e_max != d.plant.measuring_range:
-        parts.append(f"--e-max {dd.e_max!r}")
-    parts += [f"--precision {precision}", f"--name {name}", f"--out {shlex.quote(str(out_dir))}"]
-    return " ".join(parts)
+    return codegen_command_line(dd, name, precision, out_dir)
 
 
 def _design_comment(dd: DiscreteDesign, precision: str, command: str | None) -> list[str]:
@@ -118,8 +101,8 @@ def _design_comment(dd: DiscreteDesign, precision: str, command: str | None) -> 
         f"e_max          {dd.e_max!r} rad (plausibility bound of e)",
         f"precision      {precision}",
         "",
-        "regenerate:    " + (command if command else "no command-line equivalent (custom plant, poles or "
-                             "observer); call eadrc.codegen.emit() on the design"),
+        "regenerate:    " + (command or "emit() (eadrc.codegen) on the same design, or the eadrc codegen command "
+                             "that wrote these files"),
         "",
         "e = r - theta1 [rad] is the input, the torque command tau [N m] the output. The state x is the",
         "predicted observer state; the saturated command is fed back to the observer (anti-windup).",
@@ -165,8 +148,8 @@ def emit(dd: DiscreteDesign, name: str = "eadrc_ctrl", precision: str = "double"
     precision : {"double", "float"}
         The type ``name_real`` of the state and of the arithmetic.
     command : str or None
-        The regenerating command for the header comment; None builds the ``eadrc codegen`` line
-        (:func:`default_command`).
+        The regenerating command for the header comment (the ``eadrc codegen`` command line passes its own,
+        :func:`eadrc.cli.codegen_command_line`); None names no command.
 
     Returns
     -------
@@ -178,8 +161,6 @@ def emit(dd: DiscreteDesign, name: str = "eadrc_ctrl", precision: str = "double"
     _check_name(name)
     if precision not in PRECISIONS:
         raise InputError(f"precision must be one of {PRECISIONS}, got {precision!r}")
-    if command is None:
-        command = default_command(dd, name, precision)
     M = name.upper()
     real = f"{name}_real"
     ctype = "float" if precision == "float" else "double"

@@ -15,6 +15,7 @@ import importlib.util
 import math
 import os
 import re
+import shlex
 import sys
 import tempfile
 import traceback
@@ -27,10 +28,10 @@ from eadrc.design._validate import InputError
 from eadrc.design.limits import LIMITS, check
 
 if TYPE_CHECKING:
-    from eadrc.design import Design
+    from eadrc.design import Design, DiscreteDesign
 
 __all__ = ["main", "CliError", "InputError", "parse_float_list", "parse_one", "parse_number", "parse_int",
-           "add_design_flags", "designs_from_args", "Outputs", "warn", "warn_unstable"]
+           "add_design_flags", "designs_from_args", "codegen_command_line", "Outputs", "warn", "warn_unstable"]
 
 # subcommand modules under eadrc.commands, in the order --help lists them
 COMMANDS = ("derive", "margins", "simulate", "identify", "codegen", "tune", "demo")
@@ -296,6 +297,41 @@ def designs_from_args(args: argparse.Namespace, *, lists: bool = False, plant=No
                 out.append(as_design(args.observer, wc=wc, wo=wo, wr=None if wr is None else (wr,), b0=b0,
                                      plant=plant))
     return out
+
+
+def codegen_command_line(dd: DiscreteDesign, name: str, precision: str, out_dir: str = ".") -> str | None:
+    """The ``eadrc codegen`` command line that regenerates ``dd``, or None when no flags describe it.
+
+    The CLI covers the nominal plant, the RESO (one resonance) and GPIO members with all observer poles
+    at ``-ω_o``; other designs are regenerated from Python with :func:`eadrc.codegen.emit`. The ``codegen``
+    and ``tune`` commands pass it to :func:`~eadrc.codegen.emit` for the header of the files they write.
+
+    Examples
+    --------
+    >>> from eadrc.design import Design
+    >>> line = codegen_command_line(Design().discretize(1e-3, u_max=2.0), "ctl", "float")
+    >>> line.split(" --b0")[0]
+    'eadrc codegen --observer reso --wc 8.0 --wo 150.0 --wr 15.33097214951819'
+    >>> line.split(" --umax ")[1]
+    '2.0 --precision float --name ctl --out .'
+    """
+    from eadrc.design import Plant
+
+    d = dd.design
+    if d.plant != Plant() or d.poles is not None or d.observer.name not in ("reso", "gpio"):
+        return None
+    parts = ["eadrc codegen", f"--observer {d.observer.name}", f"--wc {d.wc!r}", f"--wo {d.wo!r}"]
+    if d.observer.name == "reso":
+        parts.append("--wr " + ",".join(repr(w) for w in d.wr))
+    parts += [f"--b0 {d.b0!r}", f"--ts {dd.ts!r}", f"--method {dd.method}", f"--law {dd.law}"]
+    if math.isfinite(dd.u_max):
+        parts.append(f"--umax {dd.u_max!r}")
+    if math.isfinite(dd.u_min) and not (math.isfinite(dd.u_max) and dd.u_min == -dd.u_max):
+        parts.append(f"--umin {dd.u_min!r}")
+    if dd.e_max != d.plant.measuring_range:
+        parts.append(f"--e-max {dd.e_max!r}")
+    parts += [f"--precision {precision}", f"--name {name}", f"--out {shlex.quote(str(out_dir))}"]
+    return " ".join(parts)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -11,9 +11,11 @@ from pathlib import Path
 import control
 import numpy as np
 import pytest
-from eadrc.codegen import C_FLAGS, ConstantFormat, Tracer, default_command, emit, write
+from eadrc.codegen import C_FLAGS, ConstantFormat, Tracer, emit, write
 from eadrc.design import Design, Plant, StepOps, as_design, initial_state, reset, step, step_program
 from eadrc.design.program import FLOAT_OPS, STATUS_IMPLAUSIBLE, STATUS_NONFINITE, STATUS_SATURATED, reset_program
+
+from eadrc.cli import codegen_command_line
 
 GCC = shutil.which("gcc")
 needs_gcc = pytest.mark.skipif(GCC is None, reason="gcc not found on PATH (CI installs it)")
@@ -301,7 +303,8 @@ def test_clamp_branch_is_min_max_and_sets_status(tmp_path, lo, hi):
 
 def test_emit_is_deterministic_and_structure_aware():
     dd = DESIGNS["reso"]()
-    a, b = emit(dd, name="ctl"), emit(DESIGNS["reso"](), name="ctl")
+    cmd = codegen_command_line(dd, "ctl", "double")
+    a, b = emit(dd, name="ctl", command=cmd), emit(DESIGNS["reso"](), name="ctl", command=cmd)
     assert a == b
     src = a["ctl.c"]
     body = src[src.index("ctl_step(ctl_state"):]
@@ -349,7 +352,7 @@ def test_comment_text_is_escaped_and_edge_names_compile(tmp_path, name):
     """A regenerating command with ``*/``, ``/*``, a trigraph and a newline stays inside the header comment."""
     dd = DESIGNS["reso"]()
     out = "o*/x /* y ??/\nz"
-    files = emit(dd, name=name, precision="float", command=default_command(dd, name, "float", out_dir=out))
+    files = emit(dd, name=name, precision="float", command=codegen_command_line(dd, name, "float", out_dir=out))
     hdr = files[f"{name}.h"]
     comment = hdr[:hdr.index("\n */\n")]
     assert "*/" not in comment and "/*" not in comment[2:] and "??" not in comment

@@ -16,6 +16,7 @@ MODULES = [
     "eadrc.design.limits",
     "eadrc.codegen.printer",
     "eadrc.codegen.source",
+    "eadrc.cli",
     "eadrc.analysis.frequency",
     "eadrc.analysis.references",
 ]

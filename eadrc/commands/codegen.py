@@ -12,7 +12,7 @@ import argparse
 import tomllib
 from pathlib import Path
 
-from eadrc.cli import CliError, Outputs, add_design_flags, designs_from_args, parse_number, warn
+from eadrc.cli import CliError, Outputs, add_design_flags, codegen_command_line, designs_from_args, parse_number, warn
 from eadrc.design import DiscreteDesign
 
 DEFAULTS = {"observer": "reso", "wc": "8", "wo": "150", "wr": None, "b0": None, "ts": 1e-3, "method": "zoh",
@@ -118,7 +118,7 @@ def _settings(args: argparse.Namespace) -> tuple[dict, dict]:
 
 def run(args) -> int:
     """Emit and write the C files; returns the exit code."""
-    from eadrc.codegen import default_command, emit
+    from eadrc.codegen import emit
 
     s, names = _settings(args)
     for key in ("ts", "umax", "umin", "e_max"):
@@ -140,7 +140,7 @@ def run(args) -> int:
                      "written because of --allow-unstable")
     if notes:
         warn("; ".join(notes))
-    command = default_command(dd, s["name"], s["precision"], out_dir=s["out"])
+    command = codegen_command_line(dd, s["name"], s["precision"], out_dir=s["out"])
     files = emit(dd, name=s["name"], precision=s["precision"], command=command)
     Outputs.directory(names["out"], s["out"], names=tuple(files))
     with Outputs() as staged:
