@@ -14,8 +14,8 @@ import numpy as np
 from _timing import timed as _timed
 from eadrc.analysis.physical import ECP205A_PHYSICAL
 from eadrc.analysis.references import harmonic
-from eadrc.analysis.simulation import BLOCK, block_function, simulate, simulate_plain, step_function
-from eadrc.design import as_design, reset
+from eadrc.analysis.simulation import BLOCK, block_function, initial_z, simulate, simulate_plain, step_function
+from eadrc.design import as_design
 
 DURATION = 20.0
 
@@ -37,7 +37,7 @@ def one_sample_per_call(dd, plant, ref):
     r, rd, rdd = ref.evaluate(t)
     W = np.vstack([r, rd, rdd, np.random.default_rng(0).normal(0.0, plant.noise_std, n), np.zeros((3, n))])
     F = step_function(dd, plant).mapaccum("loop", 2000, 1, {"base": 2})
-    z = np.concatenate([np.zeros(6), reset(dd, r[0], 0.0).x])
+    z = initial_z(dd, r[0])
     Ys = []
     for k0 in range(0, n, 2000):
         Z, Y = F(z, W[:, k0:k0 + 2000])
