@@ -36,10 +36,11 @@ import scipy.linalg
 
 from ._validate import InputError, choice, finite, positive
 from .limits import check
-from .numeric import Design
 
 if TYPE_CHECKING:  # python-control is imported where it is used: it costs seconds at start-up
     import control
+
+    from .numeric import Design  # numeric imports this module (Design.discretize): the annotations only
 
 __all__ = ["DiscreteDesign", "zoh", "place_observer_delta", "francis_feedforward", "METHODS", "LAWS",
            "ZOH_MAX_WO_TS", "EULER_MAX_WO_TS"]

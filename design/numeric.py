@@ -23,8 +23,9 @@ import numpy as np
 import sympy as sp
 
 from ._validate import InputError, distinct_positive, finite, positive
+from .discrete import DiscreteDesign
 from .limits import check
-from .observer import ObserverStructure, b_0, controller_gains, omega_c, reso
+from .observer import ObserverStructure, b_0, controller_gains, gpio, omega_c, reso
 from .plant import Plant
 
 if TYPE_CHECKING:  # python-control is imported where it is used: it costs seconds at start-up
@@ -198,10 +199,9 @@ class Design:
         }
 
     def discretize(self, ts: float = 1e-3, method: str = "zoh", law: str | None = None,
-                   u_min: float | None = None, u_max: float | None = None, e_max: float | None = None):
+                   u_min: float | None = None, u_max: float | None = None,
+                   e_max: float | None = None) -> DiscreteDesign:
         """The discrete form at sampling time ``ts``; see :class:`eadrc.design.discrete.DiscreteDesign`."""
-        from .discrete import DiscreteDesign
-
         return DiscreteDesign.from_design(self, ts=ts, method=method, law=law, u_min=u_min, u_max=u_max,
                                           e_max=e_max)
 
@@ -209,8 +209,6 @@ class Design:
 def as_design(observer: str | ObserverStructure = "reso", wc: float = 8.0, wo: float = 150.0,
               wr: Sequence[float] | None = None, b0: float | None = None, plant: Plant | None = None) -> Design:
     """Convenience constructor by observer name (``reso`` or ``gpio``); ``wr`` ignored for GPIO."""
-    from .observer import gpio
-
     if not isinstance(observer, (str, ObserverStructure)):
         raise InputError(f"observer must be reso, gpio or an ObserverStructure, got {observer!r}")
     if isinstance(observer, str):
