@@ -410,14 +410,15 @@ def test_peak_search_finds_a_narrow_resonance(ts):
 
 @pytest.mark.parametrize("text,word", [
     ("[tune]\nwo_range = [1]\n", "wo_range must be two numbers [lo, hi]"),
-    ("[tune]\nwo_range = [1, \"a\"]\n", "wo_range must be two numbers [lo, hi]"),
+    ("[tune]\nwo_range = [1, \"a\"]\n", "tune.wo_range[1] must be a finite number"),
     ("[tune]\nn_grid = \"x\"\n", "n_grid must be an integer in [50, 10000]"),
     ("[tune]\nn_grid = 100.5\n", "n_grid must be an integer in [50, 10000]"),
     ("[tune]\nn_grid = 100000000\n", "n_grid must be an integer in [50, 10000]"),
-    ("[tune]\nfree = \"wo\"\n", "free must be a list of distinct names among wo, wr, wc, b0"),
-    ("[tune]\nn_starts = \"x\"\n", "n_starts must be an integer >= 1"),
+    ("[tune]\nfree = \"wo\"\n", "tune.free must be a non-empty list of names among wo, wr, wc, b0"),
+    ("[tune]\nn_starts = \"x\"\n", "tune.n_starts must be an integer in [1, 64]"),
     ("[tune]\nw_ref = \"fast\"\n", "w_ref must be a number in (0, 1e+06] rad/s"),
-    ("[constraints]\nnoise_corner = true\n", "noise_corner must be a number in (0, 1e+06] rad/s"),
+    ("[constraints]\nnoise_corner = true\n",
+     "constraints.noise_corner must be a finite number, or false to switch it off"),
     ("[design]\nwc = \"x\"\n", "design.wc must be a number"),
     ("[design]\nwr = [\"x\"]\n", "design.wr must be a number or a list of numbers"),
 ])
@@ -429,7 +430,8 @@ def test_cli_bad_toml_values_are_named_on_one_line(tmp_path, capsys, text, word)
     assert len(err.splitlines()) == 1 and word in err, err
 
 
-@pytest.mark.parametrize("flags,word", [(["--free", "wo,"], "free must be a list"), (["--starts", "0"], "n_starts"),
+@pytest.mark.parametrize("flags,word", [(["--free", "wo,"], "free must be a list"),
+                                        (["--starts", "0"], "--starts must be an integer in [1, 64]"),
                                         (["--free", "wo,wo"], "free must be a list")])
 def test_cli_bad_flags_are_named_on_one_line(capsys, flags, word):
     assert main(["tune", *flags, "--no-simulate"]) == 2
