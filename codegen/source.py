@@ -161,38 +161,46 @@ def emit(dd: DiscreteDesign, name: str = "eadrc_ctrl", precision: str = "double"
     _check_name(name)
     if precision not in PRECISIONS:
         raise InputError(f"precision must be one of {PRECISIONS}, got {precision!r}")
-    M = name.upper()
-    real = f"{name}_real"
-    ctype = "float" if precision == "float" else "double"
-    fmt = ConstantFormat(precision)
-    N = dd.order
-    d = dd.design
-
-    # -- the step and reset bodies: the design stage's programs, traced -------------------------------------
-    lvalues = {f"x{i}": f"s->x[{i}]" for i in range(N)} | {"u": "s->u", "status": "s->status"}
-    tr = Tracer(precision, real, M, outputs=lvalues)
-    out = step_program(dd, [tr.ref(f"s->x[{i}]") for i in range(N)], tr.ref("s->u"), tr.ref("e"), tr.ops)
-    assert [tr.text(v) for v in (*out.x, out.u, out.status)] == list(lvalues.values())
-    body = tr.lines + ["return s->u;"]
-    tr = Tracer(precision, real, M, outputs=lvalues)
-    out0 = reset_program(dd, tr.ref("e0"), tr.ref("u0"), tr.ops)
-    assert [tr.text(v) for v in out0] == list(lvalues.values())
-    reset_body = tr.lines + ["return s->status;"]
-
-    # -- header ----------------------------------------------------------------------------------------------
     comment = _design_comment(dd, precision, command) + [""] + misra_header_lines()
+    return {f"{name}.h": _header(dd, name, precision, comment), f"{name}.c": _source(dd, name, precision, comment),
+            f"{name}_example.c": _example(name), f"{name}.mk": _makefile(name, precision)}
+
+
+def _tracer(dd: DiscreteDesign, name: str, precision: str) -> tuple[Tracer, dict[str, str]]:
+    lvalues = {f"x{i}": f"s->x[{i}]" for i in range(dd.order)} | {"u": "s->u", "status": "s->status"}
+    return Tracer(precision, f"{name}_real", name.upper(), outputs=lvalues), lvalues
+
+
+def _step_body(dd: DiscreteDesign, name: str, precision: str) -> list[str]:
+    """The C statements of ``NAME_step``: the design stage's :func:`~eadrc.design.step_program`, traced."""
+    tr, lvalues = _tracer(dd, name, precision)
+    out = step_program(dd, [tr.ref(f"s->x[{i}]") for i in range(dd.order)], tr.ref("s->u"), tr.ref("e"), tr.ops)
+    assert [tr.text(v) for v in (*out.x, out.u, out.status)] == list(lvalues.values())
+    return tr.lines + ["return s->u;"]
+
+
+def _reset_body(dd: DiscreteDesign, name: str, precision: str) -> list[str]:
+    """The C statements of ``NAME_reset``: :func:`~eadrc.design.program.reset_program`, traced."""
+    tr, lvalues = _tracer(dd, name, precision)
+    out = reset_program(dd, tr.ref("e0"), tr.ref("u0"), tr.ops)
+    assert [tr.text(v) for v in out] == list(lvalues.values())
+    return tr.lines + ["return s->status;"]
+
+
+def _header(dd: DiscreteDesign, name: str, precision: str, comment: list[str]) -> str:
+    """``NAME.h``: the design comment, the constants and status bits, the state type and the prototypes."""
+    M, real, d, fmt, N = name.upper(), f"{name}_real", dd.design, ConstantFormat(precision), dd.order
+    ctype = "float" if precision == "float" else "double"
 
     def lim(v: float) -> str:
         if math.isinf(v):
             return f"(({real})({'-' if v < 0 else ''}INFINITY))"
         return f"(({real}){fmt(v)})"
 
-    needs_math = math.isinf(dd.u_min) or math.isinf(dd.u_max)
-    iF = d.observer.disturbance_index
     state_doc = ", ".join(f"x[{i}] = {s}" for i, s in enumerate(d.observer.state_names))
     h = [_block_comment(comment)]
     h.append(f"#ifndef {M}_H\n#define {M}_H\n")
-    if needs_math:
+    if math.isinf(dd.u_min) or math.isinf(dd.u_max):
         h.append("#include <math.h> /* INFINITY for an unlimited side (a macro; no libm call) */\n")
     h.append(f"/* {real}: the arithmetic type of this controller ({precision} precision). */")
     h.append(f"typedef {ctype} {real};\n")
@@ -232,9 +240,13 @@ def emit(dd: DiscreteDesign, name: str = "eadrc_ctrl", precision: str = "double"
     h.append(f" * ({M}_STATUS_* in s->status say when it was held or clamped). */")
     h.append(f"{real} {name}_step({name}_state *s, {real} e);\n")
     h.append(f"#endif /* {M}_H */")
-    header = "\n".join(h) + "\n"
+    return "\n".join(h) + "\n"
 
-    # -- source ----------------------------------------------------------------------------------------------
+
+def _source(dd: DiscreteDesign, name: str, precision: str, comment: list[str]) -> str:
+    """``NAME.c``: init, and the traced reset and step."""
+    M, real, fmt = name.upper(), f"{name}_real", ConstantFormat(precision)
+    iF = dd.design.observer.disturbance_index
     big = "FLT_MAX" if precision == "float" else "DBL_MAX"
 
     def block(lines: list[str]) -> str:
@@ -249,7 +261,7 @@ def emit(dd: DiscreteDesign, name: str = "eadrc_ctrl", precision: str = "double"
     c.append(f"    s->u = {M}_U_INIT;\n    s->status = 0u;\n}}\n")
     c.append(f"unsigned int {name}_reset({name}_state *s, {real} e0, {real} u0)\n{{")
     c.append(f"    /* checks of e0 and u0; bumpless: x[{iF}] is the disturbance estimate that makes the law give u0 */")
-    c.append(block(reset_body))
+    c.append(block(_reset_body(dd, name, precision)))
     c.append("}\n")
     c.append(f"{real} {name}_step({name}_state *s, {real} e)\n{{")
     c.append("    /* innovation nu, corrected state xh, law v, clamped command usat, next predicted state xn.")
@@ -257,12 +269,15 @@ def emit(dd: DiscreteDesign, name: str = "eadrc_ctrl", precision: str = "double"
     c.append("     * C99 as long as the compiler is not told to assume finite math: no -ffast-math). |e| <= E_MAX")
     c.append("     * rejects NaN, +-inf and implausible samples in one test; a non-finite new state (a NaN or")
     c.append("     * infinite command reaches it through Bd*u) is caught by one test on the sum of its entries. */")
-    c.append(block(body))
+    c.append(block(_step_body(dd, name, precision)))
     c.append("}")
-    source = "\n".join(c) + "\n"
+    return "\n".join(c) + "\n"
 
-    # -- example and Makefile fragment -----------------------------------------------------------------------
-    example = "\n".join([
+
+def _example(name: str) -> str:
+    """``NAME_example.c``: a filter from error samples on stdin to commands on stdout."""
+    real = f"{name}_real"
+    return "\n".join([
         f"/* {name}_example: reads error samples e (one number per line) from stdin and prints the",
         " * torque command of each sample. Build: see " + f"{name}.mk. */",
         "#include <stdio.h>",
@@ -281,7 +296,12 @@ def emit(dd: DiscreteDesign, name: str = "eadrc_ctrl", precision: str = "double"
         "}",
         "",
     ])
-    mk = "\n".join([
+
+
+def _makefile(name: str, precision: str) -> str:
+    """``NAME.mk``: the Makefile fragment with the flags the controller is built (and measured) with."""
+    M = name.upper()
+    return "\n".join([
         f"# {name}: generated controller (include this fragment from a Makefile).",
         "# -ffp-contract=off: no fused multiply-add, so results match the Python reference bit for bit",
         "# (GCC's ISO mode implies it, Clang's default does not).",
@@ -300,4 +320,3 @@ def emit(dd: DiscreteDesign, name: str = "eadrc_ctrl", precision: str = "double"
         f"\t$(CC) $({M}_CFLAGS) -o $@ {name}_example.c {name}.o",
         "",
     ])
-    return {f"{name}.h": header, f"{name}.c": source, f"{name}_example.c": example, f"{name}.mk": mk}
