@@ -24,7 +24,8 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from ..design import PAPER_WR, Design, DiscreteDesign, InputError, Plant, as_design
+from ..design import PAPER_WR, Design, DiscreteDesign, Plant, as_design
+from ..design._validate import choice, positive
 from .physical import ECP205A_PHYSICAL
 from .references import harmonic
 from .simulation import Load, SimResult, simulate, step_load
@@ -52,6 +53,13 @@ class Run:
     result: SimResult
     loads: tuple[Load, ...] = ()
 
+    def to_dict(self) -> dict:
+        """Plain data (JSON): the label, the design's observer, ``wc``, ``wo``, ``wr`` (the first resonant
+        frequency, None for GPIO), ``b0`` and the run's :meth:`Metrics.to_dict`; no signals."""
+        d = self.design
+        return {"label": self.label, "observer": d.observer.name, "wc": d.wc, "wo": d.wo,
+                "wr": d.wr[0] if d.wr else None, "b0": d.b0, "metrics": self.result.metrics.to_dict()}
+
 
 @dataclass(frozen=True, eq=False)
 class ExperimentResult:
@@ -60,6 +68,11 @@ class ExperimentResult:
     name: str
     description: str
     runs: tuple[Run, ...]
+
+    def to_dict(self) -> dict:
+        """Plain data (JSON; the document of ``eadrc simulate --json``): ``{"experiment": name, "runs": [...]}``
+        with each run's :meth:`Run.to_dict`."""
+        return {"experiment": self.name, "runs": [r.to_dict() for r in self.runs]}
 
 
 @dataclass(frozen=True)
@@ -112,21 +125,18 @@ def run_experiment(name: str, observer: str = "reso", wc: float = 8.0, wo: float
                    wr: float | None = None, duration: float | None = None, seed: int = 0, *,
                    b0: float | None = None, plant: Plant | None = None, ts: float = 1e-3, method: str = "zoh",
                    law: str | None = None,
-                   progress: bool | None = None, jit: bool = False) -> ExperimentResult:
+                   progress: Callable[[float], None] | None = None, jit: bool = False) -> ExperimentResult:
     """Run experiment ``name`` (``exp1`` … ``exp4``) and return its runs.
 
     ``method`` and ``law`` are the discretisation (see the design stage; ``law`` None = its default). ``wr``
     defaults to the paper's 2π·2.44 rad/s (ignored by GPIO), ``b0`` to 1/J1, ``plant`` to :data:`ECP205A_PHYSICAL`,
-    ``duration`` to :data:`DEFAULT_DURATION`. Every run uses the same noise ``seed``.
+    ``duration`` to :data:`DEFAULT_DURATION`. Every run uses the same noise ``seed``. ``progress`` is passed to
+    :func:`~eadrc.analysis.simulation.simulate` for every run (the fraction of that run done; 1.0 ends a run).
     """
-    if name not in EXPERIMENTS:
-        raise InputError(f"experiment must be one of {', '.join(EXPERIMENTS)}, got {name!r}")
-    if observer not in ("reso", "gpio"):
-        raise InputError(f"observer must be reso or gpio, got {observer!r}")
+    choice("experiment", name, EXPERIMENTS)
+    choice("observer", observer, ("reso", "gpio"))
     plant = ECP205A_PHYSICAL if plant is None else plant
-    duration = DEFAULT_DURATION if duration is None else float(duration)
-    if not duration > 0:
-        raise InputError(f"duration must be > 0 s, got {duration!r}")
+    duration = DEFAULT_DURATION if duration is None else positive("duration", duration)
     wr = PAPER_WR if wr is None else float(wr)
     desc, build = EXPERIMENTS[name]
     specs = build(observer, float(wc), float(wo), wr, b0, plant, duration)

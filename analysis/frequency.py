@@ -38,6 +38,7 @@ import numpy as np
 from scipy import optimize, signal
 
 from ..design import Design, InputError, Plant
+from ..design._validate import choice, instance_of, positive
 
 __all__ = [
     "Crossing",
@@ -51,8 +52,6 @@ __all__ = [
     "ROW_KEYS",
     "ClosedLoopMaps",
     "closed_loop_maps",
-    "format_table",
-    "paper_table",
     "is_stable",
 ]
 
@@ -103,26 +102,29 @@ class Loop:
     ts: float | None = None
 
 
-def _check_ts(ts: float | None) -> float | None:
-    if ts is None:
-        return None
-    try:
-        ts = float(ts)
-    except (TypeError, ValueError):
-        raise InputError(f"ts must be a number > 0 (seconds) or None, got {ts!r}") from None
-    if not math.isfinite(ts) or ts <= 0:
-        raise InputError(f"ts must be a finite number > 0 (seconds) or None, got {ts!r}")
-    return ts
+def _checked(design: Design, plant: Plant | None, ts: float | None, method: str) -> tuple[Plant, float | None]:
+    """The checked arguments every entry point takes: the plant (default ``design.plant``) and ``ts`` as float."""
+    instance_of("design", design, Design, "an eadrc.design.Design")
+    ts = None if ts is None else positive("ts", ts)
+    choice("method", method, ("zoh", "euler"))
+    return (design.plant if plant is None else plant), ts
 
 
-def _check_design(design: Design) -> None:
-    if not isinstance(design, Design):
-        raise InputError(f"design must be an eadrc.design.Design, got {type(design).__name__}")
+@dataclass(frozen=True, eq=False)
+class _PlantParts:
+    """θ1/τ of one plant: a state-space realisation (A, B, C; D = 0) and its zeros, poles and gain."""
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    zeros: np.ndarray
+    poles: np.ndarray
+    gain: float
 
 
 @lru_cache(maxsize=32)
-def _plant_parts(plant: Plant, ts: float | None):
-    """(A, B, C) and (zeros, poles, gain) of θ1/τ; continuous zpk from the eq. (38) polynomials. Cached per plant."""
+def _plant_parts(plant: Plant, ts: float | None) -> _PlantParts:
+    """θ1/τ in both forms; the continuous zpk from the eq. (38) polynomials. Cached per plant."""
     ss = plant.state_space(1)
     if ts is None:
         tf = plant.transfer_function(1)
@@ -131,8 +133,8 @@ def _plant_parts(plant: Plant, ts: float | None):
     else:
         ss = control.c2d(ss, ts, "zoh")
         z, p, k = _zpk(ss.A, ss.B, ss.C, ss.D, ts)
-    mats = tuple(np.array(m, dtype=float) for m in (ss.A, ss.B, ss.C))
-    return mats, (np.asarray(z, complex), np.asarray(p, complex), float(np.real(k)))
+    A, B, C = (np.array(m, dtype=float) for m in (ss.A, ss.B, ss.C))
+    return _PlantParts(A, B, C, np.asarray(z, complex), np.asarray(p, complex), float(np.real(k)))
 
 
 def _zpk(A, B, C, D, ts: float | None) -> tuple[np.ndarray, np.ndarray, float]:
@@ -173,12 +175,6 @@ def _zpk(A, B, C, D, ts: float | None) -> tuple[np.ndarray, np.ndarray, float]:
     return min(cands, key=err)
 
 
-def _check_method(method: str) -> str:
-    if method not in ("zoh", "euler"):
-        raise InputError(f"method must be one of zoh, euler, got {method!r}")
-    return method
-
-
 def _controller_ss(design: Design, ts: float | None, method: str = "zoh") -> control.StateSpace:
     return design.controller_ss() if ts is None else design.discretize(ts, method=method).controller_ss()
 
@@ -201,12 +197,9 @@ def loop(design: Design, plant: Plant | None = None, ts: float | None = None, me
     -------
     Loop
     """
-    _check_design(design)
-    ts = _check_ts(ts)
-    _check_method(method)
-    plant = design.plant if plant is None else plant
-    (A, B, C), _ = _plant_parts(plant, ts)
-    Gp = control.ss(A, B, C, 0.0, ts) if ts is not None else control.ss(A, B, C, 0.0)
+    plant, ts = _checked(design, plant, ts, method)
+    pp = _plant_parts(plant, ts)
+    Gp = control.ss(pp.A, pp.B, pp.C, 0.0, ts) if ts is not None else control.ss(pp.A, pp.B, pp.C, 0.0)
     Gc = _controller_ss(design, ts, method)
     W = control.series(Gc, Gp)
     one = control.ss([], [], [], [[1.0]], ts) if ts is not None else control.ss([], [], [], [[1.0]])
@@ -262,42 +255,68 @@ class _Factored:
                 - sum(cmath.phase(x - p) for p in self.poles.tolist()))
 
     def w_max(self) -> float:
-        return math.pi / self.ts if self.ts is not None else 1e3 * max(_mode_freqs(self)[0], 1.0)
+        return math.pi / self.ts if self.ts is not None else 1e3 * max(_mode_freqs(self).fastest, 1.0)
 
 
-def _snap(p: np.ndarray, ts: float | None) -> tuple[np.ndarray, np.ndarray]:
-    """Poles moved exactly onto the stability boundary when within ``_BOUNDARY_RTOL``; and the mask of those."""
-    p = np.array(p, dtype=complex)
+def _on_boundary(p: np.ndarray, ts: float | None) -> np.ndarray:
+    """Mask of the poles within ``_BOUNDARY_RTOL`` of the stability boundary."""
     if ts is None:
-        on = np.abs(p.real) <= _BOUNDARY_RTOL * np.maximum(1.0, np.abs(p))
-        p[on] = 1j * p[on].imag
-    else:
-        on = np.abs(np.abs(p) - 1.0) <= _BOUNDARY_RTOL
-        p[on] = np.exp(1j * np.angle(p[on]))
-    return p, on
+        return np.abs(p.real) <= _BOUNDARY_RTOL * np.maximum(1.0, np.abs(p))
+    return np.abs(np.abs(p) - 1.0) <= _BOUNDARY_RTOL
 
 
-def _factored(design: Design, plant: Plant, ts: float | None, method: str = "zoh") -> tuple[_Factored, np.ndarray]:
-    """The factored loop and the closed-loop state matrix's ingredients (A, B, C of W)."""
-    (Ap, Bp, Cp), (zp, pp, kp) = _plant_parts(plant, ts)
+def _snap(p: np.ndarray, ts: float | None) -> np.ndarray:
+    """Poles moved exactly onto the stability boundary when within ``_BOUNDARY_RTOL`` (:func:`_on_boundary`)."""
+    p = np.array(p, dtype=complex)
+    on = _on_boundary(p, ts)
+    p[on] = 1j * p[on].imag if ts is None else np.exp(1j * np.angle(p[on]))
+    return p
+
+
+@dataclass(frozen=True, eq=False)
+class _FactoredLoop:
+    """The loop W in factored form (``zpk``) and as a series state-space realisation (A, B, C; D = 0)."""
+
+    zpk: _Factored
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+
+    def closed_loop_poles(self, gain: complex = 1.0) -> np.ndarray:
+        """Eigenvalues of ``A − gain·B·C``: the poles of the loop closed around ``gain·W``."""
+        return np.linalg.eigvals(self.A - gain * (self.B @ self.C))
+
+
+def _factored(design: Design, plant: Plant, ts: float | None, method: str = "zoh") -> _FactoredLoop:
+    """The loop W = Gc·Gp, factored and realised (the controller first: state ``x = [xc, xp]``)."""
+    pp = _plant_parts(plant, ts)
     Gc = _controller_ss(design, ts, method)
     Ac, Bc, Cc, Dc = (np.array(m, dtype=float) for m in (Gc.A, Gc.B, Gc.C, Gc.D))
     zc, pc, kc = _zpk(Ac, Bc, Cc, Dc, ts)
-    zeros = np.concatenate([np.asarray(zc, complex), zp])
-    poles, on = _snap(np.concatenate([np.asarray(pc, complex), pp]), ts)
+    zeros = np.concatenate([np.asarray(zc, complex), pp.zeros])
+    raw = np.concatenate([np.asarray(pc, complex), pp.poles])
+    poles, on = _snap(raw, ts), _on_boundary(raw, ts)
     wb = np.abs(poles[on].imag) if ts is None else np.abs(np.angle(poles[on])) / ts
     bw = sorted({float(w) for w in wb if w > 0.0})
-    fac = _Factored(zeros=zeros, poles=poles, gain=float(np.real(kc)) * kp, ts=ts, boundary=tuple(bw))
-    # series realisation of W = Gp·Gc (controller first): x = [xc, xp]
-    nc, npl = Ac.shape[0], Ap.shape[0]
-    A = np.block([[Ac, np.zeros((nc, npl))], [Bp @ Cc, Ap]])
-    B = np.vstack([Bc, Bp @ Dc])
-    C = np.hstack([np.zeros((1, nc)), Cp])
-    return fac, (A, B, C)
+    fac = _Factored(zeros=zeros, poles=poles, gain=float(np.real(kc)) * pp.gain, ts=ts, boundary=tuple(bw))
+    nc, npl = Ac.shape[0], pp.A.shape[0]
+    A = np.block([[Ac, np.zeros((nc, npl))], [pp.B @ Cc, pp.A]])
+    B = np.vstack([Bc, pp.B @ Dc])
+    C = np.hstack([np.zeros((1, nc)), pp.C])
+    return _FactoredLoop(fac, A, B, C)
 
 
-def _mode_freqs(fac: _Factored) -> tuple[float, float, list[tuple[float, float]]]:
-    """(largest, smallest nonzero natural frequency, [(ω_n, ζ)] of all poles and zeros)."""
+@dataclass(frozen=True)
+class _Modes:
+    """Natural frequencies of the poles and zeros of a factored loop."""
+
+    fastest: float  # largest nonzero natural frequency [rad/s] (1 if there is none)
+    slowest: float  # smallest nonzero natural frequency [rad/s] (1 if there is none)
+    modes: list[tuple[float, float]]  # (ω_n, ζ) of every pole and zero with ω_n > 0
+
+
+def _mode_freqs(fac: _Factored) -> _Modes:
+    """:class:`_Modes` of all poles and zeros of ``fac``."""
     out = []
     for r in np.concatenate([fac.zeros, fac.poles]):
         if fac.ts is None:
@@ -310,17 +329,17 @@ def _mode_freqs(fac: _Factored) -> tuple[float, float, list[tuple[float, float]]
         if wn > 0 and math.isfinite(wn):
             out.append((float(wn), float(zeta)))
     wns = [w for w, _ in out] or [1.0]
-    return max(wns), min(wns), out
+    return _Modes(max(wns), min(wns), out)
 
 
 def _segments(fac: _Factored) -> list[np.ndarray]:
     """Frequency grids of the pieces between boundary poles: log-spaced plus dense across light modes."""
-    wmax_n, wmin_n, modes = _mode_freqs(fac)
-    lo = 1e-3 * wmin_n
-    hi = fac.w_max() * (1.0 - 1e-9) if fac.ts is not None else 1e3 * wmax_n
+    mf = _mode_freqs(fac)
+    lo = 1e-3 * mf.slowest
+    hi = fac.w_max() * (1.0 - 1e-9) if fac.ts is not None else 1e3 * mf.fastest
     n = max(int(_PER_DECADE * math.log10(hi / lo)), 50)
     pts = [np.geomspace(lo, hi, n)]
-    for wn, zeta in modes:
+    for wn, zeta in mf.modes:
         z = min(max(abs(zeta), 1e-6), 0.5)
         pts.append(wn * (1.0 + z * np.linspace(-8.0, 8.0, _PER_MODE)))
     grid = np.unique(np.concatenate(pts))
@@ -515,11 +534,8 @@ def closed_loop_poles(design: Design, plant: Plant | None = None, ts: float | No
     Eigenvalues of ``A − gain·B·C`` of the series realisation of W (strictly proper, D = 0); ``method`` is the
     controller's discretisation (with ``ts``).
     """
-    _check_design(design)
-    ts = _check_ts(ts)
-    _check_method(method)
-    _, (A, B, C) = _factored(design, design.plant if plant is None else plant, ts, method)
-    return np.linalg.eigvals(A - gain * (B @ C))
+    plant, ts = _checked(design, plant, ts, method)
+    return _factored(design, plant, ts, method).closed_loop_poles(gain)
 
 
 def is_stable(poles: np.ndarray, ts: float | None) -> bool:
@@ -531,11 +547,8 @@ def is_stable(poles: np.ndarray, ts: float | None) -> bool:
 def loop_response(design: Design, omega, plant: Plant | None = None, ts: float | None = None,
                   method: str = "zoh") -> np.ndarray:
     """W(jω) (or W(e^{jωTs})) on ``omega`` [rad/s], from the factored loop (``method``: the controller's)."""
-    _check_design(design)
-    ts = _check_ts(ts)
-    _check_method(method)
-    fac, _ = _factored(design, design.plant if plant is None else plant, ts, method)
-    return fac.value(np.asarray(omega, dtype=float))
+    plant, ts = _checked(design, plant, ts, method)
+    return _factored(design, plant, ts, method).zpk.value(np.asarray(omega, dtype=float))
 
 
 def margins(design: Design, plant: Plant | None = None, ts: float | None = None,
@@ -557,12 +570,9 @@ def margins(design: Design, plant: Plant | None = None, ts: float | None = None,
     -------
     MarginResult
     """
-    _check_design(design)
-    ts = _check_ts(ts)
-    _check_method(method)
-    plant = design.plant if plant is None else plant
-    fac, (A, B, C) = _factored(design, plant, ts, method)
-    cl = np.linalg.eigvals(A - B @ C)
+    plant, ts = _checked(design, plant, ts, method)
+    fl = _factored(design, plant, ts, method)
+    cl = fl.closed_loop_poles()
     cl = cl[np.lexsort((cl.imag, cl.real))]
     stable = is_stable(cl, ts)
     bad = cl[np.abs(cl) >= 1.0] if ts is not None else cl[cl.real >= 0.0]
@@ -571,10 +581,15 @@ def margins(design: Design, plant: Plant | None = None, ts: float | None = None,
                 closed_loop_poles=tuple(complex(p) for p in cl), unstable_poles=tuple(complex(p) for p in bad))
     if not stable:
         return MarginResult(**base)
-    cr = _crossings(fac)
+    cr = _crossings(fl.zpk)
+    return MarginResult(**base, **_crossing_margins(cr), **_disk_margins(fl.zpk), crossings=tuple(cr))
+
+
+def _crossing_margins(cr: list[Crossing]) -> dict:
+    """The :class:`MarginResult` fields read off the crossings: gain, phase and delay margins, stable gain range."""
     gains = [c for c in cr if c.kind == "gain"]
     phases = [c for c in cr if c.kind == "phase"]
-    w_gc = pm = gm_up = gm_lo = delay = None
+    w_gc = pm = gm_up = gm_lo = None
     if gains:
         g = min(gains, key=lambda c: abs(c.value))
         w_gc, pm = g.omega, g.value
@@ -587,15 +602,20 @@ def margins(design: Design, plant: Plant | None = None, ts: float | None = None,
         delay = math.inf
     interval_k = (max((c.value for c in phases if c.value < 0), default=-math.inf),
                   min((c.value for c in phases if c.value > 0), default=math.inf))
+    return dict(gm_upper_db=gm_up, gm_lower_db=gm_lo, pm_deg=pm, w_gc=w_gc, gain_interval_db=interval_k,
+                delay_margin_s=delay)
+
+
+def _disk_margins(fac: _Factored) -> dict:
+    """The :class:`MarginResult` fields of the balanced disk margin: α and the gain and phase variations it
+    guarantees."""
     peak, wpeak = _disk(fac)
     alpha = 2.0 / peak
     lo_hi = ((1 - alpha / 2) / (1 + alpha / 2), (1 + alpha / 2) / (1 - alpha / 2) if alpha < 2 else math.inf)
     interval = (20 * math.log10(lo_hi[0]) if lo_hi[0] > 0 else -math.inf,
                 20 * math.log10(lo_hi[1]) if math.isfinite(lo_hi[1]) else math.inf)
-    return MarginResult(**base, gm_upper_db=gm_up, gm_lower_db=gm_lo, pm_deg=pm, w_gc=w_gc,
-                        gain_interval_db=interval_k, disk_margin=alpha,
-                        disk_gain_interval_db=interval, disk_phase_deg=math.degrees(2 * math.atan(alpha / 2)),
-                        disk_omega=wpeak, delay_margin_s=delay, crossings=tuple(cr))
+    return dict(disk_margin=alpha, disk_gain_interval_db=interval,
+                disk_phase_deg=math.degrees(2 * math.atan(alpha / 2)), disk_omega=wpeak)
 
 
 def paper_grid(wc: float) -> list[Design]:
@@ -638,18 +658,15 @@ def closed_loop_maps(design: Design, omega, plant: Plant | None = None, ts: floa
 
     ``method`` is the controller's discretisation with ``ts`` (default zoh).
     """
-    _check_design(design)
-    ts = _check_ts(ts)
-    _check_method(method)
-    plant = design.plant if plant is None else plant
+    plant, ts = _checked(design, plant, ts, method)
     omega = np.asarray(omega, dtype=float)
     if np.any(~np.isfinite(omega)) or np.any(omega < 0):
         raise InputError("omega must contain finite frequencies >= 0 [rad/s]")
-    _, (zp, pp, kp) = _plant_parts(plant, ts)
+    pp = _plant_parts(plant, ts)
     Gc = _controller_ss(design, ts, method)
     zc, pc, kc = _zpk(*(np.array(m, dtype=float) for m in (Gc.A, Gc.B, Gc.C, Gc.D)), ts)
-    fp = _Factored(zeros=zp, poles=_snap(pp, ts)[0], gain=kp, ts=ts, boundary=())
-    fc = _Factored(zeros=np.asarray(zc, complex), poles=_snap(pc, ts)[0], gain=float(np.real(kc)), ts=ts, boundary=())
+    fp = _Factored(zeros=pp.zeros, poles=_snap(pp.poles, ts), gain=pp.gain, ts=ts, boundary=())
+    fc = _Factored(zeros=np.asarray(zc, complex), poles=_snap(pc, ts), gain=float(np.real(kc)), ts=ts, boundary=())
     with np.errstate(divide="ignore", invalid="ignore"):
         gp, gc = fp.value(omega), fc.value(omega)
         w = gp * gc
@@ -657,51 +674,3 @@ def closed_loop_maps(design: Design, omega, plant: Plant | None = None, ts: floa
     return ClosedLoopMaps(omega=omega, W=w, W_phase=fp.phase(omega) + fc.phase(omega), S=s, T=w * s, Ge=s,
                           Gd=gp * s, Gn=gc * s, Gc=gc, Gp=gp)
 
-
-def _fmt(x: float | None, spec: str = ".2f") -> str:
-    if x is None:
-        return "—"
-    if not math.isfinite(x):
-        return "inf" if x > 0 else "-inf"
-    return format(x, spec)
-
-
-def format_table(results: list[MarginResult]) -> str:
-    """One line per loop: observer, ωc, ωo, ωr, +GM, −GM, PM, ω_gc, disk margin, delay margin, the stable gain
-    range [dB] around the nominal loop, verdict.
-
-    The stable range is shown because the defined −GM (last phase crossing below ω_gc) is not always where a
-    gain reduction destabilises the loop: a loop that crosses 0 dB several times can lose stability sooner.
-    """
-    head = (f"{'observer':8} {'wc':>6} {'wo':>7} {'wr':>8} {'+GM[dB]':>8} {'-GM[dB]':>8} {'PM[deg]':>8} "
-            f"{'w_gc':>8} {'disk':>6} {'delay[ms]':>9} {'stable gain [dB]':>17}  stable")
-    lines = [head]
-    for r in results:
-        wr = ",".join(f"{w:.4g}" for w in r.wr) or "-"
-        dm = None if r.delay_margin_s is None else 1e3 * r.delay_margin_s
-        verdict = "yes" if r.stable else "NO: " + " ".join(f"{p.real:.4g}{p.imag:+.4g}j" for p in r.unstable_poles)
-        gi = "-" if r.gain_interval_db is None else f"{_fmt(r.gain_interval_db[0])}..{_fmt(r.gain_interval_db[1])}"
-        lines.append(f"{r.observer:8} {r.wc:6.4g} {r.wo:7.4g} {wr:>8} {_fmt(r.gm_upper_db):>8} "
-                     f"{_fmt(r.gm_lower_db):>8} {_fmt(r.pm_deg):>8} {_fmt(r.w_gc, '.4g'):>8} "
-                     f"{_fmt(r.disk_margin, '.3f'):>6} {_fmt(dm, '.3f'):>9} {gi:>17}  {verdict}")
-    return "\n".join(lines)
-
-
-def paper_table(wc: float, ts: float | None = None) -> str:
-    """The paper's Table 1 (wc = 10) or Table 2 (wc = 20) layout: columns ωo × ωr, rows +GM, −GM, PM per observer.
-
-    GPIO has no ω_r: its value is repeated across the three ω_r columns of each ω_o.
-    """
-    res = {(d.observer.name, d.wo, d.wr): margins(d, ts=ts) for d in paper_grid(wc)}
-    cols = [(f * wc, wr) for f in (8, 16, 24) for wr in (4.0, 16.0, 32.0)]
-    lines = [f"wc = {wc:g} rad/s" + ("" if ts is None else f", Ts = {ts:g} s"),
-             f"{'wo':14}" + "".join(f"{f'{f}wc = {f * wc:g}':>27}" for f in (8, 16, 24)),
-             f"{'wr [rad/s]':14}" + "".join(f"{wr:9g}" for _, wr in cols)]
-    for obs in ("gpio", "reso"):
-        for key, name in (("gm_upper_db", "+GM [dB]"), ("gm_lower_db", "-GM [dB]"), ("pm_deg", "PM [deg]")):
-            vals = []
-            for wo, wr in cols:
-                r = res[(obs, wo, () if obs == "gpio" else (wr,))]
-                vals.append(_fmt(getattr(r, key)) if r.stable else "unstab")
-            lines.append(f"{obs.upper() + ' ' + name:14}" + "".join(f"{v:>9}" for v in vals))
-    return "\n".join(lines)

@@ -28,6 +28,7 @@ import casadi as ca
 import numpy as np
 
 from ..design import InputError, Plant
+from ..design._validate import integer_at_least, positive
 
 __all__ = [
     "COULOMB_SMOOTHING",
@@ -130,10 +131,8 @@ def rk4_function(plant: Plant, ts: float, substeps: int = 4) -> ca.Function:
     the exact ZOH sampled loop to ~2e-12 relative over 3 s; on the physical plant (tanh friction, limit) θ
     agrees with a 16-substep run to ~1e-5 relative over 5 s (the friction and limit kinks reduce the order).
     """
-    if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
-        raise InputError(f"substeps must be an integer >= 1, got {substeps!r}")
-    if not (math.isfinite(ts) and ts > 0):
-        raise InputError(f"ts must be > 0, got {ts!r}")
+    integer_at_least("substeps", substeps, 1)
+    ts = positive("ts", ts)
     h = ts / substeps
     need = min_substeps(plant, ts)
     if substeps < need:

@@ -18,7 +18,7 @@ from ..design import (
 )
 from .frequency import MarginResult, closed_loop_maps
 
-__all__ = ["sensitivity_plot", "loop_bode_plot", "margins_table_text"]
+__all__ = ["sensitivity_plot", "loop_bode_plot"]
 
 _TITLES = {"Ge": r"$|G_e(j\omega)|$ (40): reference $\to$ error", "Gd": r"$|G_d(j\omega)|$ (41): load $\to\theta_1$",
            "Gn": r"$|G_n(j\omega)|$ (42): noise $\to\tau$"}
@@ -30,15 +30,18 @@ def _label(d: Design) -> str:
 
 
 def sensitivity_plot(designs: Sequence[Design], which: str = "Ge", omega=None, ts: float | None = None,
-                     ax: Axes | None = None) -> Axes:
-    """Magnitude [dB] of Ge (Fig. 5), Gd (Fig. 6) or Gn (Fig. 7) for each design; returns the Axes."""
+                     ax: Axes | None = None, method: str = "zoh") -> Axes:
+    """Magnitude [dB] of Ge (Fig. 5), Gd (Fig. 6) or Gn (Fig. 7) for each design; returns the Axes.
+
+    With ``ts`` the sampled loop, its controller discretised by ``method`` (``zoh`` or ``euler``).
+    """
     if which not in _TITLES:
         raise InputError(f"which must be one of Ge, Gd, Gn, got {which!r}")
     omega = np.geomspace(0.1, 1e3, 3000) if omega is None else np.asarray(omega, dtype=float)
     if ax is None:
         _, ax = plt.subplots(figsize=(7, 4))
     for d in designs:
-        maps = closed_loop_maps(d, omega, ts=ts)
+        maps = closed_loop_maps(d, omega, ts=ts, method=method)
         mag = np.abs(getattr(maps, which))
         ax.semilogx(omega, 20 * np.log10(np.maximum(mag, 1e-300)), label=_label(d))
     ax.set_xlabel("ω [rad/s]")
@@ -73,9 +76,3 @@ def loop_bode_plot(design: Design, result: MarginResult, omega=None, ts: float |
         ax.grid(True, which="both", alpha=0.3)
     return axes
 
-
-def margins_table_text(results: Sequence[MarginResult]) -> str:
-    """The paper-style table (rows +GM, −GM, PM; one column per design) as text."""
-    from .frequency import format_table
-
-    return format_table(results)

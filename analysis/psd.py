@@ -17,6 +17,7 @@ import numpy as np
 import scipy.signal
 
 from ..design import InputError, Plant
+from ..design._validate import positive
 from .physical import ECP205A_PHYSICAL, rk4_function
 from .references import PAPER_FREQ_HZ
 
@@ -66,9 +67,7 @@ class PSDResult:
 def welch_psd(x, fs: float, nperseg: int | None = None) -> PSDResult:
     """Welch PSD of ``x`` sampled at ``fs`` [Hz] (> 0); ``nperseg`` defaults to half the record (>= 8 samples)."""
     x = np.asarray(x, dtype=float).ravel()
-    fs = float(fs)
-    if not (math.isfinite(fs) and fs > 0):
-        raise InputError(f"fs must be > 0 Hz, got {fs!r}")
+    fs = positive("fs", fs)
     if x.size < 16:
         raise InputError(f"the signal must have at least 16 samples, got {x.size}")
     if not np.all(np.isfinite(x)):
@@ -126,8 +125,7 @@ def open_loop_run(plant: Plant = ECP205A_PHYSICAL, freq_hz: float = PAPER_FREQ_H
 
     The measurement is quantised and noisy like in the closed loop (``plant.encoder_counts``, ``noise_std``).
     """
-    if not duration > 0:
-        raise InputError(f"duration must be > 0 s, got {duration!r}")
+    duration = positive("duration", duration)
     n = int(round(duration / ts))
     t = np.arange(n) * ts
     tau = amplitude * np.sin(2 * math.pi * freq_hz * t)

@@ -25,6 +25,7 @@ import numpy as np
 import scipy.interpolate
 
 from ..design import PAPER_WR, InputError
+from ..design._validate import finite, nonnegative, positive
 
 __all__ = ["Reference", "harmonic", "polynomial", "samples", "PAPER_FREQ_HZ", "PAPER_AMPLITUDE"]
 
@@ -58,13 +59,6 @@ class Reference:
                 np.broadcast_to(np.asarray(rdd, float), t.shape).copy())
 
 
-def _finite(name: str, v: float) -> float:
-    v = float(v)
-    if not math.isfinite(v):
-        raise InputError(f"{name} must be finite, got {v!r}")
-    return v
-
-
 def harmonic(amplitude: float = PAPER_AMPLITUDE, freq_hz: float = PAPER_FREQ_HZ, phase: float = 0.0,
              offset: float = 0.0, fade_in: float = 0.0) -> Reference:
     """``amplitude·sin(2π·freq_hz·t + phase) + offset``; ``freq_hz`` > 0.
@@ -72,14 +66,9 @@ def harmonic(amplitude: float = PAPER_AMPLITUDE, freq_hz: float = PAPER_FREQ_HZ,
     ``fade_in`` > 0 [s] multiplies the sine by a quintic ramp from 0 to 1 over ``[0, fade_in]`` (zero slope
     and curvature at both ends), so the run starts at rest instead of with a velocity step.
     """
-    a = _finite("amplitude", amplitude)
-    f = _finite("freq_hz", freq_hz)
-    if f <= 0:
-        raise InputError(f"freq_hz must be > 0, got {freq_hz!r}")
-    ph, off = _finite("phase", phase), _finite("offset", offset)
-    tf = _finite("fade_in", fade_in)
-    if tf < 0:
-        raise InputError(f"fade_in must be >= 0 s, got {fade_in!r}")
+    a, f = finite("amplitude", amplitude), positive("freq_hz", freq_hz)
+    ph, off = finite("phase", phase), finite("offset", offset)
+    tf = nonnegative("fade_in", fade_in)
     w = 2 * math.pi * f
 
     def fn(t):
@@ -104,12 +93,11 @@ def polynomial(points: Sequence[float], durations: Sequence[float], start: float
     Each move is ``p0 + (p1 − p0)·(10σ³ − 15σ⁴ + 6σ⁵)``, σ = (t − t_i)/T_i: zero velocity and acceleration at
     both ends. The last point is held afterwards; before t = 0 the reference is ``start``.
     """
-    pts = [_finite("start", start)] + [_finite("points", p) for p in points]
-    durs = [_finite("durations", d) for d in durations]
+    pts = [finite("start", start)] + [finite(f"points[{i}]", p) for i, p in enumerate(points)]
+    durs = [finite(f"durations[{i}]", d) for i, d in enumerate(durations)]
     if len(durs) != len(pts) - 1 or not durs:
         raise InputError(f"durations must have one entry per point ({len(pts) - 1}), got {len(durs)}")
-    if any(d <= 0 for d in durs):
-        raise InputError(f"durations must be > 0, got {list(durations)!r}")
+    durs = [positive(f"durations[{i}]", d) for i, d in enumerate(durs)]
     t_starts = np.concatenate([[0.0], np.cumsum(durs)])
 
     def fn(t):

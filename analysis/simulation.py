@@ -10,8 +10,8 @@ Per sample ``k`` (``t_k = k·Ts``)::
 The step function is ``mapaccum``-ed over the samples: :func:`loop_function` is the whole run as one CasADi
 graph (differentiable); :func:`simulate` evaluates the same arithmetic (bit-identical) with :data:`BLOCK`
 samples unrolled per SX function (:func:`block_function`, run by CasADi's SX virtual machine; no compiler
-needed), in chunks of samples, carrying the state (cheaper to build than one long graph, and it can report
-progress). Arrays go in and out through CasADi's buffer interface, without conversion.
+needed), in chunks of samples, carrying the state (cheaper to build than one long graph, and the caller can
+follow the progress: ``progress=callback``). Arrays go in and out through CasADi's buffer interface, without conversion.
 Load torques are sampled at ``t_k`` and held over the sample. The step's checks run too (a sample beyond
 ``e_max`` is rejected, a non-finite state reset; :mod:`eadrc.design.program`): the state ``z`` carries the last
 command, which such a sample holds, as the Python reference and the C code do.
@@ -36,6 +36,7 @@ import scipy.integrate
 import scipy.signal
 
 from ..design import DiscreteDesign, InputError, Plant, StepOps, reset, step, step_program
+from ..design._validate import choice, finite, instance_of, integer_at_least, positive
 from ..design.program import STATUS_SATURATED
 from .physical import accel_numpy, dynamics_function, min_substeps, rk4_function
 from .references import Reference, samples
@@ -47,10 +48,14 @@ __all__ = [
     "Metrics",
     "SimResult",
     "BLOCK",
+    "MAX_KEYS_PER_DESIGN",
+    "MAX_CHUNK_FUNCTIONS",
     "step_function",
     "block_function",
     "loop_function",
     "initial_z",
+    "chunk_calls",
+    "cached_lengths",
     "simulate",
     "simulate_plain",
     "compute_metrics",
@@ -87,15 +92,12 @@ class Load:
     name: str = "load"
 
     def __post_init__(self) -> None:
-        if self.disc not in (1, 2, 3):
-            raise InputError(f"disc must be 1, 2 or 3, got {self.disc!r}")
+        choice("disc", self.disc, (1, 2, 3))
 
 
 def step_load(disc: int, torque: float, t_on: float, t_off: float = math.inf) -> Load:
     """A load torque ``torque`` [N·m] on ``disc`` for ``t_on <= t < t_off``."""
-    torque, t_on, t_off = float(torque), float(t_on), float(t_off)
-    if not math.isfinite(torque):
-        raise InputError(f"torque must be finite, got {torque!r}")
+    torque, t_on, t_off = finite("torque", torque), finite("t_on", t_on), float(t_off)
     if not t_off > t_on:
         raise InputError(f"t_off must be > t_on, got t_on={t_on!r}, t_off={t_off!r}")
     return Load(disc, lambda t: np.where((t >= t_on) & (t < t_off), torque, 0.0),
@@ -218,10 +220,10 @@ def loop_function(dd: DiscreteDesign, plant: Plant, n_steps: int, substeps: int 
 
 BLOCK = 10
 """Samples per evaluation of the interpreted step block (see :func:`block_function`)."""
-_MAX_KEYS_PER_DESIGN = 8
-_MAX_CHUNK_FUNCTIONS = 16
-
-_CACHE: weakref.WeakKeyDictionary[DiscreteDesign, OrderedDict] = weakref.WeakKeyDictionary()
+MAX_KEYS_PER_DESIGN = 8
+"""Most (plant, substeps, jit) entries :func:`simulate` keeps built per design (least recently used dropped)."""
+MAX_CHUNK_FUNCTIONS = 16
+"""Most ``mapaccum`` lengths :func:`simulate` keeps built per entry (least recently used dropped)."""
 
 
 def block_function(dd: DiscreteDesign, plant: Plant, substeps: int = 4, block: int = BLOCK) -> ca.Function:
@@ -231,8 +233,7 @@ def block_function(dd: DiscreteDesign, plant: Plant, substeps: int = 4, block: i
     Each sample is the same arithmetic as :func:`step_function` (the results are identical bit for bit); the
     SX virtual machine then runs ``block`` samples per call, which divides the per-call cost of the
     ``mapaccum`` around it by ``block``."""
-    if isinstance(block, bool) or not isinstance(block, int) or block < 1:
-        raise InputError(f"block must be an integer >= 1, got {block!r}")
+    integer_at_least("block", block, 1)
     f = step_function(dd, plant, substeps)
     z = ca.SX.sym("z", f.size1_in(0))
     w = ca.SX.sym("w", 7 * block)
@@ -243,12 +244,35 @@ def block_function(dd: DiscreteDesign, plant: Plant, substeps: int = 4, block: i
     return ca.Function("loop_block", [z, w], [zk, ca.vertcat(*ys)], ["z", "w"], ["z_next", "y"])
 
 
-def _chunk_functions(dd: DiscreteDesign, plant: Plant, substeps: int, jit: bool) -> dict:
+@dataclass(frozen=True, eq=False)
+class _ChunkFunctions:
+    """The block function of one (design, plant, substeps, jit), ``size`` samples per call, and its ``mapaccum``
+    per length in blocks (at most :data:`MAX_CHUNK_FUNCTIONS`, least recently used dropped first)."""
+
+    block: ca.Function
+    size: int
+    maps: OrderedDict = field(default_factory=OrderedDict)
+
+    def mapaccum(self, blocks: int) -> ca.Function:
+        """The ``mapaccum`` of ``blocks`` calls of the block function (built on first use)."""
+        if blocks in self.maps:
+            self.maps.move_to_end(blocks)
+        else:
+            self.maps[blocks] = self.block.mapaccum("loop", blocks, 1, {"base": 2})
+            while len(self.maps) > MAX_CHUNK_FUNCTIONS:
+                self.maps.popitem(last=False)
+        return self.maps[blocks]
+
+
+_CACHE: weakref.WeakKeyDictionary[DiscreteDesign, OrderedDict[tuple, _ChunkFunctions]] = weakref.WeakKeyDictionary()
+
+
+def _chunk_functions(dd: DiscreteDesign, plant: Plant, substeps: int, jit: bool) -> _ChunkFunctions:
     """Block function and its ``mapaccum`` per length, built (and JIT-compiled) once per design and plant.
 
     The design is immutable, so the cache lives as long as ``dd`` (a sweep over seeds, references or loads
-    reuses the built functions). It is bounded: at most :data:`_MAX_KEYS_PER_DESIGN` (plant, substeps, jit)
-    entries per design and :data:`_MAX_CHUNK_FUNCTIONS` mapaccum lengths per entry, least recently used
+    reuses the built functions). It is bounded: at most :data:`MAX_KEYS_PER_DESIGN` (plant, substeps, jit)
+    entries per design and :data:`MAX_CHUNK_FUNCTIONS` mapaccum lengths per entry, least recently used
     dropped first."""
     per_dd = _CACHE.setdefault(dd, OrderedDict())
     key = (plant, int(substeps), bool(jit))
@@ -260,29 +284,26 @@ def _chunk_functions(dd: DiscreteDesign, plant: Plant, substeps: int, jit: bool)
         f = block_function(dd, plant, substeps, 1)
         f = ca.Function("loop_block_jit", f.sx_in(), f.call(f.sx_in()),
                         {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O1"], "verbose": False}})
-        entry = {"block": f, "size": 1, "maps": OrderedDict()}
+        entry = _ChunkFunctions(f, 1)
     else:
-        entry = {"block": block_function(dd, plant, substeps, BLOCK), "size": BLOCK, "maps": OrderedDict()}
+        entry = _ChunkFunctions(block_function(dd, plant, substeps, BLOCK), BLOCK)
     per_dd[key] = entry
-    while len(per_dd) > _MAX_KEYS_PER_DESIGN:
+    while len(per_dd) > MAX_KEYS_PER_DESIGN:
         per_dd.popitem(last=False)
     return entry
 
 
-def _mapaccum(entry: dict, blocks: int) -> ca.Function:
-    maps = entry["maps"]
-    if blocks in maps:
-        maps.move_to_end(blocks)
-    else:
-        maps[blocks] = entry["block"].mapaccum("loop", blocks, 1, {"base": 2})
-        while len(maps) > _MAX_CHUNK_FUNCTIONS:
-            maps.popitem(last=False)
-    return maps[blocks]
+def cached_lengths(dd: DiscreteDesign) -> list[int]:
+    """What :func:`simulate` keeps built for ``dd``: per (plant, substeps, jit) entry, least recently used
+    first, the number of ``mapaccum`` lengths (at most :data:`MAX_KEYS_PER_DESIGN` entries of at most
+    :data:`MAX_CHUNK_FUNCTIONS` each; empty when nothing is cached)."""
+    return [len(entry.maps) for entry in _CACHE.get(dd, {}).values()]
 
 
-def _calls(n_blocks: int, chunk_blocks: int) -> list[int]:
-    """Lengths (in blocks) of the successive calls: full chunks, then the rest in decreasing powers of two
-    (so that any run length needs at most 1 + log2(chunk) distinct mapaccum functions)."""
+def chunk_calls(n_blocks: int, chunk_blocks: int) -> list[int]:
+    """Lengths (in blocks) of the successive ``mapaccum`` calls of one run of ``n_blocks`` blocks: full chunks
+    of ``chunk_blocks``, then the rest in decreasing powers of two (so that any run length needs at most
+    1 + log2(chunk_blocks) distinct mapaccum functions)."""
     sizes = [chunk_blocks] * (n_blocks // chunk_blocks)
     rest = n_blocks % chunk_blocks
     while rest:
@@ -293,9 +314,7 @@ def _calls(n_blocks: int, chunk_blocks: int) -> list[int]:
 
 
 def _samples_count(duration: float, ts: float) -> int:
-    duration = float(duration)
-    if not math.isfinite(duration) or duration <= 0:
-        raise InputError(f"duration must be > 0 s, got {duration!r}")
+    duration = positive("duration", duration)
     n = int(round(duration / ts))
     if n < 2:
         raise InputError(f"duration must cover at least 2 samples of ts={ts:g} s, got {duration!r}")
@@ -318,24 +337,14 @@ def _inputs(dd, plant, reference, loads, n, seed):
     noise = rng.normal(0.0, plant.noise_std, n) if plant.noise_std > 0 else np.zeros(n)
     L = np.zeros((3, n))
     for ld in loads or ():
-        if not isinstance(ld, Load):
-            raise InputError(f"loads must be Load objects (see step_load), got {type(ld).__name__}")
+        instance_of("loads", ld, Load, "Load objects (see step_load)")
         L[ld.disc - 1] += np.broadcast_to(np.asarray(ld.fn(t), dtype=float), (n,))
     return t, np.vstack([r, rd, rdd, noise, L])
 
 
-def _progress_wanted(progress: bool | None) -> bool:
-    if progress is not None:
-        return bool(progress)
-    try:
-        return sys.stderr.isatty()
-    except (AttributeError, ValueError):
-        return False
-
-
 def simulate(dd: DiscreteDesign, plant: Plant, reference, duration: float, *, seed: int = 0,
              loads: Sequence[Load] | None = None, substeps: int | None = None, ss_start: float | None = None,
-             progress: bool | None = None, chunk: int = 2000, jit: bool = False) -> SimResult:
+             progress: Callable[[float], None] | None = None, chunk: int = 2000, jit: bool = False) -> SimResult:
     """Simulate the sampled closed loop of ``dd`` on the physical ``plant`` for ``duration`` seconds.
 
     Parameters
@@ -357,13 +366,14 @@ def simulate(dd: DiscreteDesign, plant: Plant, reference, duration: float, *, se
         (:func:`~eadrc.analysis.physical.min_substeps`).
     ss_start : float or None
         Start of the steady-state window [s] (default: half the run).
-    progress : bool or None
-        Progress on stderr; None = only when stderr is a terminal.
+    progress : callable or None
+        Called after each chunk with the fraction of the run done, in (0, 1]; the last call is with 1.0.
+        The library prints nothing (the command line prints the fraction when stderr is a terminal).
     chunk : int
         Samples per ``mapaccum`` call (rounded down to a multiple of :data:`BLOCK`). The run is evaluated
         chunk by chunk, carrying the state (the same arithmetic as the single graph of :func:`loop_function`,
         bit for bit; building one 20000-sample graph costs more than evaluating it, and fewer calls measured
-        no faster). The built functions are cached per (design, plant), bounded.
+        no faster). The built functions are cached per (design, plant), bounded (:func:`cached_lengths`).
     jit : bool
         Compile the step function to C first (CasADi's JIT through the system C compiler, ~0.3 s once per
         design and plant; the evaluation is then ~2-3x faster). Needs a C compiler; the default does not.
@@ -375,12 +385,17 @@ def simulate(dd: DiscreteDesign, plant: Plant, reference, duration: float, *, se
         raise InputError(f"ss_start must be in [0, {(n - 1) * dd.ts:g}) s, got {ss_start!r}")
     t, W = _inputs(dd, plant, reference, loads, n, seed)
     z0 = initial_z(dd, W[0, 0])
-    show = _progress_wanted(progress)
-    chunk = int(chunk)
-    if chunk < 1:
-        raise InputError(f"chunk must be >= 1, got {chunk!r}")
+    chunk = integer_at_least("chunk", chunk, 1)
     entry = _chunk_functions(dd, plant, substeps, jit)
-    K = entry["size"]
+    Y = _evaluate(entry, z0, W, chunk, progress or None)
+    return _result(dd, t, W[0], Y, ss_start)
+
+
+def _evaluate(entry: _ChunkFunctions, z0: np.ndarray, W: np.ndarray, chunk: int,
+              progress: Callable[[float], None] | None) -> np.ndarray:
+    """The outputs ``Y`` (12 × n) of the run with inputs ``W`` (7 × n) from the state ``z0``, chunk by chunk."""
+    n = W.shape[1]
+    K = entry.size
     n_blocks = -(-n // K)
     # column-major flat buffers: the samples of a chunk are one contiguous slice of W and of Y, passed to
     # CasADi's buffer interface without conversion (the last block is padded with copies of the last sample)
@@ -390,8 +405,8 @@ def simulate(dd: DiscreteDesign, plant: Plant, reference, duration: float, *, se
     Yf = np.empty(12 * n_blocks * K)
     z = np.array(z0, dtype=float)
     done = 0
-    for m in _calls(n_blocks, max(1, chunk // K)):
-        F = _mapaccum(entry, m)
+    for m in chunk_calls(n_blocks, max(1, chunk // K)):
+        F = entry.mapaccum(m)
         Zbuf = np.empty(z.size * m)
         buf, evaluate = F.buffer()
         buf.set_arg(0, memoryview(z))
@@ -401,13 +416,9 @@ def simulate(dd: DiscreteDesign, plant: Plant, reference, duration: float, *, se
         evaluate()
         z = Zbuf[-z.size:].copy()
         done += m
-        if show:
-            k = min(done * K, n)
-            print(f"\rsimulate: {100 * k / n:5.1f} % ({k * dd.ts:.1f} s)", end="", file=sys.stderr)
-    if show:
-        print(file=sys.stderr)
-    Y = Yf.reshape(-1, 12).T[:, :n]
-    return _result(dd, t, W[0], Y, ss_start)
+        if progress is not None:
+            progress(min(done * K, n) / n)
+    return Yf.reshape(-1, 12).T[:, :n]
 
 
 def _result(dd, t, r, Y, ss_start) -> SimResult:

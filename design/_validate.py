@@ -9,8 +9,8 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable
 
-__all__ = ["InputError", "positive", "nonnegative", "finite", "integer_at_least", "distinct_positive", "choice"]
-
+__all__ = ["InputError", "positive", "nonnegative", "finite", "integer_at_least", "distinct_positive", "choice",
+           "instance_of"]
 
 
 class InputError(ValueError):
@@ -65,9 +65,17 @@ def distinct_positive(name: str, values: Iterable[float]) -> tuple[float, ...]:
     return out
 
 
-def choice(name: str, value: str, allowed: Iterable[str]) -> str:
-    """Return ``value`` if it is one of ``allowed``."""
+def choice(name: str, value: object, allowed: Iterable[object]) -> object:
+    """Return ``value`` if it is one of ``allowed`` (strings, or any values shown with ``str``)."""
     allowed = tuple(allowed)
     if value not in allowed:
-        raise InputError(f"{name} must be one of {', '.join(allowed)}, got {value!r}")
+        raise InputError(f"{name} must be one of {', '.join(map(str, allowed))}, got {value!r}")
+    return value
+
+
+def instance_of(name: str, value: object, cls: type, what: str | None = None) -> object:
+    """Return ``value`` if it is an instance of ``cls``; the message says ``what`` is expected (default the
+    class name)."""
+    if not isinstance(value, cls):
+        raise InputError(f"{name} must be {what or 'a ' + cls.__name__}, got {type(value).__name__}")
     return value

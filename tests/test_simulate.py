@@ -1,6 +1,5 @@
 """Closed-loop simulation: cross-checks against python-control and a plain Python loop, physics, seeds."""
 
-import importlib
 import math
 
 import casadi as ca
@@ -11,7 +10,11 @@ from eadrc.analysis.physical import ECP205A_PHYSICAL, energy, rk4_function
 from eadrc.analysis.references import harmonic, polynomial, samples
 from eadrc.analysis.simulation import (
     BLOCK,
+    MAX_CHUNK_FUNCTIONS,
+    MAX_KEYS_PER_DESIGN,
     block_function,
+    cached_lengths,
+    chunk_calls,
     initial_z,
     loop_function,
     simulate,
@@ -24,7 +27,6 @@ from eadrc.design import Design, Plant, as_design
 from eadrc.cli import main
 
 TS = 1e-3
-simulate_module = importlib.import_module("eadrc.analysis.simulation")
 
 
 @pytest.fixture(scope="module")
@@ -43,7 +45,7 @@ def test_linear_loop_equals_python_control(observer):
     dd = as_design(observer, wc=8, wo=150, plant=plant).discretize(TS)
     ref = harmonic(fade_in=0.5)
     n = 3000
-    res = simulate(dd, plant, ref, n * TS, progress=False)
+    res = simulate(dd, plant, ref, n * TS)
     Gp = control.c2d(plant.state_space(1), TS, "zoh")
     Gc = dd.controller_ss()
     t = np.arange(n) * TS
@@ -77,9 +79,9 @@ def test_energy_conserved_to_integrator_order():
 def test_seeded_runs_reproducible_bit_for_bit(nominal):
     plant = ECP205A_PHYSICAL
     dd = as_design("reso", plant=plant).discretize(TS)
-    a = simulate(dd, plant, harmonic(fade_in=0.5), 1.0, seed=3, progress=False)
-    b = simulate(dd, plant, harmonic(fade_in=0.5), 1.0, seed=3, progress=False, chunk=137)
-    c = simulate(dd, plant, harmonic(fade_in=0.5), 1.0, seed=4, progress=False)
+    a = simulate(dd, plant, harmonic(fade_in=0.5), 1.0, seed=3)
+    b = simulate(dd, plant, harmonic(fade_in=0.5), 1.0, seed=3, chunk=137)
+    c = simulate(dd, plant, harmonic(fade_in=0.5), 1.0, seed=4)
     for name in ("theta", "u", "e_meas", "F_hat"):
         assert np.array_equal(getattr(a, name), getattr(b, name)), name
     assert not np.array_equal(a.e_meas, c.e_meas)
@@ -91,7 +93,7 @@ def test_single_graph_equals_chunked_run():
     dd = as_design("reso", plant=plant).discretize(TS)
     ref = harmonic(fade_in=0.5)
     n = 600
-    res = simulate(dd, plant, ref, n * TS, seed=1, progress=False, chunk=250)
+    res = simulate(dd, plant, ref, n * TS, seed=1, chunk=250)
     t = np.arange(n) * TS
     r, rd, rdd = ref.evaluate(t)
     noise = np.random.default_rng(1).normal(0.0, plant.noise_std, n)
@@ -152,7 +154,7 @@ def test_run_length_not_a_multiple_of_the_block(n, chunk):
     plant = ECP205A_PHYSICAL
     dd = as_design("reso", plant=plant).discretize(TS)
     ref = harmonic(fade_in=0.5)
-    res = simulate(dd, plant, ref, n * TS, seed=2, progress=False, chunk=chunk)
+    res = simulate(dd, plant, ref, n * TS, seed=2, chunk=chunk)
     assert res.u.shape == (n,) and res.theta.shape == (n, 3)
     t = np.arange(n) * TS
     r, rd, rdd = ref.evaluate(t)
@@ -165,7 +167,7 @@ def test_run_length_not_a_multiple_of_the_block(n, chunk):
 
 
 def test_remainder_calls_and_cache_are_bounded():
-    calls = simulate_module._calls
+    calls = chunk_calls
     for n_blocks in (1, 7, 199, 200, 201, 2000, 2047, 12345):
         sizes = calls(n_blocks, 200)
         assert sum(sizes) == n_blocks
@@ -173,13 +175,13 @@ def test_remainder_calls_and_cache_are_bounded():
     plant = Plant()
     dd = Design().discretize(TS)
     for chunk in range(10, 400, 10):  # 39 chunk lengths, several remainders each
-        simulate(dd, plant, harmonic(), 0.5, progress=False, chunk=chunk)
-    per_dd = simulate_module._CACHE[dd]
+        simulate(dd, plant, harmonic(), 0.5, chunk=chunk)
+    per_dd = cached_lengths(dd)
     assert len(per_dd) == 1
-    assert len(next(iter(per_dd.values()))["maps"]) == simulate_module._MAX_CHUNK_FUNCTIONS
-    for k in range(simulate_module._MAX_KEYS_PER_DESIGN + 3):
-        simulate(dd, Plant(c1=0.002 + 1e-4 * k), harmonic(), 0.02, progress=False)
-    assert len(simulate_module._CACHE[dd]) == simulate_module._MAX_KEYS_PER_DESIGN
+    assert per_dd[0] == MAX_CHUNK_FUNCTIONS
+    for k in range(MAX_KEYS_PER_DESIGN + 3):
+        simulate(dd, Plant(c1=0.002 + 1e-4 * k), harmonic(), 0.02)
+    assert len(cached_lengths(dd)) == MAX_KEYS_PER_DESIGN
 
 
 def test_casadi_loop_matches_plain_python_loop():
@@ -188,7 +190,7 @@ def test_casadi_loop_matches_plain_python_loop():
     plant = ECP205A_PHYSICAL.replace(encoder_counts=None, noise_std=0.0)
     dd = as_design("reso", plant=plant).discretize(TS)
     ref = harmonic()
-    a = simulate(dd, plant, ref, 0.4, progress=False)
+    a = simulate(dd, plant, ref, 0.4)
     b = simulate_plain(dd, plant, ref, 0.4, rtol=1e-11, atol=1e-13)
     assert np.max(np.abs(a.theta - b.theta)) <= 1e-4 * np.max(np.abs(b.theta))
     assert np.max(np.abs(a.u - b.u)) <= 1e-4 * np.max(np.abs(b.u))
@@ -200,7 +202,7 @@ def test_load_step_on_bottom_disc_rejected():
     step stays below 1.2e-3 rad (the unloaded steady-state level, ~1.05e-3 rad with quantisation + noise)."""
     plant = ECP205A_PHYSICAL
     dd = as_design("reso", plant=plant).discretize(TS)
-    res = simulate(dd, plant, harmonic(fade_in=1.0), 10.0, loads=[step_load(1, 0.2, 5.0)], progress=False)
+    res = simulate(dd, plant, harmonic(fade_in=1.0), 10.0, loads=[step_load(1, 0.2, 5.0)])
     e, t = np.abs(res.e), res.t
     assert np.max(e[(t >= 3) & (t < 5)]) < 1.2e-3
     assert np.max(e[(t >= 5) & (t < 5.2)]) > 3e-3
@@ -210,7 +212,7 @@ def test_load_step_on_bottom_disc_rejected():
 def test_disturbance_estimate_tracks_true_disturbance():
     plant = ECP205A_PHYSICAL
     dd = as_design("reso", plant=plant).discretize(TS)
-    res = simulate(dd, plant, harmonic(fade_in=1.0), 4.0, progress=False)
+    res = simulate(dd, plant, harmonic(fade_in=1.0), 4.0)
     ss = res.t >= 2.0
     rel = np.sqrt(np.mean((res.F_true - res.F_hat)[ss] ** 2)) / np.sqrt(np.mean(res.F_true[ss] ** 2))
     assert rel < 0.05
@@ -222,8 +224,8 @@ def test_b0_mismatch_is_an_input():
     r = harmonic(fade_in=0.5)
     d_ok = as_design("reso", plant=plant)
     d_lo = as_design("reso", plant=plant, b0=0.75 * plant.b)
-    a = simulate(d_ok.discretize(TS), plant, r, 2.0, progress=False)
-    b = simulate(d_lo.discretize(TS), plant, r, 2.0, progress=False)
+    a = simulate(d_ok.discretize(TS), plant, r, 2.0)
+    b = simulate(d_lo.discretize(TS), plant, r, 2.0)
     assert d_lo.b0 == pytest.approx(0.75 / plant.J1)
     assert not np.allclose(a.u, b.u)
     assert b.metrics.rms_error_ss < 2e-3  # still tracks the 0.5 rad reference (1.2e-3 rad rms in 1..2 s)
@@ -284,3 +286,13 @@ def test_cli_simulate_json(capsys):
     assert {"rms_error", "max_error", "rms_error_ss", "iae", "control_rms", "control_noise_rms"} <= set(
         run["metrics"])
     assert run["wo"] == 150.0 and run["observer"] == "reso"
+
+
+def test_progress_is_a_fraction_callback_and_the_library_prints_nothing(capsys):
+    dd = Design().discretize(TS)
+    seen = []
+    a = simulate(dd, Plant(), harmonic(), 0.5, chunk=100, progress=seen.append)
+    b = simulate(dd, Plant(), harmonic(), 0.5, chunk=100)
+    assert seen == sorted(seen) and len(seen) == 5 and seen[-1] == 1.0
+    assert np.array_equal(a.u, b.u)
+    assert capsys.readouterr() == ("", "")

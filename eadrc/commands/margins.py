@@ -1,10 +1,21 @@
-"""``eadrc margins``: stability verdict, crossings and margins of W = Gc·Gp over a grid of designs."""
+"""``eadrc margins``: stability verdict, crossings and margins of W = Gc·Gp over a grid of designs.
+
+The text tables live here, with the command that prints them (the library returns :class:`MarginResult`
+objects): :func:`format_table` (one line per loop) and :func:`paper_table` (the paper's Tables 1–2 layout).
+"""
 
 from __future__ import annotations
 
 import json
+import math
+from typing import TYPE_CHECKING
 
 from eadrc.cli import CliError, Outputs, add_design_flags, designs_from_args, parse_float_list, parse_one, warn
+
+if TYPE_CHECKING:
+    from eadrc.analysis.frequency import MarginResult
+
+__all__ = ["register", "run", "format_table", "paper_table"]
 
 
 def register(sub) -> None:
@@ -21,7 +32,7 @@ def register(sub) -> None:
 
 def run(args) -> int:
     """Compute and print the margins of every design of the grid; returns the exit code."""
-    from eadrc.analysis.frequency import format_table, margins
+    from eadrc.analysis.frequency import margins
 
     if args.observer == "gpio" and args.wr is not None:
         parse_float_list("--wr", args.wr, key="frequency")  # still validated, then ignored
@@ -51,29 +62,64 @@ def run(args) -> int:
 
 
 def _plot(designs, ts, method: str, path) -> None:
-    import numpy as np
-
     from eadrc.analysis import plot_frequency as pf
-    from eadrc.analysis.frequency import closed_loop_maps
 
     fig, axes = pf.plt.subplots(3, 1, figsize=(7, 10), sharex=True)
     try:
-        if method == "zoh":
-            for ax, which in zip(axes, ("Ge", "Gd", "Gn"), strict=True):
-                pf.sensitivity_plot(designs, which, ts=ts, ax=ax)
-        else:  # the same figure with the Euler controller
-            omega = np.geomspace(0.1, 1e3, 3000)
-            maps = [closed_loop_maps(d, omega, ts=ts, method=method) for d in designs]
-            for ax, which in zip(axes, ("Ge", "Gd", "Gn"), strict=True):
-                for d, m in zip(designs, maps, strict=True):
-                    mag = np.abs(getattr(m, which))
-                    ax.semilogx(omega, 20 * np.log10(np.maximum(mag, 1e-300)), label=pf._label(d))
-                ax.set_ylabel("magnitude [dB]")
-                ax.set_title(pf._TITLES[which])
-                ax.grid(True, which="both", alpha=0.3)
-                ax.legend(fontsize=7)
-            axes[-1].set_xlabel("ω [rad/s]")
+        for ax, which in zip(axes, ("Ge", "Gd", "Gn"), strict=True):
+            pf.sensitivity_plot(designs, which, ts=ts, ax=ax, method=method)
         fig.tight_layout()
         fig.savefig(path)
     finally:
         pf.plt.close(fig)
+
+
+def _fmt(x: float | None, spec: str = ".2f") -> str:
+    if x is None:
+        return "—"
+    if not math.isfinite(x):
+        return "inf" if x > 0 else "-inf"
+    return format(x, spec)
+
+
+def format_table(results: list[MarginResult]) -> str:
+    """One line per loop: observer, ωc, ωo, ωr, +GM, −GM, PM, ω_gc, disk margin, delay margin, the stable gain
+    range [dB] around the nominal loop, verdict.
+
+    The stable range is shown because the defined −GM (last phase crossing below ω_gc) is not always where a
+    gain reduction destabilises the loop: a loop that crosses 0 dB several times can lose stability sooner.
+    """
+    head = (f"{'observer':8} {'wc':>6} {'wo':>7} {'wr':>8} {'+GM[dB]':>8} {'-GM[dB]':>8} {'PM[deg]':>8} "
+            f"{'w_gc':>8} {'disk':>6} {'delay[ms]':>9} {'stable gain [dB]':>17}  stable")
+    lines = [head]
+    for r in results:
+        wr = ",".join(f"{w:.4g}" for w in r.wr) or "-"
+        dm = None if r.delay_margin_s is None else 1e3 * r.delay_margin_s
+        verdict = "yes" if r.stable else "NO: " + " ".join(f"{p.real:.4g}{p.imag:+.4g}j" for p in r.unstable_poles)
+        gi = "-" if r.gain_interval_db is None else f"{_fmt(r.gain_interval_db[0])}..{_fmt(r.gain_interval_db[1])}"
+        lines.append(f"{r.observer:8} {r.wc:6.4g} {r.wo:7.4g} {wr:>8} {_fmt(r.gm_upper_db):>8} "
+                     f"{_fmt(r.gm_lower_db):>8} {_fmt(r.pm_deg):>8} {_fmt(r.w_gc, '.4g'):>8} "
+                     f"{_fmt(r.disk_margin, '.3f'):>6} {_fmt(dm, '.3f'):>9} {gi:>17}  {verdict}")
+    return "\n".join(lines)
+
+
+def paper_table(wc: float, ts: float | None = None) -> str:
+    """The paper's Table 1 (wc = 10) or Table 2 (wc = 20) layout: columns ωo × ωr, rows +GM, −GM, PM per observer.
+
+    GPIO has no ω_r: its value is repeated across the three ω_r columns of each ω_o.
+    """
+    from eadrc.analysis.frequency import margins, paper_grid
+
+    res = {(d.observer.name, d.wo, d.wr): margins(d, ts=ts) for d in paper_grid(wc)}
+    cols = [(f * wc, wr) for f in (8, 16, 24) for wr in (4.0, 16.0, 32.0)]
+    lines = [f"wc = {wc:g} rad/s" + ("" if ts is None else f", Ts = {ts:g} s"),
+             f"{'wo':14}" + "".join(f"{f'{f}wc = {f * wc:g}':>27}" for f in (8, 16, 24)),
+             f"{'wr [rad/s]':14}" + "".join(f"{wr:9g}" for _, wr in cols)]
+    for obs in ("gpio", "reso"):
+        for key, name in (("gm_upper_db", "+GM [dB]"), ("gm_lower_db", "-GM [dB]"), ("pm_deg", "PM [deg]")):
+            vals = []
+            for wo, wr in cols:
+                r = res[(obs, wo, () if obs == "gpio" else (wr,))]
+                vals.append(_fmt(getattr(r, key)) if r.stable else "unstab")
+            lines.append(f"{obs.upper() + ' ' + name:14}" + "".join(f"{v:>9}" for v in vals))
+    return "\n".join(lines)

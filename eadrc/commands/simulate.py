@@ -49,23 +49,7 @@ def run(args) -> int:
     if args.experiment not in EXPERIMENT_NAMES:
         raise CliError(f"--experiment must be one of {', '.join(EXPERIMENT_NAMES)}, got {args.experiment!r}")
     ts = parse_number("--ts", args.ts, "ts")
-    if args.duration is not None:
-        try:
-            duration = float(args.duration)
-        except ValueError:
-            raise CliError(f"--duration must be a number > 0 s, got {args.duration!r}") from None
-        if not (math.isfinite(duration) and duration > 0):
-            raise CliError(f"--duration must be a finite number > 0 s, got {args.duration!r}")
-    else:
-        duration = DEFAULT_DURATION
-    samples = duration / ts
-    if not samples <= MAX_SAMPLES:
-        flag = "--duration" if args.duration is not None else f"--ts (with the default --duration {duration:g} s)"
-        raise CliError(f"{flag}: a run must have at most {MAX_SAMPLES:.0e} samples (duration/ts), got "
-                       f"{samples:.3g}; --duration must be <= {MAX_SAMPLES * ts:g} s at --ts {ts:g}")
-    if samples < LIMITS["samples"].lo:
-        raise CliError(f"--duration must be at least {LIMITS['samples'].lo:g} samples (>= {2 * ts:g} s at --ts "
-                       f"{ts:g}), got {duration:g}")
+    duration = _duration(args.duration, ts)
     seed = parse_int("--seed", args.seed, "seed")
     csv_path = Outputs.file("--csv", args.csv) if args.csv is not None else None
     plot = Outputs.file("--plot", args.plot, plot=True) if args.plot is not None else None
@@ -85,7 +69,8 @@ def run(args) -> int:
     from eadrc.analysis.experiments import run_experiment
 
     out = run_experiment(args.experiment, observer=args.observer, wc=design.wc, wo=design.wo, wr=wr,
-                         duration=duration, seed=seed, b0=b0, ts=ts, method=args.method, law=args.law)
+                         duration=duration, seed=seed, b0=b0, ts=ts, method=args.method, law=args.law,
+                         progress=_progress(duration) if _stderr_is_terminal() else None)
     if csv_path is not None or plot is not None:
         with Outputs() as files:
             if csv_path is not None:
@@ -94,25 +79,67 @@ def run(args) -> int:
                 from eadrc.analysis.plot_time import plot_experiment
 
                 plot_experiment(out, str(files.stage(plot)))
-    rows = [_row(r) for r in out.runs]
+    doc = out.to_dict()
     if args.json:
-        json.dump({"experiment": out.name, "runs": rows}, sys.stdout, indent=2)
+        json.dump(doc, sys.stdout, indent=2)
         print()
     else:
         print(f"{out.name}: {out.description}")
-        keys = ("rms_error", "max_error", "rms_error_ss", "iae", "control_rms", "control_noise_rms")
-        print(f"{'run':32s} " + " ".join(f"{k:>17s}" for k in keys))
-        for row in rows:
-            vals = (row["metrics"][k] for k in keys)
-            print(f"{row['label']:32s} " + " ".join("{:>17s}".format("-") if v is None else f"{v:17.4e}" for v in vals))
+        print(_table(doc["runs"]))
     return 0
 
 
-def _row(run) -> dict:
-    d = run.design
-    return {"label": run.label, "observer": d.observer.name if hasattr(d.observer, "name") else str(d.observer),
-            "wc": d.wc, "wo": d.wo, "wr": list(d.wr)[0] if len(d.wr) else None, "b0": d.b0,
-            "metrics": run.result.metrics.to_dict()}
+def _duration(text: str | None, ts: float) -> float:
+    """The run length of ``--duration`` (default :data:`DEFAULT_DURATION`), at most :data:`MAX_SAMPLES` samples of
+    ``ts``."""
+    if text is not None:
+        try:
+            duration = float(text)
+        except ValueError:
+            raise CliError(f"--duration must be a number > 0 s, got {text!r}") from None
+        if not (math.isfinite(duration) and duration > 0):
+            raise CliError(f"--duration must be a finite number > 0 s, got {text!r}")
+    else:
+        duration = DEFAULT_DURATION
+    samples = duration / ts
+    if not samples <= MAX_SAMPLES:
+        flag = "--duration" if text is not None else f"--ts (with the default --duration {duration:g} s)"
+        raise CliError(f"{flag}: a run must have at most {MAX_SAMPLES:.0e} samples (duration/ts), got "
+                       f"{samples:.3g}; --duration must be <= {MAX_SAMPLES * ts:g} s at --ts {ts:g}")
+    if samples < LIMITS["samples"].lo:
+        raise CliError(f"--duration must be at least {LIMITS['samples'].lo:g} samples (>= {2 * ts:g} s at --ts "
+                       f"{ts:g}), got {duration:g}")
+    return duration
+
+
+def _stderr_is_terminal() -> bool:
+    try:
+        return sys.stderr.isatty()
+    except (AttributeError, ValueError):
+        return False
+
+
+def _progress(duration: float):
+    """The ``progress`` callback of :func:`~eadrc.analysis.simulation.simulate`: one updated stderr line per
+    run, ended when the run is done."""
+
+    def show(fraction: float) -> None:
+        print(f"\rsimulate: {100 * fraction:5.1f} % ({fraction * duration:.1f} s)", end="", file=sys.stderr)
+        if fraction >= 1.0:
+            print(file=sys.stderr)
+
+    return show
+
+
+def _table(rows: list[dict]) -> str:
+    """The text table of the runs' main metrics (rows of :meth:`ExperimentResult.to_dict`)."""
+    keys = ("rms_error", "max_error", "rms_error_ss", "iae", "control_rms", "control_noise_rms")
+    lines = [f"{'run':32s} " + " ".join(f"{k:>17s}" for k in keys)]
+    for row in rows:
+        vals = (row["metrics"][k] for k in keys)
+        lines.append(f"{row['label']:32s} " + " ".join("{:>17s}".format("-") if v is None else f"{v:17.4e}"
+                                                       for v in vals))
+    return "\n".join(lines)
 
 
 def _write_csv(path: str, out) -> None:

@@ -49,7 +49,7 @@ def one_sample_per_call(dd, plant, ref):
 def main() -> None:
     plant = ECP205A_PHYSICAL
     ref = harmonic(fade_in=1.0)
-    run = lambda dd, jit: simulate(dd, plant, ref, DURATION, progress=False, jit=jit)  # noqa: E731
+    run = lambda dd, jit: simulate(dd, plant, ref, DURATION, jit=jit)  # noqa: E731
     t_vm_first = timed(lambda: run(fresh(), False), 3)
     t_jit_first = timed(lambda: run(fresh(), True), 3)
     dd_vm, dd_jit = fresh(), fresh()
@@ -58,8 +58,8 @@ def main() -> None:
     t_vm = timed(lambda: run(dd_vm, False), 5)
     t_jit = timed(lambda: run(dd_jit, True), 5)
     dd_s2 = fresh()
-    simulate(dd_s2, plant, ref, DURATION, progress=False, substeps=2)
-    t_s2 = timed(lambda: simulate(dd_s2, plant, ref, DURATION, progress=False, substeps=2), 5)
+    simulate(dd_s2, plant, ref, DURATION, substeps=2)
+    t_s2 = timed(lambda: simulate(dd_s2, plant, ref, DURATION, substeps=2), 5)
     t_old_first = timed(lambda: one_sample_per_call(fresh(), plant, ref), 3)
     t_py = timed(lambda: simulate_plain(fresh(), plant, ref, DURATION), 1)
     print(f"20 s at 1 kHz, physical plant, RESO (wc 8, wo 150): {int(DURATION * 1000)} samples")
