@@ -172,6 +172,15 @@ class SimResult:
     ts: float
     ss_start: float
 
+    def to_dict(self) -> dict:
+        """Plain data (JSON, CSV): ``ts``, ``ss_start``, ``metrics`` (:meth:`Metrics.to_dict`) and ``signals``,
+        each a list of floats: t, r, theta1..3, omega1..3, e, e_meas, u, F_true, F_hat, e_hat."""
+        per_disc = {f"{k}{i + 1}": getattr(self, k)[:, i] for k in ("theta", "omega") for i in range(3)}
+        arrays = {"t": self.t, "r": self.r, **per_disc, "e": self.e, "e_meas": self.e_meas, "u": self.u,
+                  "F_true": self.F_true, "F_hat": self.F_hat, "e_hat": self.e_hat}
+        return {"ts": self.ts, "ss_start": self.ss_start, "metrics": self.metrics.to_dict(),
+                "signals": {k: v.tolist() for k, v in arrays.items()}}
+
 
 def _quantum(plant: Plant) -> float | None:
     return None if plant.encoder_counts is None else 2.0 * math.pi / plant.encoder_counts

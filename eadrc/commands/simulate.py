@@ -143,13 +143,12 @@ def _table(rows: list[dict]) -> str:
 
 
 def _write_csv(path: str, out) -> None:
+    """The sampled signals of every run (:meth:`SimResult.to_dict`), one row per sample."""
     cols = ("t", "r", "theta1", "theta2", "theta3", "e", "e_meas", "u", "F_true", "F_hat", "e_hat")
     with open(path, "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(("run",) + cols)
         for run in out.runs:
-            s = run.result
-            data = (s.r, s.theta[:, 0], s.theta[:, 1], s.theta[:, 2], s.e, s.e_meas, s.u, s.F_true, s.F_hat,
-                    s.e_hat)
-            for k in range(s.t.size):
-                w.writerow((run.label, f"{s.t[k]:.6f}", *(f"{float(c[k]):.17g}" for c in data)))
+            signals = run.result.to_dict()["signals"]
+            for t, *values in zip(*(signals[c] for c in cols), strict=True):
+                w.writerow((run.label, f"{t:.6f}", *(f"{v:.17g}" for v in values)))
