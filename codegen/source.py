@@ -166,24 +166,25 @@ def emit(dd: DiscreteDesign, name: str = "eadrc_ctrl", precision: str = "double"
             f"{name}_example.c": _example(name), f"{name}.mk": _makefile(name, precision)}
 
 
-def _tracer(dd: DiscreteDesign, name: str, precision: str) -> tuple[Tracer, dict[str, str]]:
+def _tracer(dd: DiscreteDesign, name: str, precision: str) -> Tracer:
+    """A tracer whose outputs (state, command, status) are the fields of ``NAME_state *s``."""
     lvalues = {f"x{i}": f"s->x[{i}]" for i in range(dd.order)} | {"u": "s->u", "status": "s->status"}
-    return Tracer(precision, f"{name}_real", name.upper(), outputs=lvalues), lvalues
+    return Tracer(precision, f"{name}_real", name.upper(), outputs=lvalues)
 
 
 def _step_body(dd: DiscreteDesign, name: str, precision: str) -> list[str]:
     """The C statements of ``NAME_step``: the design stage's :func:`~eadrc.design.step_program`, traced."""
-    tr, lvalues = _tracer(dd, name, precision)
+    tr = _tracer(dd, name, precision)
     out = step_program(dd, [tr.ref(f"s->x[{i}]") for i in range(dd.order)], tr.ref("s->u"), tr.ref("e"), tr.ops)
-    assert [tr.text(v) for v in (*out.x, out.u, out.status)] == list(lvalues.values())
+    assert [tr.text(v) for v in (*out.x, out.u, out.status)] == list(tr.outputs.values())
     return tr.lines + ["return s->u;"]
 
 
 def _reset_body(dd: DiscreteDesign, name: str, precision: str) -> list[str]:
     """The C statements of ``NAME_reset``: :func:`~eadrc.design.program.reset_program`, traced."""
-    tr, lvalues = _tracer(dd, name, precision)
+    tr = _tracer(dd, name, precision)
     out = reset_program(dd, tr.ref("e0"), tr.ref("u0"), tr.ops)
-    assert [tr.text(v) for v in out] == list(lvalues.values())
+    assert [tr.text(v) for v in out] == list(tr.outputs.values())
     return tr.lines + ["return s->status;"]
 
 

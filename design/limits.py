@@ -105,7 +105,7 @@ def check(key: str, value: object, name: str | None = None) -> float | int:
     if isinstance(value, bool) or not isinstance(value, (int, float)) or (lim.integer and not isinstance(value, int)):
         kind = "an integer" if lim.integer else "a number"
         raise InputError(f"{name} must be {kind} {lim.describe().removeprefix('an integer ')}, got {value!r}")
-    v = value if lim.integer else float(value)
+    v = value if lim.integer else float(value) if abs(value) < 1e300 else math.inf  # float(10**400) overflows
     if not math.isfinite(v) or v > lim.hi or v < lim.lo or (lim.open_lo and v == lim.lo):
         raise InputError(f"{name} must be {lim.describe()}, got {value!r}")
     return v

@@ -14,10 +14,10 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from functools import cache, cached_property
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 import sympy as sp
@@ -37,17 +37,26 @@ PAPER_WR = 2.0 * math.pi * 2.44
 """The paper's identified resonant frequency ω̂_r = 2π·2.44 rad/s (Exp1)."""
 
 
+class _Compiled(NamedTuple):
+    """The numeric functions of one structure, compiled from its symbolic results."""
+
+    A: Callable  # A(ω_c, ω_r…, b_0)
+    b: Callable  # b(ω_c, ω_r…, b_0)
+    observer_gains: Callable  # L(ω_c, ω_r…, α…)
+    controller_gains: Callable  # k(ω_c)
+
+
 @cache
-def _numeric_functions(structure: ObserverStructure):
-    """Compiled A(ω_c, ω_r…, b_0), b(…), gains(ω_c, ω_r…, α…) for one structure."""
+def _numeric_functions(structure: ObserverStructure) -> _Compiled:
+    """Compiled A, b, observer gains and controller gains for one structure."""
     mats = structure.matrices
     args = (omega_c, *structure.omega_r, b_0)
     alpha, gains = structure.gains_in_target_coefficients()
-    return (
-        sp.lambdify(args, mats.A, "numpy"),
-        sp.lambdify(args, mats.b, "numpy"),
-        sp.lambdify((omega_c, *structure.omega_r, *alpha), list(gains), "numpy"),
-        sp.lambdify((omega_c,), list(controller_gains(structure.n)), "numpy"),
+    return _Compiled(
+        A=sp.lambdify(args, mats.A, "numpy"),
+        b=sp.lambdify(args, mats.b, "numpy"),
+        observer_gains=sp.lambdify((omega_c, *structure.omega_r, *alpha), list(gains), "numpy"),
+        controller_gains=sp.lambdify((omega_c,), list(controller_gains(structure.n)), "numpy"),
     )
 
 
@@ -139,23 +148,23 @@ class Design:
     @cached_property
     def controller_gains(self) -> np.ndarray:
         """``(k_1, …, k_n)`` from ``(s + ω_c)^n``."""
-        return _readonly(_numeric_functions(self.observer)[3](self.wc))
+        return _readonly(_numeric_functions(self.observer).controller_gains(self.wc))
 
     @cached_property
     def observer_gains(self) -> np.ndarray:
         """Continuous observer gains L (state order) from the closed-form formulas."""
         alpha = np.real(np.poly(self.target_poles))[1:]
-        return _readonly(_numeric_functions(self.observer)[2](self.wc, *self.wr, *alpha))
+        return _readonly(_numeric_functions(self.observer).observer_gains(self.wc, *self.wr, *alpha))
 
     @cached_property
     def A(self) -> np.ndarray:
         """Observer model matrix A (N × N)."""
-        return _readonly(_numeric_functions(self.observer)[0](self.wc, *self.wr, self.b0))
+        return _readonly(_numeric_functions(self.observer).A(self.wc, *self.wr, self.b0))
 
     @cached_property
     def b(self) -> np.ndarray:
         """Observer input vector b (N,)."""
-        return _readonly(np.ravel(_numeric_functions(self.observer)[1](self.wc, *self.wr, self.b0)))
+        return _readonly(np.ravel(_numeric_functions(self.observer).b(self.wc, *self.wr, self.b0)))
 
     @cached_property
     def C(self) -> np.ndarray:

@@ -31,7 +31,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import sympy as sp
 
-from ._validate import InputError, finite, nonnegative, positive
+from ._validate import InputError, finite, integer_at_least, nonnegative, positive
 from .limits import check
 
 if TYPE_CHECKING:  # python-control is imported where it is used: it costs seconds at start-up
@@ -138,10 +138,7 @@ class Plant:
         object.__setattr__(
             self, "coulomb", tuple(nonnegative(f"coulomb[{i}]", v) for i, v in enumerate(self.coulomb))
         )
-        if isinstance(self.cogging_harmonic, bool) or not isinstance(self.cogging_harmonic, int):
-            raise InputError(f"cogging_harmonic must be an integer >= 1, got {self.cogging_harmonic!r}")
-        if self.cogging_harmonic < 1:
-            raise InputError(f"cogging_harmonic must be an integer >= 1, got {self.cogging_harmonic!r}")
+        integer_at_least("cogging_harmonic", self.cogging_harmonic, 1)
         object.__setattr__(self, "cogging_phase", finite("cogging_phase", self.cogging_phase))
         r = finite("ripple_fraction", self.ripple_fraction)
         if not 0.0 <= r < 1.0:
@@ -151,9 +148,7 @@ class Plant:
             object.__setattr__(self, "torque_limit", positive("torque_limit", self.torque_limit))
         object.__setattr__(self, "measuring_range", float(check("e_max", self.measuring_range, "measuring_range")))
         if self.encoder_counts is not None:
-            n = self.encoder_counts
-            if isinstance(n, bool) or not isinstance(n, int) or n < 1:
-                raise InputError(f"encoder_counts must be an integer >= 1 or None, got {n!r}")
+            integer_at_least("encoder_counts", self.encoder_counts, 1)
 
     # -- derived quantities -------------------------------------------------------------------------------
     @property

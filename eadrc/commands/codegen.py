@@ -14,6 +14,7 @@ from pathlib import Path
 
 from eadrc.cli import CliError, Outputs, add_design_flags, codegen_command_line, designs_from_args, parse_number, warn
 from eadrc.design import DiscreteDesign
+from eadrc.design.limits import check
 
 DEFAULTS = {"observer": "reso", "wc": "8", "wo": "150", "wr": None, "b0": None, "ts": 1e-3, "method": "zoh",
             "law": None, "umax": None, "umin": None, "precision": "double", "name": "eadrc_ctrl", "out": ".",
@@ -81,10 +82,9 @@ def _config(path: str) -> tuple[dict, dict]:
         name = f"--config: {where[key]}"
         if key in ("wc", "wo", "b0", "wr"):
             items = v if key == "wr" and isinstance(v, list) else [v]
-            if not items or any(isinstance(x, bool) or not isinstance(x, (int, float)) for x in items):
-                form = "a number or a list of numbers" if key == "wr" else "a number"
-                raise CliError(f"{name} must be {form} [rad/s], got {v!r}")
-            v = ",".join(repr(float(x)) if isinstance(x, float) or abs(x) < 1e300 else str(x) for x in items)
+            if not items:
+                raise CliError(f"{name} must be a number or a list of numbers [rad/s], got {v!r}")
+            v = ",".join(repr(check("b0" if key == "b0" else "frequency", x, name)) for x in items)
         elif key in ("ts", "umax", "umin", "e_max"):
             parse_number(name, v, key if key in ("ts", "e_max") else "command")
             v = float(v)

@@ -22,14 +22,12 @@ def main() -> None:
               f"{t / base:4.1f}x the bare import")
 
     # in process, symbolic caches cleared before each run: the derivation itself
-    from eadrc.design import Design, ObserverStructure, controller, numeric, observer
+    from eadrc.design import Design, ObserverStructure, clear_derivation_caches
 
     from eadrc.commands.derive import derivation
 
     def fresh(structure):
-        for f in (observer._matrices, observer._cofactors, observer._gains_in_alpha, controller.controller_tf_symbolic,
-                  numeric._numeric_functions):
-            f.cache_clear()
+        clear_derivation_caches()
         derivation(structure)
 
     for name, st in (("reso", ObserverStructure(2, 1, 1)), ("gpio", ObserverStructure(2, 3, 0)),
