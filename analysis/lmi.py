@@ -26,6 +26,7 @@ simulation, C code) uses the LMI observer unchanged.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -33,6 +34,7 @@ import cvxpy as cp
 import numpy as np
 
 from ..design import PAPER_WR, Design, InputError
+from ..design._validate import positive
 
 __all__ = ["LmiResult", "lmi_observer", "noise_to_estimate_hinf", "ObserverComparison", "compare_observers"]
 
@@ -64,6 +66,10 @@ class LmiResult:
     gamma_bound: float
     gamma_pole_placement: float
     status: str
+
+    def to_dict(self) -> dict:
+        """Plain dict for JSON: gains (state order) and poles as ``[re, im]`` pairs."""
+        return {"gains": list(self.gains), "poles": [[z.real, z.imag] for z in self.poles]}
 
 
 def noise_to_estimate_hinf(design: Design, gains: np.ndarray | None = None, n_grid: int = 4000) -> float:
@@ -101,8 +107,7 @@ def lmi_observer(design: Design | None = None, decay: float = 0.5, radius: float
         Bad region parameters, or the LMIs are infeasible / the solver fails.
     """
     d = design or Design()
-    if not (math.isfinite(decay) and decay > 0):
-        raise InputError(f"decay must be a finite number > 0, got {decay!r}")
+    decay = positive("decay", decay)
     if not (math.isfinite(radius) and radius > decay):
         raise InputError(f"radius must be a finite number > decay ({decay}), got {radius!r}")
     N, wo, iF = d.observer.order, d.wo, d.observer.disturbance_index
@@ -162,6 +167,8 @@ class ObserverComparison:
 
     Attributes
     ----------
+    label : str
+        The design's name in the comparison.
     hinf_noise_to_f : float
         H∞ norm sensor noise → F − F̂ (continuous observer).
     noise_rms : float
@@ -180,6 +187,10 @@ class ObserverComparison:
     noise_gain_db: float
     s_ref: float
     disk_margin: float
+
+    def to_dict(self) -> dict:
+        """Plain dict for JSON: label and the five figures."""
+        return dataclasses.asdict(self)
 
 
 def compare_observers(designs: dict[str, Design], ts: float = 1e-3, noise_std: float = 1e-4,

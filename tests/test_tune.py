@@ -10,6 +10,7 @@ import pytest
 from eadrc.analysis import tuning as T
 from eadrc.analysis.frequency import margins
 from eadrc.analysis.physical import ECP205A_PHYSICAL
+from eadrc.analysis.tuning import infeasibility
 from eadrc.design import Design, InputError, as_design, gpio
 
 from eadrc.cli import main
@@ -42,7 +43,7 @@ def _sampled_loop(d, ts):
 def test_casadi_controller_coefficients_match_state_space(obs, wc, wo, wr):
     # the NLP's Gc(jω) (symbolic TF lambdified) against the numeric state space of the design stage
     d = as_design(obs, wc=wc, wo=wo, wr=None if wr is None else (wr,))
-    prob = T._Problem(T.TuneSpec(free=("wo",)), d)
+    prob = T.Problem(T.TuneSpec(free=("wo",)), d)
     num, den = prob.gc_coeffs(prob.values([math.log(wo)]))
     w = np.logspace(-1, 4, 50)
     ours = np.polyval(np.array(num, float), 1j * w) / np.polyval(np.array(den, float), 1j * w)
@@ -53,10 +54,10 @@ def test_casadi_controller_coefficients_match_state_space(obs, wc, wo, wr):
 @pytest.mark.parametrize("wo,wr,sigma", [(150, 15.33, 0.2), (150, 15.33, 0.6), (40, 30.0, 0.1), (600, 5.0, 0.3)])
 def test_routh_column_sign_matches_roots(wo, wr, sigma):
     d = Design(wo=wo, wr=(wr,))
-    prob = T._Problem(T.TuneSpec(), d)
-    cp = np.array(T._char_poly(prob, prob.values([math.log(wo), math.log(wr)])), float)
-    q = T._shift_scale_matrix(len(cp) - 1, sigma, 50.0) @ cp
-    col = np.array(T._routh_first_column(list(q / q[0])))
+    prob = T.Problem(T.TuneSpec(), d)
+    cp = np.array(T.char_poly(prob, prob.values([math.log(wo), math.log(wr)])), float)
+    q = T.shift_scale_matrix(len(cp) - 1, sigma, 50.0) @ cp
+    col = np.array(T.routh_first_column(list(q / q[0])))
     cl = control.feedback(d.controller_ss() * d.plant.state_space(1), 1)
     decay = -np.max(np.linalg.eigvals(cl.A).real)
     assert (np.min(col) > 0) == (decay > sigma)
@@ -198,15 +199,15 @@ def test_ray_constraints_match_the_margin_finder(ts):
     d = Design()
     m = margins(d, ts=ts)
     spec = T.TuneSpec()
-    prob = T._Problem(spec.replace(free=("wo",)), d)
+    prob = T.Problem(spec.replace(free=("wo",)), d)
     wm = T.margin_grid(spec, d.plant)
-    zr, zi = T._z_plane(prob, prob.values([math.log(d.wo)]), wm, np)
+    zr, zi = T.z_plane(prob, prob.values([math.log(d.wo)]), wm, T.NUMPY)
     lo, hi = m.gain_interval_db
     tol = 0.3 if ts is None else 0.6
     for name, inside, outside in (("gm_lower", lo + tol, lo - tol), ("gm_upper", hi - tol, hi + tol),
                                   ("pm", m.pm_deg - tol, m.pm_deg + tol)):
-        ok = np.min(T._ray_gap(name, zr, zi, T.ray_start(name, inside), T.RAY_KAPPA, np))
-        bad = np.min(T._ray_gap(name, zr, zi, T.ray_start(name, outside), T.RAY_KAPPA, np))
+        ok = np.min(T.ray_gap(name, zr, zi, T.ray_start(name, inside), T.RAY_KAPPA, T.NUMPY))
+        bad = np.min(T.ray_gap(name, zr, zi, T.ray_start(name, outside), T.RAY_KAPPA, T.NUMPY))
         assert ok > 0 > bad, name
     # Z from the NLP formulas against python-control's S − T
     L = d.controller_ss() * d.plant.state_space(1)
@@ -399,12 +400,12 @@ def test_peak_search_finds_a_narrow_resonance(ts):
         zz = np.exp(1j * ww * ts)
         ref = float(np.max(np.abs(np.polyval(tf.num[0][0], zz) / np.polyval(tf.den[0][0], zz))))
         hi = math.pi / ts
-    assert T._peak_abs(g, 100.0, hi, ts) == pytest.approx(ref, rel=1e-6)
+    assert T.peak_abs(g, 100.0, hi, ts) == pytest.approx(ref, rel=1e-6)
     coarse = np.logspace(2, math.log10(hi), 1000)  # a fixed grid misses it by orders of magnitude
     arg = np.exp(1j * coarse * ts) if ts else 1j * coarse
     assert np.max(np.abs(np.ravel(g(arg)))) < 0.2 * ref
     # a band that excludes the peak: the value at the band's edge
-    assert T._peak_abs(g, 2000.0, 3000.0, ts) == pytest.approx(abs(np.ravel(g(np.exp(2000j * ts) if ts else 2000j))[0]),
+    assert T.peak_abs(g, 2000.0, 3000.0, ts) == pytest.approx(abs(np.ravel(g(np.exp(2000j * ts) if ts else 2000j))[0]),
                                                                rel=1e-9)
 
 
@@ -486,7 +487,7 @@ def test_infeasibility_report_does_not_depend_on_the_start_count(kw, name, lo, h
 
 def test_failed_drop_one_solves_count_as_unknown(monkeypatch):
     # no drop-one solve converges: no constraint is named (and none is blamed on a "combination")
-    monkeypatch.setattr(T, "_CONVERGED", ())
+    monkeypatch.setattr(infeasibility, "CONVERGED", ())
     with pytest.raises(T.InfeasibleSpec) as ei:
         T.tune(T.TuneSpec(min_decay=3.0, n_grid=100), n_starts=1)
     e = ei.value
@@ -495,8 +496,8 @@ def test_failed_drop_one_solves_count_as_unknown(monkeypatch):
 
 
 def test_analysis_start_set_is_deterministic_and_independent_of_n_starts():
-    prob = T._Problem(T.TuneSpec(), Design())
-    a, b = T._analysis_points(prob), T._analysis_points(prob)
+    prob = T.Problem(T.TuneSpec(), Design())
+    a, b = infeasibility.analysis_points(prob), infeasibility.analysis_points(prob)
     assert len(a) == 1 + 8 * 8 and all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
     lo, hi = prob.bounds()
     assert all(np.all(x >= lo) and np.all(x <= hi) for x in a)
@@ -533,10 +534,10 @@ def test_none_switches_the_constraint_off(field):
     assert name in {c.name for c in T.constraint_values(d, spec_on)}
     assert name not in {c.name for c in T.constraint_values(d, spec_off)}
     if name == "wo_ts":  # a variable bound, not a constraint group: without it only the validity limit bounds wo
-        bounds = [math.exp(T._Problem(s, d).bounds()[1][0]) for s in (spec_on, spec_off)]
+        bounds = [math.exp(T.Problem(s, d).bounds()[1][0]) for s in (spec_on, spec_off)]
         assert bounds == pytest.approx([600.0, 1000.0], rel=1e-12)
         return
-    groups = [{g for g, _ in T._make_nlp(T._Problem(s, d), s.grid(), {"ref": 1.0, "d": 1.0, "lf": 1.0}).groups}
+    groups = [{g for g, _ in T.make_nlp(T.Problem(s, d), s.grid(), {"ref": 1.0, "d": 1.0, "lf": 1.0}).groups}
               for s in (spec_on, spec_off)]
     assert name in groups[0] and name not in groups[1]
     assert ("stability" in groups[1]) == (field == "min_decay")  # stability stays imposed without the decay margin
@@ -594,4 +595,4 @@ def test_n_starts_limits(n):
 def test_b0_range_resulting_b0_is_checked():
     b = Design().plant.b
     with pytest.raises(InputError, match=r"^b0_range must be in .*, 1e\+09\]"):
-        T._Problem(T.TuneSpec(free=("wo", "b0"), b0_range=(1.0, 2e9 / b)), Design())
+        T.Problem(T.TuneSpec(free=("wo", "b0"), b0_range=(1.0, 2e9 / b)), Design())

@@ -25,9 +25,9 @@ def run(args) -> int:
     from eadrc.analysis.lmi import compare_observers, lmi_observer
     from eadrc.analysis.physical import ECP205A_PHYSICAL
     from eadrc.analysis.plot_tuning import plot_tuning
-    from eadrc.analysis.tuning import TuneSpec, tune
+    from eadrc.analysis.tuning import TuneSpec, exp1_comparison, tune
     from eadrc.codegen import emit
-    from eadrc.commands.tune import report_lines, result_dict, simulate_exp1
+    from eadrc.reports import observer_comparison_lines, tune_report_lines
 
     names = ("tune.json", "tuning.png", "lmi.json", *(f"eadrc_tuned{x}" for x in (".h", ".c", "_example.c", ".mk")))
     out = Outputs.directory("--out", args.out, names=names)
@@ -44,8 +44,8 @@ def run(args) -> int:
 
     spec = TuneSpec(ts=1e-3)
     res = tune(spec, d)
-    exp1 = None if args.no_simulate else simulate_exp1(res)
-    doc = result_dict(res, exp1)
+    exp1 = None if args.no_simulate else exp1_comparison(res)
+    doc = res.to_dict(exp1)
     # the controller that Exp1 simulated: the physical plant's torque limits (anti-windup) are part of it
     dd = res.design.replace(plant=ECP205A_PHYSICAL).discretize(spec.ts)
     warn_unstable(dd)
@@ -58,15 +58,9 @@ def run(args) -> int:
             staged.stage(out / fname).write_text(text, encoding="utf-8", newline="\n")
         plot_tuning(res, staged.stage(out / "tuning.png"))
         staged.stage(out / "tune.json").write_text(json.dumps(doc, indent=2) + "\n")
-        staged.stage(out / "lmi.json").write_text(json.dumps({"gains": list(lmi.gains),
-                                                              "poles": [[z.real, z.imag] for z in lmi.poles],
-                                                              "comparison": [r.__dict__ for r in rows]},
-                                                             indent=2) + "\n")
+        lmi_doc = {**lmi.to_dict(), "comparison": [r.to_dict() for r in rows]}
+        staged.stage(out / "lmi.json").write_text(json.dumps(lmi_doc, indent=2) + "\n")
     print("tuned observer gains L: " + ", ".join(f"{x:.6g}" for x in res.design.observer_gains))
-    print("\n".join(report_lines(doc)))
-    for r in rows:
-        print(f"observer {r.label:9s} at wo={res.design.wo:.4g}: noise->F H-inf {r.hinf_noise_to_f:.4g}, "
-              f"control-noise RMS {r.noise_rms:.3g} N m (1e-4 rad sensor noise), mean|S|^2 near w_ref "
-              f"{r.s_ref:.3g}, disk margin {r.disk_margin:.3f}")
+    print("\n".join(tune_report_lines(doc) + observer_comparison_lines(rows, res.design.wo)))
     print(f"wrote {out}/: tune.json, lmi.json, tuning.png, " + ", ".join(sorted(files)))
     return 0

@@ -156,25 +156,9 @@ def _tune_value(key: str, v: object, name: str) -> object:
     raise CliError(f"unknown key {name}")  # pragma: no cover - read_spec_file refuses it first
 
 
-def build(args) -> TuneJob:
-    """The tuning job from the file and the flags (flags override the file).
-
-    Every value is checked (type, limits) before the tuner runs; an error names the flag (``--ts``) or the key
-    (``tune.ts``).
-
-    Raises
-    ------
-    CliError, InputError
-        A value of the wrong type or out of range, named by its flag or key.
-    """
-    from eadrc.analysis.tuning import TuneSpec
-    from eadrc.cli import designs_from_args, parse_int, parse_number
-    from eadrc.design import Plant
-
-    data = read_spec_file(args.file) if args.file else {}
-    des = dict(data.get("design", {}))
-    kw: dict = {}
-    names: dict[str, str] = {}
+def _file_values(data: dict, kw: dict, names: dict[str, str]) -> int:
+    """The [constraints] and [tune] values of the file into ``kw`` (``false`` switches a constraint off); the
+    file's ``n_starts`` (default 4)."""
     for key, val in data.get("constraints", {}).items():
         names[key] = f"constraints.{key}"
         if val is False:  # false switches the constraint off
@@ -183,20 +167,24 @@ def build(args) -> TuneJob:
             raise CliError(f"constraints.{key} must be a finite number, or false to switch it off, got {val!r}")
         else:
             kw[key] = float(val)
-    tune_sec = dict(data.get("tune", {}))
     n_starts = 4
-    for key, val in tune_sec.items():
+    for key, val in data.get("tune", {}).items():
         names[key] = f"tune.{key}"
         val = _tune_value(key, val, f"tune.{key}")
         if key == "n_starts":
             n_starts = val
         else:
             kw[key] = val
-    flags = {"min_disk_margin": args.min_disk_margin, "min_gm_db": args.min_gm_db,
-             "max_gm_lower_db": args.max_gm_lower_db, "min_pm_deg": args.min_pm_deg, "noise_std": args.noise_std,
-             "max_noise_rms": args.max_noise_rms, "max_noise_gain_db": args.max_noise_gain_db,
-             "min_decay": args.min_decay}
-    for key, v in flags.items():
+    return n_starts
+
+
+def _flag_values(args, kw: dict, names: dict[str, str], n_starts: int) -> int:
+    """The flags' values into ``kw`` (they override the file); ``n_starts`` from ``--starts``."""
+    from eadrc.cli import parse_int, parse_number
+
+    for key in ("min_disk_margin", "min_gm_db", "max_gm_lower_db", "min_pm_deg", "noise_std", "max_noise_rms",
+                "max_noise_gain_db", "min_decay"):
+        v = getattr(args, key)
         if v is not None:
             kw[key], names[key] = _number(FLAG_KEYS[key], v), FLAG_KEYS[key]
     if args.ts is not None:
@@ -207,6 +195,14 @@ def build(args) -> TuneJob:
         kw["free"], names["free"] = tuple(p.strip() for p in args.free.split(",")), "--free"
     if args.starts is not None:
         n_starts, names["n_starts"] = parse_int("--starts", args.starts, "n_starts"), "--starts"
+    return n_starts
+
+
+def _start_design(des: dict, kw: dict, names: dict[str, str]) -> Design:
+    """The [design] section as the start design (GPIO: the default free parameters are wo alone)."""
+    from eadrc.cli import designs_from_args
+    from eadrc.design import Plant
+
     observer = des.get("observer", "reso")
     if not isinstance(observer, str) or observer not in ("reso", "gpio"):
         raise CliError(f"design.observer must be \"reso\" or \"gpio\", got {observer!r}")
@@ -226,7 +222,27 @@ def build(args) -> TuneJob:
         text[key] = ",".join(repr(float(x)) if isinstance(x, float) or abs(x) < 1e300 else str(x) for x in items)
     ns = argparse.Namespace(observer=observer, wc=text.get("wc", "8"), wo=text.get("wo", "150"),
                             wr=text.get("wr"), b0=text.get("b0"))
-    design = designs_from_args(ns, prefix="design.", plant=Plant())
+    return designs_from_args(ns, prefix="design.", plant=Plant())
+
+
+def build(args) -> TuneJob:
+    """The tuning job from the file and the flags (flags override the file).
+
+    Every value is checked (type, limits) before the tuner runs; an error names the flag (``--ts``) or the key
+    (``tune.ts``).
+
+    Raises
+    ------
+    CliError, InputError
+        A value of the wrong type or out of range, named by its flag or key.
+    """
+    from eadrc.analysis.tuning import TuneSpec
+
+    data = read_spec_file(args.file) if args.file else {}
+    kw: dict = {}
+    names: dict[str, str] = {}
+    n_starts = _flag_values(args, kw, names, _file_values(data, kw, names))
+    design = _start_design(dict(data.get("design", {})), kw, names)
     try:
         spec = TuneSpec(**kw)
     except InputError as exc:  # name the flag or the key the value came from
@@ -244,7 +260,7 @@ def emitted_controller(res: TuneResult) -> DiscreteDesign:
     The tuned design at ``spec.ts`` (default 1 ms), ZOH and Francis law, with the command limits of the physical
     drive (:data:`~eadrc.analysis.physical.ECP205A_PHYSICAL`). The observer and law use only the plant's ``b0``, so
     the nominal model with these limits is the same controller as ``design.replace(plant=ECP205A_PHYSICAL)``,
-    and it has an ``eadrc codegen`` command line (:func:`eadrc.codegen.default_command`).
+    and it has an ``eadrc codegen`` command line (:func:`eadrc.cli.codegen_command_line`).
     """
     from eadrc.analysis.physical import ECP205A_PHYSICAL
 
@@ -252,77 +268,10 @@ def emitted_controller(res: TuneResult) -> DiscreteDesign:
     return res.design.discretize(res.spec.ts or 1e-3, u_min=-lim, u_max=lim)
 
 
-def result_dict(res, exp1: dict | None = None) -> dict:
-    """The JSON document of a tuning result."""
-    from eadrc.analysis.tuning import evaluate
-
-    ev_t, ev_b = evaluate(res.design, res.spec), evaluate(res.baseline, res.spec)
-    base_design = {"observer": res.baseline.observer.name, "wc": res.baseline.wc, "wo": res.baseline.wo,
-                   "wr": list(res.baseline.wr), "b0": res.baseline.b0, "ts": res.spec.ts}
-    out = {
-        "design": res.design_dict(),
-        "margins": res.margins.to_dict(),
-        "objective": res.objective,
-        "objective_terms": {k: v / ev_b.terms[k] for k, v in ev_t.terms.items()},
-        "constraints": [c.to_dict() for c in res.constraints],
-        "solve_time_s": res.solve_time,
-        "starts": res.starts,
-        "baseline": {
-            "design": base_design,
-            "margins": res.baseline_margins.to_dict(),
-            "objective": res.baseline_objective,
-            "constraints": [c.to_dict() for c in res.baseline_constraints],
-        },
-    }
-    if exp1 is not None:
-        out["exp1"] = exp1["tuned"]
-        out["baseline"]["exp1"] = exp1["baseline"]
-    return out
-
-
-EXP1_KEYS = ("rms_error_ss", "max_error_ss", "ise", "control_rms", "control_noise_rms")
-
-
-def simulate_exp1(res: TuneResult) -> dict:
-    """Exp1 (nominal, physical plant) metrics of the tuned and the baseline design."""
-    from eadrc.analysis.experiments import run_experiment
-
-    out = {}
-    for label, d in (("tuned", res.design), ("baseline", res.baseline)):
-        r = run_experiment("exp1", observer=d.observer.name, wc=d.wc, wo=d.wo, wr=d.wr[0] if d.wr else None,
-                           b0=d.b0, ts=res.spec.ts or 1e-3, jit=True, progress=False)
-        m = r.runs[0].result.metrics.to_dict()
-        out[label] = {k: m[k] for k in EXP1_KEYS}
-    return out
-
-
-def report_lines(doc: dict) -> list[str]:
-    """A short text report of the JSON document."""
-    d, b = doc["design"], doc["baseline"]["design"]
-    lines = [f"tuned:    wc={d['wc']:.4g} wo={d['wo']:.5g} wr={[round(x, 4) for x in d['wr']]} b0={d['b0']:.5g}"
-             f" ts={d['ts']}",
-             f"baseline: wc={b['wc']:.4g} wo={b['wo']:.5g} wr={[round(x, 4) for x in b['wr']]} b0={b['b0']:.5g}",
-             f"objective {doc['objective']:.4g} (baseline {doc['baseline']['objective']:.4g}; "
-             f"terms relative to baseline: "
-             + ", ".join(f"{k} {v:.3g}" for k, v in doc["objective_terms"].items()) + ")",
-             f"{'':18s}{'tuned':>12s}{'baseline':>12s}"]
-    fmt = lambda v: "-" if v is None else f"{v:.4g}"  # noqa: E731
-    for key in ("disk_margin", "gm_upper_db", "gm_lower_db", "pm_deg", "delay_margin_s"):
-        lines.append(f"{key:18s}{fmt(doc['margins'][key]):>12s}{fmt(doc['baseline']['margins'][key]):>12s}")
-    for c, cb in zip(doc["constraints"], doc["baseline"]["constraints"], strict=True):
-        rel = ">=" if c["kind"] == "min" else "<="
-        lines.append(f"{c['name'] + ' ' + rel + ' ' + format(c['bound'], 'g'):18s}{c['value']:12.4g}"
-                     f"{cb['value']:12.4g}{'  active' if c['active'] else ''}")
-    if "exp1" in doc:
-        for k in EXP1_KEYS:
-            lines.append(f"exp1 {k:13s}{doc['exp1'][k]:12.4g}{doc['baseline']['exp1'][k]:12.4g}")
-    lines.append(f"solved in {doc['solve_time_s']:.2f} s ({doc['starts']} starts)")
-    return lines
-
-
 def run(args) -> int:
     """Run the tuning job and print the report (or JSON); returns the exit code."""
-    from eadrc.analysis.tuning import InfeasibleSpec, VerificationError, tune
+    from eadrc.analysis.tuning import InfeasibleSpec, VerificationError, exp1_comparison, tune
+    from eadrc.reports import tune_report_lines
 
     job = build(args)
     spec, design, n_starts = job.spec, job.design, job.n_starts
@@ -342,15 +291,16 @@ def run(args) -> int:
     if not args.no_simulate:
         if tty:
             print("tune: simulating Exp1 (tuned and baseline)", file=sys.stderr)
-        exp1 = simulate_exp1(res)
-    doc = result_dict(res, exp1)
+        exp1 = exp1_comparison(res)
+    doc = res.to_dict(exp1)
     with Outputs() as staged:
         if emit_dir is not None:
-            from eadrc.codegen import default_command, emit
+            from eadrc.cli import codegen_command_line
+            from eadrc.codegen import emit
 
             dd = emitted_controller(res)
             warn_unstable(dd)
-            command = default_command(dd, C_NAME, "double", out_dir=args.emit_c)
+            command = codegen_command_line(dd, C_NAME, "double", out_dir=args.emit_c)
             files = emit(dd, name=C_NAME, command=command)
             Outputs.directory("--emit-c", args.emit_c, names=tuple(files))
             for fname, text in files.items():
@@ -364,9 +314,8 @@ def run(args) -> int:
     if args.json:
         print(json.dumps(doc, indent=2))
     else:
-        print("\n".join(report_lines(doc)))
+        print("\n".join(tune_report_lines(doc)))
     return 0
 
 
-__all__ = ["register", "run", "build", "TuneJob", "read_spec_file", "result_dict", "report_lines", "simulate_exp1",
-           "emitted_controller", "C_NAME"]
+__all__ = ["register", "run", "build", "TuneJob", "read_spec_file", "emitted_controller", "C_NAME"]

@@ -1,0 +1,228 @@
+"""The NLP in log-variables, assembled from a list of constraints (:mod:`.constraints`) and an objective.
+
+Its variables are the natural logarithms of the free parameters (the parameters span decades; logs keep IPOPT
+well scaled); IPOPT solves it with CasADi's exact derivatives. Each constraint contributes its rows
+(:meth:`~.constraints.Constraint.nlp`) at an internal target (the bound, tightened by the verification);
+nominal stability is always imposed (:class:`~.constraints.Stability` when there is no decay margin). For the
+infeasibility analysis one constraint is dropped and pushed instead (:meth:`~.constraints.Constraint.push`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cached_property
+
+import casadi as ca
+import numpy as np
+
+from .constraints import RAY_KAPPA, Constraint, Push, Stability
+from .loop import (
+    LoopQuantities,
+    Problem,
+    char_poly,
+    margin_grid,
+    noise_weights,
+    quantities,
+    routh_first_column,
+    shift_scale_matrix,
+    z_plane,
+)
+from .objectives import objective_of
+from .ops import CASADI
+
+__all__ = ["NlpLoop", "Nlp", "build_nlp", "make_nlp", "nlp_constraints", "starts", "NLP_CACHE_SIZE"]
+
+
+class NlpLoop:
+    """The loop's CasADi expressions in the log-variables ``x``, built when a constraint asks for them.
+
+    Attributes
+    ----------
+    prob : Problem
+    w : ndarray
+        The frequency grid.
+    x : casadi.SX
+        The log-variables; ``v`` the parameter values.
+    kappa : float
+        The ray constraints' grid-spacing factor (:data:`~.constraints.RAY_KAPPA`).
+    """
+
+    def __init__(self, prob: Problem, w: np.ndarray, kappa: float = RAY_KAPPA):
+        self.prob, self.w, self.kappa = prob, w, kappa
+        self.x = ca.SX.sym("x", len(prob.free))
+        self.v = prob.values(self.x, CASADI)
+
+    @cached_property
+    def q(self) -> LoopQuantities:
+        """The squared magnitudes on the grid."""
+        return quantities(self.prob, self.v, self.w, CASADI)
+
+    @cached_property
+    def z(self) -> tuple:
+        """Re, Im of ``Z = S − T`` on the margin grid (:func:`~.loop.margin_grid`)."""
+        return z_plane(self.prob, self.v, margin_grid(self.prob.spec, self.prob.base.plant), CASADI)
+
+    @cached_property
+    def noise_weights(self) -> np.ndarray:
+        """The noise-RMS trapezoid weights on the grid."""
+        return noise_weights(self.prob.spec, self.w)
+
+    @cached_property
+    def _char_poly(self) -> list:
+        return char_poly(self.prob, self.v)
+
+    def routh(self, sigma):
+        """The Routh array's first column (after the first entry) of the characteristic polynomial shifted by
+        ``σ`` (a float or a CasADi symbol) and frequency-scaled by 50 rad/s: all > 0 ⇔ every pole left of −σ."""
+        cp = self._char_poly
+        deg = len(cp) - 1
+        q = ca.mtimes(shift_scale_matrix(deg, sigma, 50.0, CASADI), ca.vertcat(*cp))
+        q = q / q[0]
+        return ca.vertcat(*routh_first_column([q[i] for i in range(deg + 1)])[1:])
+
+
+@dataclass
+class Nlp:
+    """A built NLP: the IPOPT solver, the bounds, the constraint groups and CasADi functions of g and f."""
+
+    solver: object
+    lbg: np.ndarray
+    ubg: np.ndarray
+    groups: list  # (name, slice) of g
+    lbx: np.ndarray
+    ubx: np.ndarray
+    gfun: object
+    ffun: object
+    push: Push | None = None
+    """How the pushed constraint's variable ``t`` (the last of x) enters, when one is pushed."""
+
+    def solve(self, x0: np.ndarray) -> tuple[np.ndarray, float, dict]:
+        """One IPOPT solve from ``x0``: the solution, its objective and IPOPT's statistics."""
+        sol = self.solver(x0=x0, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg)
+        return np.asarray(sol["x"]).ravel(), float(sol["f"]), self.solver.stats()
+
+    def g(self, x: np.ndarray) -> np.ndarray:
+        """The constraint values at ``x``."""
+        return np.asarray(self.gfun(x)).ravel()
+
+    def feasible(self, x: np.ndarray, tol: float = 1e-6) -> bool:
+        """Whether every row holds at ``x`` within ``tol`` (and is finite)."""
+        gv = self.g(x)
+        if not np.all(np.isfinite(gv)):
+            return False
+        return bool(np.all(gv >= self.lbg - tol) and np.all(gv <= self.ubg + tol))
+
+    def violation(self, gv: np.ndarray, skip: str | None = None) -> float:
+        """Sum over the groups (except ``skip``) of each group's largest violation (inf if not finite)."""
+        if not np.all(np.isfinite(gv)):
+            return math.inf
+        tot = 0.0
+        for name, sl in self.groups:
+            if name != skip:
+                v = gv[sl]
+                tot += float(np.max(np.maximum(self.lbg[sl] - v, v - self.ubg[sl]), initial=0.0))
+        return tot
+
+
+NLP_CACHE_SIZE = 16
+"""NLPs kept by :func:`build_nlp` (building one costs 0.5–5 s; the same problem recurs across calls)."""
+_NLP_CACHE: dict[tuple, Nlp] = {}
+
+
+def build_nlp(prob: Problem, w: np.ndarray, norm: dict, *, drop: str | None = None, maximise: str | None = None,
+              verbose: bool = False, targets: dict | None = None) -> Nlp:
+    """The NLP of :func:`make_nlp`, kept for reuse.
+
+    Built NLPs are kept (at most :data:`NLP_CACHE_SIZE`, the oldest dropped first) under everything they depend
+    on: the spec, the start design, the grid, the normalisation, ``drop``, ``maximise`` and the targets. An IPOPT
+    solve keeps no state between calls, so a kept NLP gives the same solutions as a new one."""
+    key = (prob.spec, prob.base, np.asarray(w, float).tobytes(), tuple(sorted(norm.items())), drop, maximise,
+           verbose, None if targets is None else tuple(sorted(targets.items())))
+    nlp = _NLP_CACHE.get(key)
+    if nlp is None:
+        nlp = make_nlp(prob, w, norm, drop=drop, maximise=maximise, verbose=verbose, targets=targets)
+        while len(_NLP_CACHE) >= NLP_CACHE_SIZE:
+            del _NLP_CACHE[next(iter(_NLP_CACHE))]
+        _NLP_CACHE[key] = nlp
+    return nlp
+
+
+def nlp_constraints(spec) -> tuple[Constraint, ...]:
+    """The constraints of the NLP: the spec's, and :class:`~.constraints.Stability` without a decay margin."""
+    return tuple(c for c in (*spec.constraints(), Stability.from_spec(spec)) if c is not None)
+
+
+class _Rows:
+    """The NLP's g, its bounds and its named groups, as they are added."""
+
+    def __init__(self):
+        self.g, self.lbg, self.ubg, self.groups, self.n = [], [], [], [], 0
+
+    def add(self, name: str, expr, lo: float, hi: float) -> None:
+        m = int(expr.numel())
+        self.g.append(expr)
+        self.lbg.extend([lo] * m)
+        self.ubg.extend([hi] * m)
+        self.groups.append((name, slice(self.n, self.n + m)))
+        self.n += m
+
+
+def make_nlp(prob: Problem, w: np.ndarray, norm: dict, *, drop: str | None = None, maximise: str | None = None,
+             verbose: bool = False, targets: dict | None = None) -> Nlp:
+    """The NLP (uncached): every constraint of :func:`nlp_constraints` except ``drop`` at its target.
+
+    Parameters
+    ----------
+    prob : Problem
+    w : ndarray
+        The frequency grid.
+    norm : dict
+        The objective terms of the baseline (each term is divided by its own).
+    drop : str, optional
+        A constraint left out.
+    maximise : str, optional
+        A constraint pushed instead of the objective (its variable ``t`` appended to x; the infeasibility
+        analysis).
+    targets : dict, optional
+        Internal targets by constraint name (default: the bounds).
+    """
+    targets = targets or {}
+    loop = NlpLoop(prob, w)
+    rows = _Rows()
+    pushed, p = None, None
+    for c in nlp_constraints(prob.spec):
+        r = c.nlp(loop, targets.get(c.name, c.bound))
+        if r is not None and c.name != drop:
+            rows.add(c.name, r.expr, r.lo, r.hi)
+        if c.name == maximise:
+            pushed = c
+    terms = objective_of(prob.spec).terms(prob, loop.v, CASADI)
+    x, f = loop.x, sum(terms[k] / norm[k] for k in terms)
+    lbx, ubx = prob.bounds()
+    if pushed is not None:
+        t = ca.SX.sym("t")
+        p = pushed.push(loop, t)
+        x, f = ca.vertcat(x, t), p.sign * t
+        rows.add("slack", p.slack.expr, p.slack.lo, p.slack.hi)
+        lbx, ubx = np.append(lbx, p.t_bounds[0]), np.append(ubx, p.t_bounds[1])
+    G = ca.vertcat(*rows.g)
+    opts = {"ipopt.print_level": 5 if verbose else 0, "ipopt.sb": "yes", "print_time": False, "ipopt.max_iter": 300,
+            "ipopt.tol": 1e-8, "ipopt.acceptable_tol": 1e-6}
+    if prob.spec.objective == "ise":  # the doubling graph's exact Hessian costs more than it saves
+        opts["ipopt.hessian_approximation"] = "limited-memory"
+    solver = ca.nlpsol("tune", "ipopt", {"x": x, "f": f, "g": G}, opts)
+    return Nlp(solver=solver, lbg=np.array(rows.lbg), ubg=np.array(rows.ubg), groups=rows.groups, lbx=lbx, ubx=ubx,
+               gfun=ca.Function("g", [x], [G]), ffun=ca.Function("f", [x], [f]), push=p)
+
+
+def starts(prob: Problem, n: int) -> list[np.ndarray]:
+    """``n`` start points: the start design, then points spread over the ω_o range (deterministic)."""
+    lo, hi = prob.bounds()
+    out = [prob.start()]
+    rng = np.random.default_rng(0)
+    for i in range(1, n):
+        frac = (i - 0.5) / (n - 1)
+        x = lo + (hi - lo) * np.where(np.arange(len(lo)) == 0, frac, rng.uniform(0.2, 0.8, len(lo)))
+        out.append(x)
+    return out

@@ -1,0 +1,174 @@
+"""Verification: every constraint rechecked by paths independent of the NLP.
+
+Margins come from the exact margin finder (all crossings; the sampled loop when ``spec.ts``); the noise gain,
+noise RMS and pole decay from python-control state-space models of the closed loop (discrete ones, ZOH plant and
+discrete controller, when ``spec.ts``; the RMS then from the discrete Lyapunov equation). A violated constraint
+raises :class:`~.spec.VerificationError` — never a result.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from functools import cached_property
+from typing import TYPE_CHECKING
+
+import control
+import numpy as np
+import scipy.linalg
+
+from .constraints import ConstraintValue
+from .loop import plant_ss
+from .spec import TuneSpec, VerificationError
+
+if TYPE_CHECKING:
+    from ...design import Design
+    from ..frequency import MarginResult
+
+__all__ = ["VerifiedLoop", "constraint_values", "verify", "peak_abs", "closed_loop_decay", "sampled_loop",
+           "PEAK_CLUSTER"]
+
+PEAK_CLUSTER = np.linspace(-6.0, 6.0, 49)
+"""Offsets of the clustered peak-search points around each pole and zero, in units of its decay |Re p|."""
+
+
+def peak_abs(sys: control.StateSpace, w_lo: float, w_hi: float, ts: float | None = None, n_log: int = 2000,
+             n_refine: int = 8) -> float:
+    """max |G(jω)| (``ts``: |G(e^{jωTs})|) over ``[w_lo, w_hi]``, refined so that a narrow peak is not missed.
+
+    python-control's L∞ norm is over all frequencies, not a band, hence this search: a log grid, plus clusters
+    around every pole and zero of ``sys`` (at ``Im p + |Re p|·t``, ``t`` in :data:`PEAK_CLUSTER`, in the
+    continuous-time equivalent ``log(z)/Ts`` when sampled) — a lightly damped pole's peak has a half-width
+    ``|Re p|`` that a fixed grid misses — then a bounded Brent maximisation between the neighbours of the
+    ``n_refine`` largest local maxima.
+    """
+    from scipy.optimize import minimize_scalar
+
+    def mag(x):
+        x = np.atleast_1d(np.asarray(x, float))
+        arg = np.exp(1j * x * ts) if ts else 1j * x
+        return np.abs(np.ravel(sys(arg)))
+
+    pts = [np.logspace(math.log10(w_lo), math.log10(w_hi), n_log)]
+    roots = np.concatenate([np.asarray(sys.poles()), np.asarray(sys.zeros())])
+    if ts:
+        roots = np.log(roots[roots != 0].astype(complex)) / ts
+    for r in roots:
+        if np.isfinite(r):
+            pts.append(abs(r.imag) + abs(r.real) * PEAK_CLUSTER)
+            pts.append(np.array([abs(r)]))
+    w = np.unique(np.concatenate(pts))
+    w = w[(w >= w_lo) & (w <= w_hi)]
+    m = mag(w)
+    best = float(np.max(m))
+    interior = np.flatnonzero((m[1:-1] >= m[:-2]) & (m[1:-1] >= m[2:])) + 1
+    for i in interior[np.argsort(-m[interior])][:n_refine]:
+        res = minimize_scalar(lambda x: -float(mag(x)[0]), bounds=(w[i - 1], w[i + 1]), method="bounded",
+                              options={"xatol": 1e-10 * w[i]})
+        best = max(best, -float(res.fun))
+    return best
+
+
+def sampled_loop(design: Design, ts: float) -> tuple[control.StateSpace, control.StateSpace]:
+    """The discrete controller (ZOH current observer, Francis law) and the ZOH plant at ``ts``."""
+    dd = design.discretize(ts)
+    gp = control.c2d(plant_ss(design.plant), ts, "zoh")
+    return dd.controller_ss(), gp
+
+
+def _loop(design: Design, spec: TuneSpec) -> tuple[control.StateSpace, control.StateSpace]:
+    return sampled_loop(design, spec.ts) if spec.ts else (design.controller_ss(), plant_ss(design.plant))
+
+
+def closed_loop_decay(design: Design, spec: TuneSpec, gc: control.StateSpace | None = None,
+                      gp: control.StateSpace | None = None) -> float:
+    """Decay rate [1/s] of the slowest closed-loop pole: ``−max Re λ`` (continuous) or ``−log max|z| / Ts``
+    (sampled loop when ``spec.ts``), from the eigenvalues of the python-control closed loop."""
+    if gc is None or gp is None:
+        gc, gp = _loop(design, spec)
+    eig = np.linalg.eigvals(control.feedback(gc * gp, 1).A)
+    return -math.log(float(np.max(np.abs(eig)))) / spec.ts if spec.ts else -float(np.max(eig.real))
+
+
+class VerifiedLoop:
+    """A design's loop on the verification paths (the controller discretised at ``spec.ts`` when given).
+
+    Attributes
+    ----------
+    design : Design
+    spec : TuneSpec
+    margins : MarginResult
+        The exact margin finder's result at ``spec.ts``.
+    """
+
+    def __init__(self, design: Design, spec: TuneSpec, margins_result: MarginResult | None = None):
+        from ..frequency import margins as exact_margins
+
+        self.design, self.spec = design, spec
+        self.margins = margins_result if margins_result is not None else exact_margins(design, ts=spec.ts)
+        self.gc, self.gp = _loop(design, spec)
+        self.w_hi = math.pi / spec.ts if spec.ts else float(spec.grid()[-1])
+
+    @cached_property
+    def noise(self) -> control.StateSpace:
+        """Sensor noise → torque: ``Gc/(1 + Gc Gp)``."""
+        return control.feedback(self.gc, self.gp)
+
+    @cached_property
+    def decay(self) -> float:
+        """:func:`closed_loop_decay` of the loop."""
+        return closed_loop_decay(self.design, self.spec, self.gc, self.gp)
+
+    def noise_gain_db(self, corner: float) -> float:
+        """Peak ``20 log10 |Gn|`` above ``corner`` (:func:`peak_abs`; −inf when the band is empty)."""
+        peak = peak_abs(self.noise, corner, self.w_hi, self.spec.ts) if corner < self.w_hi else 0.0
+        return 20 * math.log10(peak) if peak > 0 else -math.inf
+
+    def noise_rms(self, std: float) -> float | None:
+        """Control-noise RMS [N m] for white sensor noise of std ``std`` (discrete Lyapunov equation when
+        sampled; the continuous loop: the dense-grid integral of :func:`~.objectives.evaluate`)."""
+        if not self.spec.ts:
+            from .objectives import evaluate
+
+            return evaluate(self.design, self.spec).noise_rms
+        gn = self.noise
+        P = scipy.linalg.solve_discrete_lyapunov(gn.A, gn.B @ gn.B.T)
+        return std * math.sqrt(float((gn.C @ P @ gn.C.T + gn.D @ gn.D.T)[0, 0]))
+
+
+def constraint_values(design: Design, spec: TuneSpec, margins_result: MarginResult | None = None,
+                      tol_active: float = 0.02) -> tuple[ConstraintValue, ...]:
+    """Every constraint of ``spec`` evaluated for ``design`` by paths independent of the NLP (:class:`VerifiedLoop`).
+
+    Parameters
+    ----------
+    design : Design
+        The design to check (the controller is discretised at ``spec.ts`` when given).
+    spec : TuneSpec
+        The constraints.
+    margins_result : MarginResult, optional
+        The margin finder's result for ``design`` at ``spec.ts`` (computed when omitted).
+    tol_active : float
+        A constraint is *active* when its value is within this relative distance of its bound.
+
+    Returns
+    -------
+    tuple of ConstraintValue
+        One per constraint of the spec, in the order disk margin, GM/PM, noise, decay, ω_o·Ts.
+    """
+    vl = VerifiedLoop(design, spec, margins_result)
+    return tuple(c.value(vl, tol_active) for c in spec.constraints())
+
+
+def verify(design: Design, spec: TuneSpec, constraints: Sequence[ConstraintValue] | None = None) -> None:
+    """Raise :class:`~.spec.VerificationError` unless every constraint holds when rechecked by the independent
+    paths of :func:`constraint_values` (and the loop is stable by the margin finder)."""
+    from ..frequency import margins as exact_margins
+
+    cons = constraints if constraints is not None else constraint_values(design, spec)
+    bad = [c for c in cons if not c.holds]
+    if bad:
+        c = bad[0]
+        raise VerificationError(f"constraint {c.name} fails verification: value {c.value:.6g}, bound {c.bound:.6g}")
+    if not exact_margins(design, ts=spec.ts).stable:
+        raise VerificationError("closed loop is unstable by the margin finder")
