@@ -8,6 +8,6 @@
 
 from .files import write
 from .printer import PRECISIONS, CExpr, ConstantFormat, Tracer
-from .source import C_FLAGS, default_command, emit
+from .source import C_FLAGS, emit
 
-__all__ = ["emit", "write", "default_command", "C_FLAGS", "PRECISIONS", "ConstantFormat", "CExpr", "Tracer"]
+__all__ = ["emit", "write", "C_FLAGS", "PRECISIONS", "ConstantFormat", "CExpr", "Tracer"]

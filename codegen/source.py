@@ -34,7 +34,7 @@ from ..design.program import (
 from .misra import header_lines as misra_header_lines
 from .printer import PRECISIONS, ConstantFormat, Tracer
 
-__all__ = ["emit", "default_command", "C_FLAGS"]
+__all__ = ["emit", "C_FLAGS"]
 
 C_FLAGS = "-std=c99 -pedantic -Wall -Wextra -Wconversion -Wdouble-promotion"
 """Warning flags the generated code is tested with (plus ``-Werror``)."""
@@ -70,13 +70,6 @@ def _wrap_sum(line: str, indent: str) -> list[str]:
             cur += " " + p
     out.append(cur)
     return out
-
-
-def default_command(dd: DiscreteDesign, name: str, precision: str, out_dir: str = ".") -> str | None:
-    """Deprecated: moved to :func:`eadrc.cli.codegen_command_line` (CLI text; removed once no caller is left)."""
-    from eadrc.cli import codegen_command_line
-
-    return codegen_command_line(dd, name, precision, out_dir)
 
 
 def _design_comment(dd: DiscreteDesign, precision: str, command: str | None) -> list[str]:
