@@ -8,7 +8,6 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, ClassVar
 
 if TYPE_CHECKING:
-    from ...design import Design
     from .nlp import NlpLoop
     from .objectives import Evaluation
     from .spec import TuneSpec
@@ -119,8 +118,8 @@ class Constraint:
         """The infeasibility analysis's rows in the variable ``t``."""
         return None
 
-    def reach(self, t: float, design: Design, spec: TuneSpec) -> float:
-        """The value reached by the drop-one optimum ``t`` (with its ``design``), in the constraint's units."""
+    def reach(self, t: float, vl: VerifiedLoop) -> float:
+        """The value reached by the drop-one optimum ``t`` (its design's loop ``vl``), in the constraint's units."""
         return t
 
     def shortfall(self, reach: float) -> float:

@@ -75,7 +75,7 @@ class DiskMargin(Constraint):
     def tighten(self, target, value):
         return target * (self.bound / max(value, 1e-6) * 1.002)
 
-    def reach(self, t, design, spec):
+    def reach(self, t, vl):
         return 2 / 10**t
 
 
@@ -141,7 +141,7 @@ class NoiseRms(Constraint):
     def tighten(self, target, value):
         return target * (self.bound / value * 0.998)
 
-    def reach(self, t, design, spec):
+    def reach(self, t, vl):
         return 10**t
 
     def shortfall(self, reach):
@@ -167,10 +167,8 @@ class Decay(Constraint):
     def tighten(self, target, value):
         return target + (self.bound - value + 0.01)
 
-    def reach(self, t, design, spec):  # the slowest closed-loop pole of the best design, by the verification path
-        from .verify import closed_loop_decay
-
-        return closed_loop_decay(design, spec)
+    def reach(self, t, vl):  # the slowest closed-loop pole of the best design, by the verification path
+        return vl.decay
 
     def note(self, spec):
         return " (slowest closed-loop pole of the best design" + (", sampled loop)" if spec.ts else ")")

@@ -24,6 +24,7 @@ from .constraints import Constraint
 from .loop import Problem
 from .nlp import Nlp, build_nlp, starts
 from .spec import InfeasibleSpec
+from .verify import VerifiedLoop
 
 __all__ = ["analyse_infeasibility", "analysis_points", "drop_one", "slack_value", "DropOne", "CONVERGED",
            "ANALYSIS_POINTS", "ANALYSIS_GRID_STARTS"]
@@ -195,7 +196,7 @@ def analyse_infeasibility(prob: Problem, w: np.ndarray, norm: dict, main_best: n
             feasible.append(res.x)
             continue
         design = prob.design(res.x)
-        reach = c.reach(res.t, design, prob.spec)
+        reach = c.reach(res.t, VerifiedLoop(design, prob.spec))
         say(f"{c.name} dropped: best reachable {reach:.4g}{_unit(c)} (bound {c.bound:g})")
         if c.shortfall(reach) > 1e-6:
             failing.append((c.shortfall(reach), _infeasible(c, prob, reach, design)))

@@ -17,7 +17,7 @@ import control
 import numpy as np
 import scipy.linalg
 
-from .constraints import ConstraintValue
+from .base import ConstraintValue
 from .loop import plant_ss
 from .spec import TuneSpec, VerificationError
 
@@ -98,16 +98,22 @@ class VerifiedLoop:
     design : Design
     spec : TuneSpec
     margins : MarginResult
-        The exact margin finder's result at ``spec.ts``.
+        The exact margin finder's result at ``spec.ts`` (given, or computed when first asked for).
     """
 
     def __init__(self, design: Design, spec: TuneSpec, margins_result: MarginResult | None = None):
-        from ..frequency import margins as exact_margins
-
         self.design, self.spec = design, spec
-        self.margins = margins_result if margins_result is not None else exact_margins(design, ts=spec.ts)
+        if margins_result is not None:
+            self.__dict__["margins"] = margins_result
         self.gc, self.gp = _loop(design, spec)
         self.w_hi = math.pi / spec.ts if spec.ts else float(spec.grid()[-1])
+
+    @cached_property
+    def margins(self) -> MarginResult:
+        """The exact margin finder's result at ``spec.ts``."""
+        from ..frequency import margins as exact_margins
+
+        return exact_margins(self.design, ts=self.spec.ts)
 
     @cached_property
     def noise(self) -> control.StateSpace:
