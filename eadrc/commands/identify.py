@@ -1,64 +1,134 @@
-"""``eadrc identify``: dominant frequency of a signal by Welch PSD (Fig. 9)."""
+"""``eadrc identify``: dominant frequency of a signal by Welch PSD (Fig. 9).
+
+The sampling frequency comes from the file's time column (``--time-column``, default the column ``t`` or
+``time`` [s]) or from ``--fs``, which overrides the default time column; ``--fs`` and ``--time-column`` exclude
+each other (one source of fs, no silent choice between two that disagree). A time column must be increasing and
+uniform: every sample interval within :data:`~eadrc.analysis.psd.TIME_JITTER` (1 %) of the median, whose
+inverse is fs. A multi-run file of ``eadrc simulate --csv`` (a ``run`` column) needs ``--run NAME`` unless it
+holds one run.
+"""
 
 from __future__ import annotations
 
 import json
 import math
 import sys
+from pathlib import Path
 
-from eadrc.cli import CliError, parse_number
+from eadrc.cli import CliError, InputError, Outputs, parse_number
 from eadrc.design.limits import LIMITS
+
+__all__ = ["register", "run", "SIGNAL_UNITS"]
+
+SIGNAL_UNITS = {"r": "rad", "theta1": "rad", "theta2": "rad", "theta3": "rad", "omega1": "rad/s",
+                "omega2": "rad/s", "omega3": "rad/s", "e": "rad", "e_meas": "rad", "e_hat": "rad", "u": "N m",
+                "F_true": "rad/s^2", "F_hat": "rad/s^2"}
+"""Units of the columns ``eadrc simulate --csv`` writes (any other column's unit is shown as ``unit``)."""
 
 
 def register(sub) -> None:
     """Add the ``identify`` subcommand to ``sub``."""
     p = sub.add_parser("identify", help="dominant frequency of a CSV column (or a simulated open-loop run) by PSD")
     p.add_argument("file", nargs="?", default=None,
-                   help="CSV file with a header row (omit to analyse a simulated open-loop run of the plant)")
+                   help="CSV file with a header row, delimited by commas, semicolons, tabs or spaces (omit to "
+                        "analyse a simulated open-loop run of the plant)")
     p.add_argument("--column", default=None, help="column to analyse (required with FILE)")
-    p.add_argument("--fs", default=None, help="sampling frequency [Hz] (required with FILE)")
+    p.add_argument("--time-column", default=None, metavar="NAME",
+                   help="time column [s] giving the sampling frequency (default the column t or time)")
+    p.add_argument("--fs", default=None,
+                   help="sampling frequency [Hz]: instead of a time column (required when the file has none)")
+    p.add_argument("--run", default=None, metavar="NAME",
+                   help="the run to analyse in a file with a run column (eadrc simulate --csv of several runs)")
     p.add_argument("--nperseg", default=None, help="Welch segment length >= 8 (default half the record)")
-    p.add_argument("--json", action="store_true", help="print JSON")
+    p.add_argument("--plot", default=None, metavar="FILE", help="write the PSD (PNG/PDF/SVG) with the peak marked")
+    p.add_argument("--json", action="store_true", help="print JSON (with a units object)")
     p.set_defaults(func=run)
+
+
+def _nperseg(text: str | None) -> int | None:
+    if text is None:
+        return None
+    try:
+        n = int(text)
+    except ValueError:
+        raise CliError(f"--nperseg must be an integer >= 8, got {text!r}") from None
+    if n < 8:
+        raise CliError(f"--nperseg must be an integer >= 8, got {n}")
+    return n
+
+
+def _read(args):
+    """The signal, fs [Hz], where fs came from, the source text and the signal's unit, from FILE."""
+    from eadrc.analysis.psd import TIME_COLUMNS, read_csv_table, sample_rate
+
+    if args.column is None:
+        raise CliError("identify: FILE needs --column NAME")
+    if args.fs is not None and args.time_column is not None:
+        raise CliError("--fs and --time-column exclude each other: --fs HZ sets the sampling frequency, "
+                       "--time-column NAME reads it from a time column")
+    fs = parse_number("--fs", args.fs, "fs") if args.fs is not None else None
+    optional = () if fs is not None else (args.time_column,) if args.time_column is not None else TIME_COLUMNS
+    try:
+        table = read_csv_table(args.file, [args.column], optional=optional, run=args.run, run_flag="--run")
+    except OSError as exc:
+        raise CliError(f"cannot read {args.file}: {exc.strerror}") from None
+    x = table.columns[args.column]
+    source = f"{args.file}:{args.column}" + (f" (run {table.run!r})" if table.run is not None else "")
+    if x.size < LIMITS["csv_rows"].lo:
+        raise CliError(f"{source}: the column must have at least {LIMITS['csv_rows'].lo:g} samples, got {x.size}")
+    if fs is not None:
+        return x, fs, "--fs", source, SIGNAL_UNITS.get(args.column, "unit")
+    if args.time_column is not None and args.time_column not in table.columns:
+        shown = ", ".join(table.header)
+        raise CliError(f"--time-column: column {args.time_column!r} not in {args.file} (columns: "
+                       f"{shown if len(shown) <= 200 else shown[:200] + '...'})")
+    tc = args.time_column or next((c for c in TIME_COLUMNS if c in table.columns), None)
+    if tc is None:
+        raise CliError(f"identify: {args.file} has no time column ({' or '.join(TIME_COLUMNS)}): name one with "
+                       f"--time-column NAME or give --fs HZ")
+    try:
+        fs = sample_rate(table.columns[tc], tc)
+    except InputError as exc:
+        raise CliError(f"{args.file}: {exc}; name another with --time-column NAME or give --fs HZ") from None
+    return x, fs, f"column {tc!r}", source, SIGNAL_UNITS.get(args.column, "unit")
 
 
 def run(args) -> int:
     """Estimate the dominant frequency of a signal by Welch's PSD; returns the exit code."""
-    from eadrc.analysis.psd import open_loop_run, read_csv_column, welch_psd
+    from eadrc.analysis.psd import TIME_JITTER, open_loop_run, welch_psd
 
-    nperseg = None
-    if args.nperseg is not None:
-        try:
-            nperseg = int(args.nperseg)
-        except ValueError:
-            raise CliError(f"--nperseg must be an integer >= 8, got {args.nperseg!r}") from None
-        if nperseg < 8:
-            raise CliError(f"--nperseg must be an integer >= 8, got {nperseg}")
+    nperseg = _nperseg(args.nperseg)
+    plot = Outputs.file("--plot", args.plot, plot=True) if args.plot is not None else None
     if args.file is None:
-        if args.column is not None or args.fs is not None:
-            raise CliError("identify: --column and --fs need FILE (without FILE a simulated run is analysed)")
-        x = open_loop_run().theta1
-        fs = 1000.0
+        given = [f for f, v in (("--column", args.column), ("--fs", args.fs), ("--time-column", args.time_column),
+                                ("--run", args.run)) if v is not None]
+        if given:
+            raise CliError(f"identify: {', '.join(given)} need{'s' if len(given) == 1 else ''} FILE (without "
+                           f"FILE a simulated run is analysed)")
+        x, fs, fs_from, unit = open_loop_run().theta1, 1000.0, "simulation", "rad"
         source = "simulated open-loop run (theta1, 2.44 Hz torque)"
     else:
-        if args.column is None or args.fs is None:
-            raise CliError("identify: FILE needs --column NAME and --fs HZ")
-        fs = parse_number("--fs", args.fs, "fs")
-        try:
-            x = read_csv_column(args.file, args.column)
-        except OSError as exc:
-            raise CliError(f"cannot read {args.file}: {exc.strerror}") from None
-        if x.size < LIMITS["csv_rows"].lo:
-            raise CliError(f"{args.file}: column {args.column!r} must have at least {LIMITS['csv_rows'].lo:g} "
-                           f"samples, got {x.size}")
-        source = f"{args.file}:{args.column}"
+        if plot is not None and Path(args.file).resolve() == plot.resolve():
+            raise CliError("--plot names the input FILE")
+        x, fs, fs_from, source, unit = _read(args)
     if nperseg is not None and nperseg > x.size:
         raise CliError(f"--nperseg must be in [8, {x.size}] (the record's length), got {nperseg}")
     res = welch_psd(x, fs, nperseg)
+    if plot is not None:
+        from eadrc.analysis.plot_time import plot_psd
+
+        with Outputs() as out:
+            plot_psd(res, str(out.stage(plot)), title=source, unit=unit)
     if args.json:
-        json.dump({"source": source, **res.to_dict()}, sys.stdout, indent=2)
+        doc = {"source": source, "fs_from": fs_from, **res.to_dict(unit)}
+        if fs_from.startswith("column"):
+            doc["time_jitter"] = TIME_JITTER
+            doc["units"]["time_jitter"] = "fraction of the median interval"
+        json.dump(doc, sys.stdout, indent=2)
         print()
     else:
-        print(f"{source}: dominant {res.dominant_hz:.4g} Hz ({2 * math.pi * res.dominant_hz:.4g} rad/s), "
-              f"resolution {res.resolution_hz:.3g} Hz")
+        print(f"{source}: dominant {res.dominant_hz:.4f} Hz ({2 * math.pi * res.dominant_hz:.4f} rad/s); "
+              f"resolution {res.resolution_hz:.3g} Hz (fs/nperseg, nperseg {res.nperseg}), peak interpolated on "
+              f"{res.bin_hz:.3g} Hz bins (nfft {res.nfft}); fs {res.fs:.6g} Hz from {fs_from}, {res.samples} "
+              f"samples ({res.samples / res.fs:.4g} s); peak PSD {res.peak_psd:.3g} {unit}^2/Hz")
     return 0
