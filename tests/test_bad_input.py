@@ -149,6 +149,32 @@ row("identify {d}/e.csv --column a --fs 1000", "empty", files={"e.csv": ""})
 row("identify {d}/t.csv --column a --fs 1000", "not numeric", files={"t.csv": "a\n1\nx\n"})
 row("identify {d}/n.csv --column a --fs 1000", "at least 16", files={"n.csv": "a\n1\n2\n3\n"})
 row("identify {d}/i.csv --column a --fs 1000", "finite", files={"i.csv": "a\n" + "inf\n" * 20})
+row("identify {d}/s.csv --column theta1 --time-column nope", "--time-column", files={"s.csv": SIG})
+row("identify {d}/s.csv --column theta1 --time-column theta1", "--time-column", files={"s.csv": SIG})  # not increasing
+row("identify {d}/s.csv --column theta1 --fs 1000 --time-column t", "--time-column", files={"s.csv": SIG})
+row("identify {d}/j.csv --column a", "--time-column",                   # one interval 50 % long (allowed: 1 %)
+    files={"j.csv": "t,a\n" + "".join(f"{k / 1000 + 5e-4 * (k >= 30):.6f},{np.sin(k)}\n" for k in range(64))})
+row("identify {d}/j.csv --column a", "within 1 % of the median",
+    files={"j.csv": "t,a\n" + "".join(f"{k / 1000 + 5e-4 * (k >= 30):.6f},{np.sin(k)}\n" for k in range(64))})
+row("identify {d}/b.csv --column a", "--time-column",                   # time goes back at sample 40
+    files={"b.csv": "time,a\n" + "".join(f"{(k - 20 * (k >= 40)) / 1000},{np.sin(k)}\n" for k in range(64))})
+row("identify {d}/n.csv --column a", "--time-column",
+    files={"n.csv": "t,a\n" + "".join(f"{'nan' if k == 9 else k / 1000},{np.sin(k)}\n" for k in range(64))})
+row("identify {d}/f.csv --column a", "--time-column",                   # fs = 1e12 Hz: above the fs limit
+    files={"f.csv": "t,a\n" + "".join(f"{k * 1e-12!r},{np.sin(k)}\n" for k in range(64))})
+row("identify {d}/a.csv --column a", "--fs", files={"a.csv": "a\n" + "".join(f"{np.sin(k)}\n" for k in range(64))})
+row("identify {d}/s.csv --column theta1 --run x", "--run", files={"s.csv": SIG})   # no run column
+row("identify {d}/m.csv --column a", "--run NAME ('A', 'B')",
+    files={"m.csv": "run,t,a\n" + "".join(f"{r},{k / 1000},{np.sin(k)}\n" for r in "AB" for k in range(64))})
+row("identify {d}/m.csv --column a --run C", "--run",
+    files={"m.csv": "run,t,a\n" + "".join(f"{r},{k / 1000},{np.sin(k)}\n" for r in "AB" for k in range(64))})
+row("identify --time-column t", "FILE")
+row("identify --run A", "FILE")
+for bad in ("{d}/p.xyz", "{d}/p", "{d}", "{d}/missing/p.png", "/proc/eadrc-nowhere.png"):
+    row(f"identify {{d}}/s.csv --column theta1 --plot {bad}", "--plot", files={"s.csv": SIG})
+row("identify {d}/s.csv --column nope --plot {d}/p.png", "column 'nope'", files={"s.csv": SIG})   # no p.png left
+row("identify {d}/s.png --column theta1 --plot {d}/s.png", "--plot", files={"s.png": SIG})        # the input
+row("identify {d}/sc.csv --column x", "columns: 't', 'a'", files={"sc.csv": "t;a\n" + "0;1\n" * 20})  # sniffed ;
 
 # --- tune (the checks run before the tuner) ---------------------------------------------------------------------
 for flag, bad in (("--ts", "1e308"), ("--ts", "-1e-3"), ("--ts", "0"), ("--ts", "nan"), ("--starts", "0"),
