@@ -1,11 +1,20 @@
-"""Time plots like the paper's Figs 10–15 (matplotlib). Computation never imports this module."""
+"""Time plots like the paper's Figs 10–15 (matplotlib). Computation never imports this module.
+
+:func:`plot_run` and :func:`plot_experiment` show the whole run next to a steady-state zoom (the last two
+periods of the reference: 20 s of a 2.44 Hz signal is a solid band otherwise), every axis with its unit, every
+figure titled with its design (:func:`~eadrc.analysis.plot_frequency.design_label`).
+"""
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import matplotlib.pyplot as plt
+import numpy as np
 from matplotlib.figure import Figure
 
 from .experiments import ExperimentResult, Run
+from .plot_frequency import design_label
 from .psd import PSDResult
 
 __all__ = ["plot_run", "plot_experiment", "plot_psd"]
@@ -20,50 +29,138 @@ def _finish(fig: Figure, path: str | None) -> Figure:
     return fig
 
 
+def _steady_window(t: np.ndarray, r: np.ndarray, periods: int = 2) -> tuple[float, float]:
+    """The last ``periods`` periods of the reference ``r`` (its upward crossings of the mean over the second half
+    of the run); the last 10 % of the run when ``r`` has no such period."""
+    t_end = float(t[-1])
+    half = t >= t[0] + 0.5 * (t_end - t[0])
+    x = r[half] - np.mean(r[half])
+    up = np.flatnonzero((x[:-1] < 0) & (x[1:] >= 0))
+    if up.size >= 3:
+        period = float(np.median(np.diff(t[half][up])))
+        if periods * period < t_end - t[0]:
+            return t_end - periods * period, t_end
+    return t_end - 0.1 * (t_end - t[0]), t_end
+
+
+def _run_title(run: Run, fields: Sequence[str] | None = None) -> str:
+    """The design of a run: observer, ωc, ωo, ωr, b0, Ts, and the discretisation (method, control law)."""
+    dd = run.dd
+    return design_label(run.design, dd.ts, fields=fields) + f" ({dd.method}, {dd.law} law)"
+
+
+def _grid_axes(rows: int, height: float) -> tuple[Figure, np.ndarray]:
+    """``rows`` × 2 Axes: the whole run (left, shared t) and the steady-state zoom (right, shared t)."""
+    fig = plt.figure(figsize=(12, height))
+    gs = fig.add_gridspec(rows, 2, width_ratios=(2.2, 1.0))
+    ax = np.empty((rows, 2), dtype=object)
+    for i in range(rows):
+        ax[i, 0] = fig.add_subplot(gs[i, 0], sharex=ax[0, 0] if i else None)
+        ax[i, 1] = fig.add_subplot(gs[i, 1], sharex=ax[0, 1] if i else None)
+    for i in range(rows - 1):
+        for j in range(2):
+            ax[i, j].tick_params(labelbottom=False)
+    return fig, ax
+
+
+def _finish_grid(fig: Figure, ax: np.ndarray, win: tuple[float, float], path: str | None,
+                 bottom: float = 0.0) -> Figure:
+    """Shade the zoom window on the whole-run panels, title the zoom column, grid, lay out, write."""
+    for a in ax[:, 0]:
+        a.axvspan(*win, color="0.85", zorder=0)
+    ax[0, 0].set_title("whole run (grey: the zoom window)", fontsize=9)
+    ax[0, 1].set_title(f"steady state: {win[0]:.3g} … {win[1]:.3g} s (last 2 reference periods)", fontsize=9)
+    ax[-1, 0].set_xlabel("t [s]")
+    ax[-1, 1].set_xlabel("t [s]")
+    for a in ax.flat:
+        a.grid(True, alpha=0.3)
+    fig.tight_layout(rect=(0, bottom, 1, 0.955))
+    if path:
+        fig.savefig(path, dpi=120)
+        plt.close(fig)
+    return fig
+
+
 def plot_run(run: Run, path: str | None = None) -> Figure:
-    """Fig. 10 layout for one run: positions, error and estimate, estimation error, control, F vs F̂."""
+    """Fig. 10 layout for one run, the whole run (left) and a steady-state zoom (right, the last two periods of
+    the reference); returns the Figure (written to ``path`` and closed when given).
+
+    Rows: reference θ1* and disc angles θ1..θ3 [rad]; tracking error e = θ1* − θ1 (dark, thin, on top) and the
+    observer's ê (wide, light, underneath) [rad]; estimation error e − ê [rad]; command τ [N·m] with its
+    limits; disturbance F of the error model (dark, on top) and its estimate F̂ (wide, light) [rad/s²]. The
+    figure is titled with the run's label and design (observer, ωc, ωo, ωr, b0, Ts, discretisation).
+    """
     s = run.result
-    fig, ax = plt.subplots(5, 1, figsize=(8, 10), sharex=True)
-    ax[0].plot(s.t, s.r, "k--", lw=0.8, label="θ1*")
-    for i in range(3):
-        ax[0].plot(s.t, s.theta[:, i], lw=0.8, label=f"θ{i + 1}")
-    ax[0].set_ylabel("angle [rad]")
-    ax[0].legend(loc="upper right", ncol=4, fontsize=7)
-    ax[1].plot(s.t, s.e, lw=0.8, label="e")
-    ax[1].plot(s.t, s.e_hat, lw=0.8, label="ê")
-    ax[1].set_ylabel("error [rad]")
-    ax[1].legend(loc="upper right", fontsize=7)
-    ax[2].plot(s.t, s.e - s.e_hat, lw=0.8)
-    ax[2].set_ylabel("e − ê [rad]")
-    ax[3].plot(s.t, s.u, lw=0.6)
-    ax[3].set_ylabel("τ [N·m]")
-    ax[4].plot(s.t, s.F_true, lw=0.8, label="F (plant)")
-    ax[4].plot(s.t, s.F_hat, lw=0.8, label="F̂")
-    ax[4].set_ylabel("F [rad/s²]")
-    ax[4].set_xlabel("t [s]")
-    ax[4].legend(loc="upper right", fontsize=7)
-    fig.suptitle(run.label)
-    return _finish(fig, path)
+    win = _steady_window(s.t, s.r)
+    z = s.t >= win[0]
+    fig, ax = _grid_axes(5, 12.5)
+    for j, m in ((0, slice(None)), (1, z)):
+        t = s.t[m]
+        a = ax[0, j]
+        a.plot(t, s.r[m], "k--", lw=1.2, label="θ1* (reference)", zorder=4)
+        for i, c in enumerate(("C0", "C1", "C2")):
+            a.plot(t, s.theta[m, i], color=c, lw=0.8, label=f"θ{i + 1}")
+        a = ax[1, j]
+        a.plot(t, s.e_hat[m], color="C1", lw=2.6, alpha=0.55, label="ê (observer estimate)", zorder=2)
+        a.plot(t, s.e[m], color="navy", lw=0.8, label="e = θ1* − θ1 (true)", zorder=3)
+        ax[2, j].plot(t, (s.e - s.e_hat)[m], color="C4", lw=0.7, label="e − ê")
+        a = ax[3, j]
+        a.plot(t, s.u[m], color="C3", lw=0.7, label="τ (applied)")
+        for lim in (run.dd.u_min, run.dd.u_max):
+            if np.isfinite(lim) and j == 0:
+                a.axhline(lim, color="C3", ls=":", lw=0.8, label="command limits" if lim == run.dd.u_max else None)
+        a = ax[4, j]
+        a.plot(t, s.F_hat[m], color="C2", lw=2.6, alpha=0.55, label="F̂ (observer estimate)", zorder=2)
+        a.plot(t, s.F_true[m], color="darkgreen", lw=0.8, label="F (plant, true)", zorder=3)
+    met = s.metrics
+    for i, txt in ((1, f"RMS e (steady state) = {met.rms_error_ss:.3g} rad"),
+                   (2, f"RMS e − ê (steady state) = {met.est_error_rms:.3g} rad")):
+        ax[i, 1].text(0.01, 0.03, txt, transform=ax[i, 1].transAxes, va="bottom", fontsize=7, zorder=6,
+                      bbox=dict(fc="white", ec="none", alpha=0.8))
+    for i, lab in enumerate(("angle [rad]", "error [rad]", "e − ê [rad]", "τ [N·m]", "F [rad/s²]")):
+        ax[i, 0].set_ylabel(lab)
+        ax[i, 1].set_ylabel(lab)
+        ax[i, 1].legend(loc="upper right", fontsize=7, ncol=2 if i == 0 else 1)
+    fig.suptitle(f"{run.label}: {_run_title(run)}", fontsize=10)
+    return _finish_grid(fig, ax, win, path)
 
 
 def plot_experiment(out: ExperimentResult, path: str | None = None) -> Figure:
-    """Figs 11–15 layout: tracking error and control signal of every run of an experiment, overlaid."""
+    """Figs 11–15 layout: θ1 against the reference, tracking error e [rad] and command τ [N·m] of every run,
+    overlaid, over the whole run (left) and the last two reference periods (right); returns the Figure.
+
+    The title names the experiment and the design values every run shares; each legend entry the run's label,
+    the values that differ and its steady-state RMS error. One run: :func:`plot_run`.
+    """
     if len(out.runs) == 1:
         return plot_run(out.runs[0], path)
-    fig, ax = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
-    for run in out.runs:
+    keys = ("observer", "wc", "wo", "wr", "b0", "ts")
+    vals = {k: {_run_title(r, (k,)) for r in out.runs} for k in keys}
+    common = [k for k in keys if len(vals[k]) == 1]
+    own = [k for k in keys if k not in common]
+    s0 = out.runs[0].result
+    win = _steady_window(s0.t, s0.r)
+    fig, ax = _grid_axes(3, 9.5)
+    for k, run in enumerate(out.runs):
         s = run.result
-        ax[0].plot(s.t, s.theta[:, 0], lw=0.8, label=run.label)
-        ax[1].plot(s.t, s.e, lw=0.8, label=run.label)
-        ax[2].plot(s.t, s.u, lw=0.5, label=run.label)
-    ax[0].plot(out.runs[0].result.t, out.runs[0].result.r, "k--", lw=0.8, label="θ1*")
-    ax[0].set_ylabel("θ1 [rad]")
-    ax[1].set_ylabel("e [rad]")
-    ax[2].set_ylabel("τ [N·m]")
-    ax[2].set_xlabel("t [s]")
-    ax[1].legend(loc="upper right", fontsize=7)
-    fig.suptitle(f"{out.name}: {out.description}")
-    return _finish(fig, path)
+        z = s.t >= win[0]
+        lab = run.label + (f" [{design_label(run.design, run.dd.ts, fields=own)}]" if own else "") + \
+            f", RMS e ss = {s.metrics.rms_error_ss:.3g} rad"
+        for j, m in ((0, slice(None)), (1, z)):
+            c = f"C{k % 10}"
+            ax[0, j].plot(s.t[m], s.theta[m, 0], color=c, lw=0.8, label=lab if j == 0 else None)
+            ax[1, j].plot(s.t[m], s.e[m], color=c, lw=0.8)
+            ax[2, j].plot(s.t[m], s.u[m], color=c, lw=0.6)
+    for j, m in ((0, slice(None)), (1, s0.t >= win[0])):
+        ax[0, j].plot(s0.t[m], s0.r[m], "k--", lw=1.2, label="θ1* (reference)" if j == 0 else None, zorder=4)
+    for i, lab in enumerate(("θ1 [rad]", "e = θ1* − θ1 [rad]", "τ [N·m]")):
+        ax[i, 0].set_ylabel(lab)
+        ax[i, 1].set_ylabel(lab)
+    n = len(out.runs) + 1
+    fig.legend(*ax[0, 0].get_legend_handles_labels(), loc="lower center", ncol=2 if n > 3 else n, fontsize=7)
+    shared = _run_title(out.runs[0], common) if common else ""
+    fig.suptitle(f"{out.name}: {out.description}" + (f"\n{shared}" if shared else ""), fontsize=10)
+    return _finish_grid(fig, ax, win, path, bottom=0.022 * ((n + 1) // 2) + 0.015)
 
 
 def plot_psd(res: PSDResult, path: str | None = None, *, title: str | None = None, unit: str = "unit") -> Figure:
