@@ -4,33 +4,66 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-__all__ = ["tune_report_lines", "observer_comparison_lines"]
-
+__all__ = ["tune_report_lines", "observer_comparison_lines", "MARGIN_ROWS", "EXP1_UNITS"]
 
 
 def _fmt(v) -> str:
     return "-" if v is None else f"{v:.4g}"
 
 
+MARGIN_ROWS = (("disk_margin", "disk margin [1]"), ("gm_upper_db", "+GM [dB]"), ("gm_lower_db", "-GM [dB]"),
+               ("pm_deg", "PM [deg]"), ("delay_margin_s", "delay margin [s]"))
+"""The margin rows of :func:`tune_report_lines`: document key, label with its unit."""
+
+EXP1_UNITS = {"rms_error_ss": "rad", "max_error_ss": "rad", "ise": "rad^2 s", "control_rms": "N m",
+              "control_noise_rms": "N m"}
+"""Units of the Exp1 metrics of a tuning document."""
+
+
+def _unit(c: dict) -> str:
+    u = c.get("unit", "")
+    return "" if u in ("", "1") else f" {u}"
+
+
+def _design_line(d: dict) -> str:
+    return (f"wc={d['wc']:.4g} wo={d['wo']:.5g} wr={[round(x, 4) for x in d['wr']]} rad/s b0={d['b0']:.5g}"
+            f" rad/(s^2 N m)")
+
+
 def tune_report_lines(doc: dict) -> list[str]:
-    """A short text report of a tuning result document (:meth:`eadrc.analysis.tuning.TuneResult.to_dict`)."""
+    """A short text report of a tuning result document (:meth:`eadrc.analysis.tuning.TuneResult.to_dict`).
+
+    Every row of the table names its unit (``[1]``: dimensionless); a constraint row shows its bound with its
+    unit.
+
+    Parameters
+    ----------
+    doc : dict
+        The tuning document (``eadrc tune --json``).
+
+    Returns
+    -------
+    list of str
+        The report's lines.
+    """
     d, b = doc["design"], doc["baseline"]["design"]
-    lines = [f"tuned:    wc={d['wc']:.4g} wo={d['wo']:.5g} wr={[round(x, 4) for x in d['wr']]} b0={d['b0']:.5g}"
-             f" ts={d['ts']}",
-             f"baseline: wc={b['wc']:.4g} wo={b['wo']:.5g} wr={[round(x, 4) for x in b['wr']]} b0={b['b0']:.5g}",
+    ts = "continuous" if d["ts"] is None else f"ts={d['ts']:g} s"
+    lines = [f"tuned:    {_design_line(d)} {ts}",
+             f"baseline: {_design_line(b)}",
              f"objective {doc['objective']:.4g} (baseline {doc['baseline']['objective']:.4g}; "
              f"terms relative to baseline: "
              + ", ".join(f"{k} {v:.3g}" for k, v in doc["objective_terms"].items()) + ")",
-             f"{'':18s}{'tuned':>12s}{'baseline':>12s}"]
-    for key in ("disk_margin", "gm_upper_db", "gm_lower_db", "pm_deg", "delay_margin_s"):
-        lines.append(f"{key:18s}{_fmt(doc['margins'][key]):>12s}{_fmt(doc['baseline']['margins'][key]):>12s}")
+             f"{'quantity [unit]':24s}{'tuned':>12s}{'baseline':>12s}"]
+    for key, label in MARGIN_ROWS:
+        lines.append(f"{label:24s}{_fmt(doc['margins'][key]):>12s}{_fmt(doc['baseline']['margins'][key]):>12s}")
     for c, cb in zip(doc["constraints"], doc["baseline"]["constraints"], strict=True):
         rel = ">=" if c["kind"] == "min" else "<="
-        lines.append(f"{c['name'] + ' ' + rel + ' ' + format(c['bound'], 'g'):18s}{c['value']:12.4g}"
+        lines.append(f"{c['name'] + ' ' + rel + ' ' + format(c['bound'], 'g') + _unit(c):24s}{c['value']:12.4g}"
                      f"{cb['value']:12.4g}{'  active' if c['active'] else ''}")
     if "exp1" in doc:
         for k in doc["exp1"]:
-            lines.append(f"exp1 {k:13s}{doc['exp1'][k]:12.4g}{doc['baseline']['exp1'][k]:12.4g}")
+            label = f"exp1 {k}" + (f" [{EXP1_UNITS[k]}]" if k in EXP1_UNITS else "")
+            lines.append(f"{label:24s}{doc['exp1'][k]:12.4g}{doc['baseline']['exp1'][k]:12.4g}")
     lines.append(f"solved in {doc['solve_time_s']:.2f} s ({doc['starts']} starts)")
     return lines
 

@@ -12,11 +12,29 @@ from .spec import TuneSpec
 if TYPE_CHECKING:
     from ..frequency import MarginResult
 
-__all__ = ["TuneResult", "GridSearchResult", "Exp1Comparison", "exp1_comparison", "EXP1_KEYS"]
+__all__ = ["TuneResult", "GridSearchResult", "Exp1Comparison", "exp1_comparison", "EXP1_KEYS", "constraint_unit"]
 
 
 def _design_doc(d: Design, ts: float | None) -> dict:
     return {"observer": d.observer.name, "wc": d.wc, "wo": d.wo, "wr": list(d.wr), "b0": d.b0, "ts": ts}
+
+
+def constraint_unit(name: str) -> str:
+    """The unit of a constraint's ``bound`` and ``value`` (``"1"``: dimensionless, e.g. the disk margin α).
+
+    Examples
+    --------
+    >>> constraint_unit("pm"), constraint_unit("noise_rms"), constraint_unit("disk_margin")
+    ('deg', 'N m', '1')
+    """
+    from .constraints import CONSTRAINTS
+
+    units = {c.name: c.unit for c in CONSTRAINTS}
+    return units.get(name) or "1"
+
+
+def _constraint_docs(values: tuple[ConstraintValue, ...]) -> list[dict]:
+    return [{**c.to_dict(), "unit": constraint_unit(c.name)} for c in values]
 
 
 @dataclass(frozen=True)
@@ -74,9 +92,10 @@ class TuneResult:
     def to_dict(self, exp1: Exp1Comparison | None = None) -> dict:
         """The result document for JSON (``eadrc tune --json``, ``build/demo/tune.json``).
 
-        Keys: design, margins, objective, objective_terms (relative to the baseline's), constraints, solve_time_s,
-        starts, baseline (design, margins, objective, constraints); with ``exp1`` its metrics under ``exp1`` and
-        ``baseline.exp1``."""
+        Keys: design, margins, objective, objective_terms (relative to the baseline's), constraints (each with its
+        ``unit``, :func:`constraint_unit`), solve_time_s, starts, baseline (design, margins, objective,
+        constraints); with ``exp1`` its metrics under ``exp1`` and ``baseline.exp1``. The command line adds the
+        ``units`` of every field and the discrete controller (:func:`eadrc.export.tune_document`)."""
         from .objectives import evaluate
 
         ev_t, ev_b = evaluate(self.design, self.spec), evaluate(self.baseline, self.spec)
@@ -85,14 +104,14 @@ class TuneResult:
             "margins": self.margins.to_dict(),
             "objective": self.objective,
             "objective_terms": {k: v / ev_b.terms[k] for k, v in ev_t.terms.items()},
-            "constraints": [c.to_dict() for c in self.constraints],
+            "constraints": _constraint_docs(self.constraints),
             "solve_time_s": self.solve_time,
             "starts": self.starts,
             "baseline": {
                 "design": _design_doc(self.baseline, self.spec.ts),
                 "margins": self.baseline_margins.to_dict(),
                 "objective": self.baseline_objective,
-                "constraints": [c.to_dict() for c in self.baseline_constraints],
+                "constraints": _constraint_docs(self.baseline_constraints),
             },
         }
         if exp1 is not None:

@@ -15,7 +15,7 @@ from eadrc.cli import CliError, Outputs, add_design_flags, designs_from_args, pa
 if TYPE_CHECKING:
     from eadrc.analysis.frequency import MarginResult
 
-__all__ = ["register", "run", "format_table", "paper_table"]
+__all__ = ["register", "run", "format_table", "paper_table", "FOOTER"]
 
 
 def register(sub) -> None:
@@ -55,7 +55,9 @@ def run(args) -> int:
         with Outputs() as out:
             _plot(designs, ts, method, out.stage(plot))
     if args.json:
-        print(json.dumps({"rows": [r.to_dict() for r in results]}, indent=1))
+        from eadrc.export import margins_document
+
+        print(json.dumps(margins_document(r.to_dict() for r in results), indent=1))
     else:
         print(format_table(results))
     return 0
@@ -88,9 +90,10 @@ def format_table(results: list[MarginResult]) -> str:
 
     The stable range is shown because the defined −GM (last phase crossing below ω_gc) is not always where a
     gain reduction destabilises the loop: a loop that crosses 0 dB several times can lose stability sooner.
+    Two footer lines: the units of the columns without one in the header, and that difference (:data:`FOOTER`).
     """
     head = (f"{'observer':8} {'wc':>6} {'wo':>7} {'wr':>8} {'+GM[dB]':>8} {'-GM[dB]':>8} {'PM[deg]':>8} "
-            f"{'w_gc':>8} {'disk':>6} {'delay[ms]':>9} {'stable gain [dB]':>17}  stable")
+            f"{'w_gc[rad/s]':>11} {'disk[1]':>7} {'delay[ms]':>9} {'stable gain [dB]':>17}  stable")
     lines = [head]
     for r in results:
         wr = ",".join(f"{w:.4g}" for w in r.wr) or "-"
@@ -98,9 +101,15 @@ def format_table(results: list[MarginResult]) -> str:
         verdict = "yes" if r.stable else "NO: " + " ".join(f"{p.real:.4g}{p.imag:+.4g}j" for p in r.unstable_poles)
         gi = "-" if r.gain_interval_db is None else f"{_fmt(r.gain_interval_db[0])}..{_fmt(r.gain_interval_db[1])}"
         lines.append(f"{r.observer:8} {r.wc:6.4g} {r.wo:7.4g} {wr:>8} {_fmt(r.gm_upper_db):>8} "
-                     f"{_fmt(r.gm_lower_db):>8} {_fmt(r.pm_deg):>8} {_fmt(r.w_gc, '.4g'):>8} "
-                     f"{_fmt(r.disk_margin, '.3f'):>6} {_fmt(dm, '.3f'):>9} {gi:>17}  {verdict}")
-    return "\n".join(lines)
+                     f"{_fmt(r.gm_lower_db):>8} {_fmt(r.pm_deg):>8} {_fmt(r.w_gc, '.4g'):>11} "
+                     f"{_fmt(r.disk_margin, '.3f'):>7} {_fmt(dm, '.3f'):>9} {gi:>17}  {verdict}")
+    return "\n".join(lines + list(FOOTER))
+
+
+FOOTER = ("wc, wo, wr, w_gc in rad/s; disk: balanced disk margin alpha [1]; delay margin in ms",
+          "-GM is the gain margin at the last phase crossing below w_gc; the stable gain range is where k*W stays "
+          "stable: they differ when a phase crossing below that one destabilises first")
+"""The footer of :func:`format_table`: units, and why −GM and the stable gain range can differ."""
 
 
 def paper_table(wc: float, ts: float | None = None) -> str:

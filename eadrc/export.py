@@ -1,0 +1,279 @@
+"""The edge of the command line: the JSON documents it prints or writes, their ``units``, and MATLAB ``.mat`` files.
+
+Every JSON document of a command carries a ``units`` object: field path → unit. A path names a field of the
+document (``design.wc``), ``[]`` an item of a list (``crossings[].value``); the margins document keys its units
+by the fields of one row (every row has the same fields). ``"1"`` is a dimensionless number; JSON ``null`` for a
+command limit means unlimited.
+
+The discrete controller (:func:`discrete_document`) is exported with the arrays that the step definition
+(:func:`eadrc.design.step`) runs on, so that a MATLAB or C user can reproduce the Python step::
+
+    nu   = e - xbar(1)                    innovation
+    xhat = xbar + Lc*nu                   correction
+    u    = min(max(kx*e + Kw*xhat, u_min), u_max)
+    xbar = Ad*xhat + Bd*u + Lp*nu         prediction with the applied command
+
+:func:`write_mat` writes the same arrays with :func:`scipy.io.savemat` (column vectors ``Bd``, ``Lc``, ``Lp``,
+``L``; row vectors ``Kw``, ``k``; ``Inf`` for an unlimited command; the units as the struct ``units``).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from eadrc.design import DiscreteDesign
+
+__all__ = ["MARGINS_UNITS", "METRIC_UNITS", "SIMULATE_UNITS", "DESIGN_UNITS", "DISCRETE_UNITS", "TUNE_UNITS",
+           "LMI_UNITS", "DERIVE_UNITS", "crossing_unit", "margins_document", "simulate_document",
+           "discrete_document", "tune_document", "lmi_document", "derive_document", "mat_arrays", "write_mat",
+           "MAT_KEYS"]
+
+B0_UNIT = "rad/(s^2 N m)"
+"""Unit of the input gain b0 (1/J1: the error model is e'' + k2 e' = -b0 tau + F with e in rad, tau in N m)."""
+
+DESIGN_UNITS: dict[str, str] = {"wc": "rad/s", "wo": "rad/s", "wr": "rad/s", "b0": B0_UNIT, "ts": "s"}
+"""A design's fields (``ts`` null: continuous)."""
+
+MARGINS_UNITS: dict[str, str] = {
+    "wc": "rad/s", "wo": "rad/s", "wr": "rad/s",
+    "gm_upper_db": "dB", "gm_lower_db": "dB", "pm_deg": "deg", "w_gc": "rad/s",
+    "disk_margin": "1", "delay_margin_s": "s", "gain_interval_db": "dB",
+    "crossings[].omega": "rad/s",
+    "crossings[].value": "dB (gain margin) or deg (phase margin), see crossings[].kind and crossings[].unit",
+    "ts": "s",
+    "unstable_poles": "[re, im] in rad/s (s-plane), or 1 (z-plane) when ts is set",
+}
+"""One row of ``eadrc margins --json`` (also the ``margins`` of a tuning document)."""
+
+METRIC_UNITS: dict[str, str] = {
+    "rms_error": "rad", "max_error": "rad", "rms_error_ss": "rad", "max_error_ss": "rad", "iae": "rad s",
+    "ise": "rad^2 s", "control_rms": "N m", "control_noise_rms": "N m", "energy": "N^2 m^2 s",
+    "est_error_rms": "rad", "disturbance_error_rms": "rad/s^2", "saturated_fraction": "1",
+}
+"""The metrics of one simulated run (:class:`eadrc.analysis.simulation.Metrics`)."""
+
+SIMULATE_UNITS: dict[str, str] = {
+    "runs[].wc": "rad/s", "runs[].wo": "rad/s", "runs[].wr": "rad/s", "runs[].b0": B0_UNIT,
+    **{f"runs[].metrics.{k}": u for k, u in METRIC_UNITS.items()},
+}
+"""``eadrc simulate --json``."""
+
+DISCRETE_UNITS: dict[str, str] = {
+    "ts": "s",
+    "u_min": "N m (null: unlimited)", "u_max": "N m (null: unlimited)", "e_max": "rad",
+    "kx": "N m/rad",
+    "Ad": "unit of states[i] / unit of states[j] (transition over one sample)",
+    "Bd": "unit of states[i] / (N m)",
+    "Lc": "unit of states[i] / rad",
+    "Lp": "unit of states[i] / rad",
+    "Kw": "N m / unit of states[i]",
+    "L": "unit of states[i] / (rad s) (continuous observer gains: all poles at -wo)",
+    "k": "1/s^(n-i) for i = 0..n-1 (controller gains, k[0] = wc^n)",
+    "states": "names: e [rad], e_d1 [rad/s], ..., F [rad/s^n], and the disturbance's derivatives",
+    "wc": "rad/s", "wo": "rad/s", "wr": "rad/s", "b0": B0_UNIT,
+}
+"""The discrete controller (:func:`discrete_document`)."""
+
+MAT_KEYS = ("Ad", "Bd", "Lc", "Lp", "Kw", "kx", "u_min", "u_max", "e_max", "ts", "L", "k", "wc", "wo", "wr", "b0")
+"""The numeric arrays of a discrete controller, as named in the JSON ``discrete`` object and in a ``.mat`` file."""
+
+
+def _prefixed(prefix: str, units: Mapping[str, str]) -> dict[str, str]:
+    return {f"{prefix}.{k}": u for k, u in units.items()}
+
+
+def _tune_units() -> dict[str, str]:
+    part = {
+        **_prefixed("design", DESIGN_UNITS),
+        **_prefixed("margins", MARGINS_UNITS),
+        "objective": "1 (sum of terms, each relative to the baseline's: the baseline scores one per term)",
+        "objective_terms": "1 (relative to the baseline's)",
+        "constraints[].bound": "see constraints[].unit", "constraints[].value": "see constraints[].unit",
+        **_prefixed("exp1", METRIC_UNITS),
+    }
+    out = dict(part)
+    out.update(_prefixed("baseline", {k: v for k, v in part.items() if k != "objective_terms"}))
+    out.update({"solve_time_s": "s", "starts": "1 (count)"})
+    out.update(_prefixed("discrete", DISCRETE_UNITS))
+    return out
+
+
+TUNE_UNITS: dict[str, str] = _tune_units()
+"""``eadrc tune --json`` and ``build/demo/tune.json``."""
+
+LMI_UNITS: dict[str, str] = {
+    "gains": "unit of state i / (rad s) (observer gains L, state order)",
+    "poles": "[re, im] in rad/s (eigenvalues of A - L C)",
+    "comparison[].hinf_noise_to_f": "(rad/s^2)/rad (H-inf norm sensor noise -> F - F_hat)",
+    "comparison[].noise_rms": "N m (control noise for 1e-4 rad white sensor noise)",
+    "comparison[].noise_gain_db": "dB re 1 N m/rad",
+    "comparison[].s_ref": "1 (mean |S|^2 near w_ref)",
+    "comparison[].disk_margin": "1",
+}
+"""``build/demo/lmi.json``."""
+
+DERIVE_UNITS: dict[str, str] = {
+    "A": "symbolic (s-domain error model)", "gains": "symbolic, in the symbols omega_o, omega_r, ...",
+    "symbols": "omega_* in rad/s",
+    **_prefixed("discrete", DISCRETE_UNITS),
+}
+"""``eadrc derive --format json``."""
+
+
+def crossing_unit(kind: str) -> str:
+    """The unit of a crossing's ``value``: ``"dB"`` (gain margin) at a phase crossing, ``"deg"`` (phase margin) at a
+    gain crossing.
+
+    Examples
+    --------
+    >>> crossing_unit("phase"), crossing_unit("gain")
+    ('dB', 'deg')
+    """
+    return {"phase": "dB", "gain": "deg"}[kind]
+
+
+def margins_document(rows: Iterable[Mapping]) -> dict:
+    """The document of ``eadrc margins --json``: ``{"rows": [...], "units": MARGINS_UNITS}``.
+
+    Each crossing gets its ``unit`` (``value`` is a gain margin in dB at a phase crossing, a phase margin in deg
+    at a gain crossing) and the value under a named key as well: ``gm_db`` or ``pm_deg``.
+
+    Parameters
+    ----------
+    rows : iterable of mapping
+        :meth:`eadrc.analysis.frequency.MarginResult.to_dict` rows.
+
+    Returns
+    -------
+    dict
+    """
+    out = []
+    for r in rows:
+        r = dict(r)
+        if r.get("crossings") is not None:
+            r["crossings"] = [_crossing(c) for c in r["crossings"]]
+        out.append(r)
+    return {"rows": out, "units": dict(MARGINS_UNITS)}
+
+
+def _crossing(c: Mapping) -> dict:
+    c = dict(c)
+    unit = crossing_unit(c["kind"])
+    c["unit"] = unit
+    c["gm_db" if unit == "dB" else "pm_deg"] = c["value"]
+    return c
+
+
+def _with_crossing_units(margins_row: Mapping) -> dict:
+    return margins_document([margins_row])["rows"][0]
+
+
+def simulate_document(doc: Mapping) -> dict:
+    """``eadrc simulate --json``: :meth:`ExperimentResult.to_dict` with ``units``."""
+    return {**doc, "units": dict(SIMULATE_UNITS)}
+
+
+def _limit(x: float) -> float | None:
+    return float(x) if math.isfinite(x) else None
+
+
+def discrete_document(dd: DiscreteDesign) -> dict:
+    """The discrete controller as plain data: the arrays of the step, the gains and the design.
+
+    Parameters
+    ----------
+    dd : DiscreteDesign
+
+    Returns
+    -------
+    dict
+        ``Ad`` (N × N, nested lists), ``Bd``, ``Lc``, ``Lp``, ``Kw`` (N), ``kx``, ``u_min``, ``u_max`` (None when
+        unlimited), ``e_max``, ``ts``, ``method``, ``law``, ``states``, ``L`` (continuous observer gains), ``k``
+        (controller gains) and the design's ``observer``, ``wc``, ``wo``, ``wr``, ``b0``.
+    """
+    d = dd.design
+    return {
+        "observer": d.observer.name, "wc": d.wc, "wo": d.wo, "wr": list(d.wr), "b0": d.b0,
+        "ts": dd.ts, "method": dd.method, "law": dd.law,
+        "states": list(d.observer.state_names),
+        "Ad": np.asarray(dd.Ad, float).tolist(), "Bd": np.asarray(dd.Bd, float).tolist(),
+        "Lc": np.asarray(dd.Lc, float).tolist(), "Lp": np.asarray(dd.Lp, float).tolist(),
+        "Kw": np.asarray(dd.Kw, float).tolist(), "kx": float(dd.kx),
+        "u_min": _limit(dd.u_min), "u_max": _limit(dd.u_max), "e_max": float(dd.e_max),
+        "L": np.asarray(d.observer_gains, float).tolist(), "k": np.asarray(d.controller_gains, float).tolist(),
+    }
+
+
+def tune_document(doc: Mapping, dd: DiscreteDesign | None = None) -> dict:
+    """The tuning document (:meth:`TuneResult.to_dict`) with units, units per crossing and, with ``dd``, the
+    discrete controller under ``discrete``."""
+    out = dict(doc)
+    out["margins"] = _with_crossing_units(doc["margins"])
+    out["baseline"] = {**doc["baseline"], "margins": _with_crossing_units(doc["baseline"]["margins"])}
+    if dd is not None:
+        out["discrete"] = discrete_document(dd)
+    out["units"] = dict(TUNE_UNITS)
+    return out
+
+
+def lmi_document(doc: Mapping) -> dict:
+    """``build/demo/lmi.json`` with units."""
+    return {**doc, "units": dict(LMI_UNITS)}
+
+
+def derive_document(doc: Mapping, dd: DiscreteDesign | None, which: str) -> dict:
+    """``eadrc derive --format json``: the symbolic derivation, the numeric discrete controller of the flags'
+    design (``discrete``, None when the structure has no numeric design) and ``discrete_design``, a sentence
+    saying which design (or why there is none)."""
+    return {**doc, "discrete": None if dd is None else discrete_document(dd), "discrete_design": which,
+            "units": dict(DERIVE_UNITS)}
+
+
+def mat_arrays(discrete: Mapping) -> dict:
+    """The ``.mat`` variables of a :func:`discrete_document`: float arrays, column vectors ``Bd``, ``Lc``, ``Lp``,
+    ``L``, ``wr``, row vectors ``Kw``, ``k``; ``u_min``/``u_max`` -Inf/Inf when unlimited; ``units`` a struct;
+    ``states``, ``observer``, ``method``, ``law`` strings."""
+    col = ("Bd", "Lc", "Lp", "L", "wr")
+    row = ("Kw", "k")
+    out: dict = {}
+    for key in MAT_KEYS:
+        v = discrete[key]
+        if key in ("u_min", "u_max") and v is None:
+            v = -math.inf if key == "u_min" else math.inf
+        a = np.asarray(v, dtype=float)
+        if key in col:
+            a = a.reshape(-1, 1)
+        elif key in row:
+            a = a.reshape(1, -1)
+        elif key == "Ad":
+            a = a.reshape(len(discrete["states"]), -1)
+        else:
+            a = a.reshape(1, 1)
+        out[key] = a
+    out["states"] = np.array(list(discrete["states"]), dtype=object)
+    for key in ("observer", "method", "law"):
+        out[key] = str(discrete[key])
+    out["units"] = {k: v for k, v in DISCRETE_UNITS.items()}
+    return out
+
+
+def write_mat(path: str | Path, discrete: Mapping) -> None:
+    """Write :func:`mat_arrays` of ``discrete`` to ``path`` (:func:`scipy.io.savemat`, MATLAB 5 format).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file (written as given: the command passes the temporary name of :class:`eadrc.cli.Outputs`).
+    discrete : mapping
+        A :func:`discrete_document`.
+    """
+    import scipy.io
+
+    with open(path, "wb") as fh:
+        scipy.io.savemat(fh, mat_arrays(discrete), do_compression=False, oned_as="column")
