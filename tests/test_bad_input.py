@@ -175,6 +175,7 @@ for bad in ("{d}/p.xyz", "{d}/p", "{d}", "{d}/missing/p.png", "/proc/eadrc-nowhe
 row("identify {d}/s.csv --column nope --plot {d}/p.png", "column 'nope'", files={"s.csv": SIG})   # no p.png left
 row("identify {d}/s.png --column theta1 --plot {d}/s.png", "--plot", files={"s.png": SIG})        # the input
 row("identify {d}/sc.csv --column x", "columns: 't', 'a'", files={"sc.csv": "t;a\n" + "0;1\n" * 20})  # sniffed ;
+row("identify {d}/s.csv --column theta1 --fs 1000", "within 2 resolutions", W, files={"s.csv": SIG})  # 64 samples
 
 # --- tune (the checks run before the tuner) ---------------------------------------------------------------------
 for flag, bad in (("--ts", "1e308"), ("--ts", "-1e-3"), ("--ts", "0"), ("--ts", "nan"), ("--starts", "0"),

@@ -268,3 +268,17 @@ def test_cli_identify_bad_input(csv_file, extra, msg, capsys):
 def test_cli_identify_missing_file(tmp_path, capsys):
     assert main(["identify", str(tmp_path / "none.csv"), "--column", "x", "--fs", "1"]) == 2
     assert capsys.readouterr().err.count("\n") == 1
+
+
+def test_cli_identify_warns_when_the_peak_is_near_0_hz(tmp_path, capsys):
+    """1 s at 500 Hz of a 3.7 Hz tone: segments of 0.5 s (resolution 2 Hz) hold under 2 periods."""
+    fs = 500.0
+    x = tone(1.0, fs, 3.7, 40.0, seed=0)
+    p = tmp_path / "s.csv"
+    _write(p, ["t", "x"], ((f"{k / fs:.6f}", f"{v:.9g}") for k, v in enumerate(x)))
+    assert main(["identify", str(p), "--column", "x"]) == 0
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("eadrc: warning: the peak") and "--nperseg (at most 500)" in err
+    assert main(["identify", str(p), "--column", "x", "--nperseg", "500", "--json"]) == 0  # one segment: 1 Hz
+    captured = capsys.readouterr()
+    assert captured.err == "" and json.loads(captured.out)["dominant_hz"] == pytest.approx(3.7, abs=0.01)

@@ -15,7 +15,7 @@ import math
 import sys
 from pathlib import Path
 
-from eadrc.cli import CliError, InputError, Outputs, parse_number
+from eadrc.cli import CliError, InputError, Outputs, parse_number, warn
 from eadrc.design.limits import LIMITS
 
 __all__ = ["register", "run", "SIGNAL_UNITS"]
@@ -114,6 +114,10 @@ def run(args) -> int:
     if nperseg is not None and nperseg > x.size:
         raise CliError(f"--nperseg must be in [8, {x.size}] (the record's length), got {nperseg}")
     res = welch_psd(x, fs, nperseg)
+    if res.dominant_hz < 2 * res.resolution_hz:  # under 2 periods per segment: the 0 Hz lobe overlaps the peak
+        warn(f"the peak {res.dominant_hz:.4g} Hz lies within 2 resolutions (2 fs/nperseg = "
+             f"{2 * res.resolution_hz:.3g} Hz) of 0 Hz, where the detrended 0 Hz lobe biases it: record longer or "
+             f"raise --nperseg (at most {res.samples})")
     if plot is not None:
         from eadrc.analysis.plot_time import plot_psd
 
