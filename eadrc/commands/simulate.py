@@ -81,7 +81,9 @@ def run(args) -> int:
                 plot_experiment(out, str(files.stage(plot)))
     doc = out.to_dict()
     if args.json:
-        json.dump(doc, sys.stdout, indent=2)
+        from eadrc.export import simulate_document
+
+        json.dump(simulate_document(doc), sys.stdout, indent=2)
         print()
     else:
         print(f"{out.name}: {out.description}")
@@ -132,12 +134,15 @@ def _progress(duration: float):
 
 
 def _table(rows: list[dict]) -> str:
-    """The text table of the runs' main metrics (rows of :meth:`ExperimentResult.to_dict`)."""
+    """The text table of the runs' main metrics (rows of :meth:`ExperimentResult.to_dict`); each column header
+    names its unit."""
+    from eadrc.export import METRIC_UNITS
+
     keys = ("rms_error", "max_error", "rms_error_ss", "iae", "control_rms", "control_noise_rms")
-    lines = [f"{'run':32s} " + " ".join(f"{k:>17s}" for k in keys)]
+    lines = [f"{'run':32s} " + " ".join(f"{k + '[' + METRIC_UNITS[k] + ']':>22s}" for k in keys)]
     for row in rows:
         vals = (row["metrics"][k] for k in keys)
-        lines.append(f"{row['label']:32s} " + " ".join("{:>17s}".format("-") if v is None else f"{v:17.4e}"
+        lines.append(f"{row['label']:32s} " + " ".join("{:>22s}".format("-") if v is None else f"{v:22.4e}"
                                                        for v in vals))
     return "\n".join(lines)
 
