@@ -130,8 +130,8 @@ class PSDResult:
     def units(self, unit: str = "unit") -> dict[str, str]:
         """The unit of every field of :meth:`to_dict` (``unit`` is the signal's)."""
         return {"dominant_hz": "Hz", "dominant_rad_s": "rad/s", "resolution_hz": "Hz", "bin_hz": "Hz",
-                "peak_bin_hz": "Hz", "peak_psd": f"{unit}^2/Hz", "fs": "Hz", "nperseg": "samples",
-                "nfft": "samples", "samples": "samples", "duration_s": "s"}
+                "peak_bin_hz": "Hz", "peak_psd": f"{unit}^2/Hz", "fs": "Hz", "nperseg": "1 (samples)",
+                "nfft": "1 (samples)", "samples": "1 (count)", "duration_s": "s"}
 
     def to_dict(self, unit: str = "unit") -> dict:
         """Plain data (JSON), without the spectrum, with a ``units`` object (``unit`` is the signal's)."""

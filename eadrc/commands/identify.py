@@ -127,7 +127,7 @@ def run(args) -> int:
         doc = {"source": source, "fs_from": fs_from, **res.to_dict(unit)}
         if fs_from.startswith("column"):
             doc["time_jitter"] = TIME_JITTER
-            doc["units"]["time_jitter"] = "fraction of the median interval"
+            doc["units"]["time_jitter"] = "1 (fraction of the median sample interval)"
         json.dump(doc, sys.stdout, indent=2)
         print()
     else:
