@@ -1,7 +1,9 @@
 """``eadrc demo``: the main job on the default plant — ``eadrc tune`` with the default constraints at Ts = 1 ms.
 
 Writes ``build/demo/`` (``tune.json``, ``tuning.png``, the tuned controller's C code, ``lmi.json``) and prints
-the plant modes, the hand-tuned design's gains and a short report of the tuned design against it.
+the plant modes, the hand-tuned design's gains and a short report of the tuned design against it. Both JSON files
+carry the ``units`` of their fields; ``tune.json`` the emitted controller's matrices and gains under ``discrete``
+(:mod:`eadrc.export`).
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ def run(args) -> int:
     from eadrc.analysis.plot_tuning import plot_tuning
     from eadrc.analysis.tuning import TuneSpec, exp1_comparison, tune
     from eadrc.codegen import emit
+    from eadrc.export import lmi_document, tune_document
     from eadrc.reports import observer_comparison_lines, tune_report_lines
 
     names = ("tune.json", "tuning.png", "lmi.json", *(f"eadrc_tuned{x}" for x in (".h", ".c", "_example.c", ".mk")))
@@ -45,9 +48,9 @@ def run(args) -> int:
     spec = TuneSpec(ts=1e-3)
     res = tune(spec, d)
     exp1 = None if args.no_simulate else exp1_comparison(res)
-    doc = res.to_dict(exp1)
     # the controller that Exp1 simulated: the physical plant's torque limits (anti-windup) are part of it
     dd = res.design.replace(plant=ECP205A_PHYSICAL).discretize(spec.ts)
+    doc = tune_document(res.to_dict(exp1), dd)
     warn_unstable(dd)
     files = emit(dd, name="eadrc_tuned", command="eadrc demo")
     doc["emitted"] = sorted(files)
@@ -58,7 +61,7 @@ def run(args) -> int:
             staged.stage(out / fname).write_text(text, encoding="utf-8", newline="\n")
         plot_tuning(res, staged.stage(out / "tuning.png"))
         staged.stage(out / "tune.json").write_text(json.dumps(doc, indent=2) + "\n")
-        lmi_doc = {**lmi.to_dict(), "comparison": [r.to_dict() for r in rows]}
+        lmi_doc = lmi_document({**lmi.to_dict(), "comparison": [r.to_dict() for r in rows]})
         staged.stage(out / "lmi.json").write_text(json.dumps(lmi_doc, indent=2) + "\n")
     print("tuned observer gains L: " + ", ".join(f"{x:.6g}" for x in res.design.observer_gains))
     print("\n".join(tune_report_lines(doc) + observer_comparison_lines(rows, res.design.wo)))

@@ -13,7 +13,8 @@ Constraint keys set to ``false`` switch that constraint off (e.g. ``max_noise_ga
 
 ``--emit-c DIR`` writes the controller that the Exp1 comparison simulates: the tuned design discretised at
 ``ts`` (default 1 ms) with the physical drive's command limits (:data:`eadrc.analysis.physical.ECP205A_PHYSICAL`,
-±2 N m), and names the ``eadrc codegen`` command that regenerates exactly these files.
+±2 N m), and names the ``eadrc codegen`` command that regenerates exactly these files. ``--json`` carries the same
+controller's matrices and gains under ``discrete`` (with ``units``); ``--mat FILE`` writes them for MATLAB.
 """
 
 from __future__ import annotations
@@ -86,6 +87,9 @@ def register(sub) -> None:
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.add_argument("--emit-c", default=None, metavar="DIR", help="write the tuned controller's C code to DIR")
     p.add_argument("--plot", default=None, metavar="FILE", help="write the tuning figure (PNG/PDF/SVG)")
+    p.add_argument("--mat", default=None, metavar="FILE",
+                   help="write the discrete controller (Ad, Bd, Lc, Kw, kx, limits, gains L and k) as a MATLAB .mat "
+                        "file")
     p.set_defaults(func=run)
 
 
@@ -268,8 +272,26 @@ def emitted_controller(res: TuneResult) -> DiscreteDesign:
     return res.design.discretize(res.spec.ts or 1e-3, u_min=-lim, u_max=lim)
 
 
+def _mat_path(args, plot: Path | None) -> Path | None:
+    """The checked ``--mat`` file (a ``.mat`` name, not the ``--plot`` file), or None."""
+    if getattr(args, "mat", None) is None:
+        return None
+    mat = Outputs.file("--mat", args.mat)
+    if mat.suffix.lower() != ".mat":
+        raise CliError(f"--mat: the file name must end in .mat, got {args.mat!r}")
+    if plot is not None and mat.resolve() == plot.resolve():
+        raise CliError("--mat and --plot name the same file")
+    return mat
+
+
 def run(args) -> int:
-    """Run the tuning job and print the report (or JSON); returns the exit code."""
+    """Run the tuning job and print the report (or JSON); returns the exit code.
+
+    The document (``--json``) is :meth:`TuneResult.to_dict` with the ``units`` of its fields and, under
+    ``discrete``, the controller that ``--emit-c`` writes (:func:`emitted_controller`): ``Ad``, ``Bd``, ``Lc``,
+    ``Lp``, ``Kw``, ``kx``, the limits, ``ts`` and the gains ``L`` and ``k`` (:func:`eadrc.export.discrete_document`);
+    ``--mat`` writes the same arrays for MATLAB.
+    """
     from eadrc.analysis.tuning import InfeasibleSpec, VerificationError, exp1_comparison, tune
     from eadrc.reports import tune_report_lines
 
@@ -278,6 +300,7 @@ def run(args) -> int:
     c_names = tuple(f"{C_NAME}{x}" for x in (".h", ".c", "_example.c", ".mk"))
     emit_dir = Outputs.directory("--emit-c", args.emit_c, names=c_names) if args.emit_c is not None else None
     plot = Outputs.file("--plot", args.plot, plot=True) if args.plot is not None else None
+    mat = _mat_path(args, plot)
     tty = sys.stderr.isatty()
     progress = (lambda msg: print(f"tune: {msg}", file=sys.stderr)) if tty else None
     try:
@@ -292,7 +315,9 @@ def run(args) -> int:
         if tty:
             print("tune: simulating Exp1 (tuned and baseline)", file=sys.stderr)
         exp1 = exp1_comparison(res)
-    doc = res.to_dict(exp1)
+    from eadrc.export import tune_document, write_mat
+
+    doc = tune_document(res.to_dict(exp1), emitted_controller(res))
     with Outputs() as staged:
         if emit_dir is not None:
             from eadrc.cli import codegen_command_line
@@ -311,6 +336,8 @@ def run(args) -> int:
             from eadrc.analysis.plot_tuning import plot_tuning
 
             plot_tuning(res, staged.stage(plot))
+        if mat is not None:
+            write_mat(staged.stage(mat), doc["discrete"])
     if args.json:
         print(json.dumps(doc, indent=2))
     else:
