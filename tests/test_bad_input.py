@@ -64,6 +64,10 @@ row("margins --plot {d}/missing/fig.png", "--plot")
 row("margins --plot /proc/eadrc-nowhere.png", "--plot")
 row("margins --observer gpio --wc 10 --wo 5", "wo = 5 <= wc = 10", W)
 row("margins --bogus 1", "--bogus")
+row("margins --plot {d}/fig.png --plot-kind polar", "--plot-kind")
+row("margins --plot {d}/fig.png --plot-kind", "--plot-kind")
+row("margins --plot-kind bode", "--plot-kind")                 # needs --plot
+row("margins --plot {d}/fig.png --plot-kind nyquist --wo 100,110,120,130,140", "--plot-kind")  # > 4 designs
 
 # --- simulate ---------------------------------------------------------------------------------------------------
 X1 = "simulate --experiment exp1"

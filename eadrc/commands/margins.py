@@ -26,7 +26,12 @@ def register(sub) -> None:
     p.add_argument("--method", choices=("zoh", "euler"), default=None,
                    help="discretisation of the controller with --ts (default zoh)")
     p.add_argument("--json", action="store_true", help="print {\"rows\": [...]} as JSON")
-    p.add_argument("--plot", default=None, metavar="FILE", help="write |Ge|, |Gd|, |Gn| of the designs to FILE")
+    p.add_argument("--plot", default=None, metavar="FILE",
+                   help="write a figure of the designs to FILE (default kind: |Ge|, |Gd|, |Gn|; see --plot-kind)")
+    p.add_argument("--plot-kind", choices=PLOT_KINDS, default=None,
+                   help="figure of --plot: sensitivity (|Ge|, |Gd|, |Gn|, the default), bode (|W| and arg W with "
+                        f"the margins marked) or nyquist (W with the disk-margin disk); bode and nyquist draw at "
+                        f"most {MAX_LOOP_PLOTS} designs, one row each")
     p.set_defaults(func=run)
 
 
@@ -44,6 +49,7 @@ def run(args) -> int:
         raise CliError("--method needs --ts (the continuous loop has no discretisation)")
     method = args.method or "zoh"
     plot = Outputs.file("--plot", args.plot, plot=True) if args.plot is not None else None
+    kind = _plot_kind(args, plot, designs)
     if ts is not None:
         for d in designs:  # Nyquist, wo*ts and the Euler stability check, before any work
             d.discretize(ts, method=method)
@@ -53,7 +59,7 @@ def run(args) -> int:
     results = [margins(d, ts=ts, method=method) for d in designs]
     if plot is not None:
         with Outputs() as out:
-            _plot(designs, ts, method, out.stage(plot))
+            _plot(designs, results, ts, method, out.stage(plot), kind)
     if args.json:
         from eadrc.export import margins_document
 
@@ -63,15 +69,52 @@ def run(args) -> int:
     return 0
 
 
-def _plot(designs, ts, method: str, path) -> None:
+PLOT_KINDS = ("sensitivity", "bode", "nyquist")
+"""The figures of ``--plot-kind``."""
+MAX_LOOP_PLOTS = 4
+"""At most this many designs in a ``bode`` or ``nyquist`` figure (one row of panels each)."""
+
+
+def _plot_kind(args, plot, designs) -> str:
+    """The checked ``--plot-kind`` (default ``sensitivity``), before any work."""
+    kind = args.plot_kind
+    if kind is not None and plot is None:
+        raise CliError("--plot-kind needs --plot FILE")
+    kind = kind or "sensitivity"
+    if kind != "sensitivity" and len(designs) > MAX_LOOP_PLOTS:
+        raise CliError(f"--plot-kind {kind} draws at most {MAX_LOOP_PLOTS} designs, the grid has {len(designs)} "
+                       "(use --plot-kind sensitivity, or fewer --wc/--wo/--wr values)")
+    return kind
+
+
+def _plot(designs, results, ts, method: str, path, kind: str = "sensitivity") -> None:
+    """Write the ``kind`` figure of ``designs`` (their margins ``results``) to ``path``."""
     from eadrc.analysis import plot_frequency as pf
 
-    fig, axes = pf.plt.subplots(3, 1, figsize=(7, 10), sharex=True)
+    n = len(designs)
+    if kind == "sensitivity":
+        fig, axes = pf.plt.subplots(3, 1, figsize=(7, 10), sharex=True)
+    elif kind == "bode":
+        fig, axes = pf.plt.subplots(2 * n, 1, figsize=(10, 6.5 * n))
+    else:
+        fig, axes = pf.plt.subplots(n, 2, figsize=(12, 7.5 * n), squeeze=False)
     try:
-        for ax, which in zip(axes, ("Ge", "Gd", "Gn"), strict=True):
-            pf.sensitivity_plot(designs, which, ts=ts, ax=ax, method=method)
+        if kind == "sensitivity":
+            for ax, which in zip(axes, ("Ge", "Gd", "Gn"), strict=True):
+                pf.sensitivity_plot(designs, which, ts=ts, ax=ax, method=method)
+        for i, (d, r) in enumerate(zip(designs, results, strict=True)):
+            if kind == "bode":
+                pf.loop_bode_plot(d, r, ts=ts, axes=axes[2 * i:2 * i + 2], method=method)
+            elif kind == "nyquist":
+                pf.nyquist_plot(d, r, ts=ts, axes=axes[i], method=method)
+                if n > 1:  # the figure title names one design: each row names its own
+                    axes[i][0].set_title(f"overview (compressed radius): {pf.design_label(d, ts)}", fontsize=9)
+                    axes[i][1].set_title(f"zoom around −1, disk α = {r.disk_margin:.3f}" if r.stable
+                                         else "zoom around −1: closed loop UNSTABLE", fontsize=9)
+        if kind == "nyquist" and n > 1:
+            fig.suptitle("Nyquist of W = Gc·Gp, one row per design", fontsize=10)
         fig.tight_layout()
-        fig.savefig(path)
+        fig.savefig(path, bbox_inches="tight")
     finally:
         pf.plt.close(fig)
 
