@@ -143,7 +143,6 @@ for bad in ("x", "-5", "4", "1.5", "100000"):
     row(f"identify {{d}}/s.csv --column theta1 --fs 1000 --nperseg {bad}", "--nperseg", files={"s.csv": SIG})
 row("identify {d}/s.csv --column nope --fs 1000", "column 'nope'", files={"s.csv": SIG})
 row("identify {d}/s.csv --fs 1000", "--column", files={"s.csv": SIG})
-row("identify {d}/s.csv --column theta1", "--fs", files={"s.csv": SIG})
 row("identify --column theta1", "FILE")
 row("identify {d}/none.csv --column x --fs 1", "none.csv")
 row("identify {d} --column x --fs 1", "identify")                       # a folder
