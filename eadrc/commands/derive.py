@@ -21,6 +21,16 @@ def register(sub) -> None:
     p.add_argument("--poly-order", default=None, metavar="M", help="polynomial extended states m in [1, 8]")
     p.add_argument("--harmonics", default=None, metavar="K", help="resonant frequencies K in [0, 8]")
     p.add_argument("--format", choices=("text", "latex", "json"), default="text")
+    # the numeric design of the structure (JSON "discrete", --mat): the paper's hand tuning unless given
+    p.add_argument("--wc", default=None, help="numeric design: controller bandwidth [rad/s] (default 8)")
+    p.add_argument("--wo", default=None, help="numeric design: observer bandwidth [rad/s] (default 150)")
+    p.add_argument("--wr", default=None, help="numeric design: resonant frequencies [rad/s], comma list, one per "
+                   "harmonic (default 2π·2.44 for one)")
+    p.add_argument("--b0", default=None, help="numeric design: input gain b_0 (default 1/J1 of the ECP 205a)")
+    p.add_argument("--ts", default=None, help="numeric design: sampling time [s] (default 0.001), ZOH")
+    p.add_argument("--mat", default=None, metavar="FILE",
+                   help="write the numeric discrete controller (Ad, Bd, Lc, Kw, kx, limits, gains L, k) to a "
+                        "MATLAB .mat file")
     p.set_defaults(func=run)
 
 
@@ -86,9 +96,19 @@ def _to_json(d: dict) -> dict:
 def run(args) -> int:
     """Print the symbolic derivation of the chosen observer; returns the exit code."""
     structure = structure_from_args(args)
+    mat = _mat_path(args)
+    dd, which = numeric_design(args, structure) if args.format == "json" or mat is not None else (None, "")
     d = derivation(structure)
+    if mat is not None:
+        from eadrc.cli import Outputs
+        from eadrc.export import discrete_document, write_mat
+
+        with Outputs() as staged:
+            write_mat(staged.stage(mat), discrete_document(dd))
     if args.format == "json":
-        print(json.dumps(_to_json(d), indent=2))
+        from eadrc.export import derive_document
+
+        print(json.dumps(derive_document(_to_json(d), dd, which), indent=2))
         return 0
     fmt = sp.latex if args.format == "latex" else sp.pretty
     print(f"observer {d['observer']} (n={d['n']}, m={d['m']}, K={d['harmonics']}, {d['kind']}-based)")
@@ -102,3 +122,58 @@ def run(args) -> int:
     print(f"Gc(s) numerator =\n{fmt(d['Gc_num'])}")
     print(f"Gc(s) denominator =\n{fmt(d['Gc_den'])}")
     return 0
+
+
+NUMERIC_FLAGS = ("wc", "wo", "wr", "b0", "ts")
+"""The flags of the numeric design (``discrete`` of the JSON document, ``--mat``)."""
+
+
+def _mat_path(args):
+    """The checked ``--mat`` file (a ``.mat`` name), or None."""
+    from eadrc.cli import CliError, Outputs
+
+    if getattr(args, "mat", None) is None:
+        return None
+    path = Outputs.file("--mat", args.mat)
+    if path.suffix.lower() != ".mat":
+        raise CliError(f"--mat: the file name must end in .mat, got {args.mat!r}")
+    return path
+
+
+def numeric_design(args, structure: ObserverStructure):
+    """The discrete controller of ``structure`` with the numeric flags (default: the paper's hand tuning, ωc = 8,
+    ωo = 150, ωr = 2π·2.44 rad/s for one harmonic, b0 = 1/J1 of the ECP 205a, ZOH at Ts = 1 ms) and a sentence
+    saying which design it is.
+
+    Returns ``(None, reason)`` when the structure has no numeric design (an output-based ESO; several harmonics
+    without ``--wr``) and neither a numeric flag nor ``--mat`` asks for one; raises :class:`~eadrc.cli.CliError`
+    naming the flag when they do.
+    """
+    from eadrc.cli import CliError, InputError, parse_float_list, parse_number, warn_unstable
+    from eadrc.design import Design
+
+    asked = getattr(args, "mat", None) is not None or any(getattr(args, k, None) is not None for k in NUMERIC_FLAGS)
+    wc = 8.0 if args.wc is None else parse_number("--wc", args.wc, "frequency")
+    wo = 150.0 if args.wo is None else parse_number("--wo", args.wo, "frequency")
+    wr = None if args.wr is None else tuple(parse_float_list("--wr", args.wr, key="frequency"))
+    b0 = None if args.b0 is None else parse_number("--b0", args.b0, "b0")
+    ts = 1e-3 if args.ts is None else parse_number("--ts", args.ts, "ts")
+    try:
+        if structure.kind == "error" and structure.n_resonances > 1 and wr is None:
+            raise InputError(f"--wr must give {structure.n_resonances} resonant frequencies (one per harmonic)")
+        if wr is not None and len(wr) != structure.n_resonances:
+            raise InputError(f"--wr must have {structure.n_resonances} values for observer {structure.name} "
+                             f"(--harmonics), got {len(wr)}")
+        dd = Design(observer=structure, wc=wc, wo=wo, wr=wr, b0=b0).discretize(ts)
+    except InputError as exc:
+        if asked:
+            raise CliError(f"derive: no numeric design for observer {structure.name}: {exc}") from None
+        return None, f"none: {exc}"
+    if asked:
+        warn_unstable(dd)
+    d = dd.design
+    wr_text = ", ".join(f"{w:g}" for w in d.wr) or "-"
+    source = "the flags" if asked else "the paper's hand tuning"
+    return dd, (f"{structure.name}: wc={d.wc:g}, wo={d.wo:g}, wr=[{wr_text}] rad/s, b0={d.b0:g}, ECP 205a plant, "
+                f"ZOH at ts={dd.ts:g} s ({source}; "
+                "--wc --wo --wr --b0 --ts set it)")
