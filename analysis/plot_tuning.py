@@ -10,12 +10,15 @@ import control
 import matplotlib.pyplot as plt
 import numpy as np
 
+from ..design import PAPER_WR
+
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
+    from ..design import Design
     from .tuning import TuneResult
 
-__all__ = ["tuning_figure", "plot_tuning"]
+__all__ = ["tuning_figure", "plot_tuning", "start_label", "is_paper_hand_tuning"]
 
 
 def _responses(design, w: np.ndarray, ts: float | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -32,8 +35,28 @@ def _responses(design, w: np.ndarray, ts: float | None) -> tuple[np.ndarray, np.
     return S, S * L, C * S
 
 
+def is_paper_hand_tuning(design: Design) -> bool:
+    """Whether ``design`` is the paper's hand tuning: RESO, ωc = 8, ωo = 150, ωr = 2π·2.44 rad/s, b0 = 1/J1 of its
+    plant, all observer poles at −ωo."""
+    return (design.observer.name == "reso" and design.poles is None and math.isclose(design.wc, 8.0)
+            and math.isclose(design.wo, 150.0) and len(design.wr) == 1 and math.isclose(design.wr[0], PAPER_WR)
+            and math.isclose(design.b0, design.plant.b))
+
+
+def start_label(design: Design) -> str:
+    """The legend name of the tuner's start design: ``"hand tuning (paper)"`` for the paper's, else ``"start
+    design"``."""
+    return "hand tuning (paper)" if is_paper_hand_tuning(design) else "start design"
+
+
+def _describe(design: Design) -> str:
+    wr = ", ".join(f"{w:.4g}" for w in design.wr)
+    return (f"{design.observer.name} wc={design.wc:.4g}, wo={design.wo:.4g}" + (f", wr={wr}" if wr else "")
+            + f" rad/s, b0={design.b0:.4g}")
+
+
 def tuning_figure(res: TuneResult) -> Figure:
-    """Sensitivity, balanced-disk and noise-gain curves of the tuned design and the baseline, with bounds.
+    """Sensitivity, balanced-disk and noise-gain curves of the tuned design and the start design, with bounds.
 
     Parameters
     ----------
@@ -43,33 +66,37 @@ def tuning_figure(res: TuneResult) -> Figure:
     Returns
     -------
     matplotlib.figure.Figure
-        Three panels: |S|, |S − T| with the disk-margin bound 2/α, |Gc S| with the noise bound.
+        Three panels: |S| with the reference frequency ω_ref, |S − T| with the disk-margin bound 2/α, |Gc S| with
+        the noise bound. The start design is labelled "hand tuning (paper)" only when it is the paper's
+        (:func:`is_paper_hand_tuning`), else "start design"; the title names both designs.
     """
     spec = res.spec
     hi = math.pi / spec.ts if spec.ts else 1e4
     w = np.logspace(-1, math.log10(hi) - 1e-9, 2000)
-    fig, axes = plt.subplots(3, 1, figsize=(7.5, 8.5), sharex=True)
-    for design, label, style in ((res.design, "tuned", "-"), (res.baseline, "hand tuning (paper)", "--")):
+    fig, axes = plt.subplots(3, 1, figsize=(7.5, 9.0), sharex=True)
+    base = start_label(res.baseline)
+    for design, label, style in ((res.design, "tuned", "-"), (res.baseline, base, "--")):
         S, T, Gn = _responses(design, w, spec.ts)
         axes[0].semilogx(w, 20 * np.log10(np.abs(S)), style, label=label)
         axes[1].semilogx(w, 20 * np.log10(np.abs(S - T)), style, label=label)
         axes[2].semilogx(w, 20 * np.log10(np.abs(Gn)), style, label=label)
-    axes[0].axvline(spec.w_ref, color="0.6", lw=0.8)
+    axes[0].axvline(spec.w_ref, color="0.6", lw=0.8, label=f"w_ref = {spec.w_ref:.4g} rad/s (reference)")
     axes[0].set_ylabel("|S| [dB]")
     req = spec.required_disk_margin()
     if req is not None:
         axes[1].axhline(20 * math.log10(2 / req[0]), color="r", lw=1, label=f"2/alpha, alpha={req[0]:.3g}")
     axes[1].set_ylabel("|S - T| [dB]")
     if spec.max_noise_gain_db is not None:
-        axes[2].hlines(spec.max_noise_gain_db, spec.noise_corner, w[-1], color="r", lw=1, label="noise bound")
-    axes[2].set_ylabel("|Gc S| [dB N m/rad]")
+        axes[2].hlines(spec.max_noise_gain_db, spec.noise_corner, w[-1], color="r", lw=1,
+                       label=f"noise bound {spec.max_noise_gain_db:g} dB above {spec.noise_corner:g} rad/s")
+    axes[2].set_ylabel("|Gc S| [dB re 1 N m/rad]")
     axes[2].set_xlabel("frequency [rad/s]")
     for ax in axes:
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=8)
-    d = res.design
-    fig.suptitle(f"tuned wo={d.wo:.4g}, wr={d.wr[0] if d.wr else float('nan'):.4g} vs hand tuning"
-                 + (f" (sampled, Ts={spec.ts:g} s)" if spec.ts else " (continuous)"))
+    loop = f"sampled, Ts = {spec.ts:g} s" if spec.ts else "continuous"
+    fig.suptitle(f"tuned: {_describe(res.design)}\n{base}: {_describe(res.baseline)}\n({loop}; b0 in "
+                 "rad/(s^2 N m))", fontsize=10)
     fig.tight_layout()
     return fig
 
