@@ -13,6 +13,10 @@ Definitions (Tables 1–2 of the paper):
 * the balanced disk margin ``α = 2 / max_ω |S − T|`` and the gain and phase variations it guarantees;
 * the delay margin: the smallest delay that brings a gain crossing to −180°.
 
+The margins path (:func:`margins`, :func:`closed_loop_poles`, :func:`loop_response`, :func:`closed_loop_maps` of
+the continuous loop) uses numpy and scipy.optimize only; python-control is imported by :func:`loop`, which returns
+its systems, and by the sampled loop (the plant's ZOH and the invariant zeros of the pencil).
+
 Stability is decided from the closed-loop poles (eigenvalues of the closed-loop state matrix), never from the
 frequency grid. W has poles on the stability boundary (s = 0 and s = ±jω_r, or z = 1 and z = e^{±jω_r Ts}), so the
 frequency axis is split at those poles and each piece is searched on its own.
@@ -29,16 +33,18 @@ from __future__ import annotations
 
 import cmath
 import math
-import warnings
 from dataclasses import dataclass, field
 from functools import lru_cache
+from typing import TYPE_CHECKING
 
-import control
 import numpy as np
-from scipy import optimize, signal
+from scipy import optimize
 
 from ..design import Design, InputError, Plant
 from ..design._validate import choice, instance_of, positive
+
+if TYPE_CHECKING:  # python-control is imported where its objects are built (loop()): it costs seconds at start-up
+    import control
 
 __all__ = [
     "Crossing",
@@ -125,16 +131,45 @@ class _PlantParts:
 @lru_cache(maxsize=32)
 def _plant_parts(plant: Plant, ts: float | None) -> _PlantParts:
     """θ1/τ in both forms; the continuous zpk from the eq. (38) polynomials. Cached per plant."""
-    ss = plant.state_space(1)
+    A, B, C = plant.matrices()  # θ1 measured: C = e_1ᵀ, D = 0
     if ts is None:
-        tf = plant.transfer_function(1)
-        num, den = np.asarray(tf.num[0][0], float), np.asarray(tf.den[0][0], float)
-        z, p, k = signal.tf2zpk(num, den)
+        z, p, k = _tf2zpk(*plant.tf_coefficients(1))
     else:
-        ss = control.c2d(ss, ts, "zoh")
+        import control
+
+        ss = control.c2d(control.ss(A, B, C, 0.0), ts, "zoh")
         z, p, k = _zpk(ss.A, ss.B, ss.C, ss.D, ts)
-    A, B, C = (np.array(m, dtype=float) for m in (ss.A, ss.B, ss.C))
+        A, B, C = ss.A, ss.B, ss.C
+    A, B, C = (np.array(m, dtype=float) for m in (A, B, C))
     return _PlantParts(A, B, C, np.asarray(z, complex), np.asarray(p, complex), float(np.real(k)))
+
+
+def _tf2zpk(num: np.ndarray, den: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+    """Zeros, poles and gain of ``num/den`` (highest power first): ``scipy.signal.tf2zpk`` step by step.
+
+    Leading zeros of ``den`` dropped, both divided by its leading coefficient, leading numerator coefficients of
+    magnitude <= 1e-14 dropped (scipy warns there), then ``numpy.roots`` (as scipy does). Written out because
+    ``scipy.signal`` costs half a second at import (it imports scipy.stats).
+    """
+    den = np.atleast_1d(np.asarray(den, dtype=float))
+    num = np.atleast_1d(np.asarray(num, dtype=float))
+    nz = np.flatnonzero(den != 0.0)
+    den = den[nz[0]:] if nz.size else den[-1:]
+    num, den = num / den[0], den / den[0]
+    lead = 0
+    while lead < num.size - 1 and abs(num[lead]) <= 1e-14:
+        lead += 1
+    num = num[lead:]
+    k = num[0]
+    return np.roots(num / num[0]), np.roots(den), k
+
+
+def _ss2zpk(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+    """``scipy.signal.ss2zpk`` of a SISO system: ``ss2tf`` (``poly(A − B C) + (D − 1)·poly(A)``), then
+    :func:`_tf2zpk`."""
+    den = np.poly(A) if A.size else np.ones(1)
+    num = np.poly(A - B @ C) + (D[0, 0] - 1.0) * den if A.size else np.ravel(D)
+    return _tf2zpk(num, den)
 
 
 def _zpk(A, B, C, D, ts: float | None) -> tuple[np.ndarray, np.ndarray, float]:
@@ -154,9 +189,7 @@ def _zpk(A, B, C, D, ts: float | None) -> tuple[np.ndarray, np.ndarray, float]:
     xt = np.exp(1j * wt * ts) if ts is not None else 1j * wt
     href = np.array([(C @ np.linalg.solve(x * np.eye(n) - A, B))[0, 0] + D[0, 0] for x in xt])
     cands = []
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", signal.BadCoefficients)
-        z1, p1, k1 = signal.ss2zpk(A, B, C, D)
+    z1, p1, k1 = _ss2zpk(A, B, C, D)
     cands.append((np.asarray(z1, complex), np.asarray(p1, complex), float(np.real(k1))))
 
     def err(c) -> float:
@@ -166,6 +199,8 @@ def _zpk(A, B, C, D, ts: float | None) -> tuple[np.ndarray, np.ndarray, float]:
 
     if err(cands[0]) < 1e-10:
         return cands[0]
+    import control
+
     sys = control.ss(A, B, C, D) if ts is None else control.ss(A, B, C, D, ts)
     z2 = np.asarray(sys.zeros(), dtype=complex)
     z2 = z2[np.abs(z2) < 1e10 * scale]
@@ -177,6 +212,16 @@ def _zpk(A, B, C, D, ts: float | None) -> tuple[np.ndarray, np.ndarray, float]:
 
 def _controller_ss(design: Design, ts: float | None, method: str = "zoh") -> control.StateSpace:
     return design.controller_ss() if ts is None else design.discretize(ts, method=method).controller_ss()
+
+
+def _controller_matrices(design: Design, ts: float | None,
+                         method: str = "zoh") -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``(Ac, Bc, Cc, Dc)`` (2-D float arrays) of the controller :func:`_controller_ss` builds, without
+    python-control."""
+    m = design.controller_matrices() if ts is None else design.discretize(ts, method=method).controller_matrices()
+    Ac, Bc, Cc, Dc = (np.array(x, dtype=float) for x in m)
+    n = Ac.shape[0]
+    return Ac, Bc.reshape(n, 1), Cc.reshape(1, n), Dc.reshape(1, 1)
 
 
 def loop(design: Design, plant: Plant | None = None, ts: float | None = None, method: str = "zoh") -> Loop:
@@ -197,6 +242,8 @@ def loop(design: Design, plant: Plant | None = None, ts: float | None = None, me
     -------
     Loop
     """
+    import control
+
     plant, ts = _checked(design, plant, ts, method)
     pp = _plant_parts(plant, ts)
     Gp = control.ss(pp.A, pp.B, pp.C, 0.0, ts) if ts is not None else control.ss(pp.A, pp.B, pp.C, 0.0)
@@ -290,8 +337,7 @@ class _FactoredLoop:
 def _factored(design: Design, plant: Plant, ts: float | None, method: str = "zoh") -> _FactoredLoop:
     """The loop W = Gc·Gp, factored and realised (the controller first: state ``x = [xc, xp]``)."""
     pp = _plant_parts(plant, ts)
-    Gc = _controller_ss(design, ts, method)
-    Ac, Bc, Cc, Dc = (np.array(m, dtype=float) for m in (Gc.A, Gc.B, Gc.C, Gc.D))
+    Ac, Bc, Cc, Dc = _controller_matrices(design, ts, method)
     zc, pc, kc = _zpk(Ac, Bc, Cc, Dc, ts)
     zeros = np.concatenate([np.asarray(zc, complex), pp.zeros])
     raw = np.concatenate([np.asarray(pc, complex), pp.poles])
@@ -663,8 +709,7 @@ def closed_loop_maps(design: Design, omega, plant: Plant | None = None, ts: floa
     if np.any(~np.isfinite(omega)) or np.any(omega < 0):
         raise InputError("omega must contain finite frequencies >= 0 [rad/s]")
     pp = _plant_parts(plant, ts)
-    Gc = _controller_ss(design, ts, method)
-    zc, pc, kc = _zpk(*(np.array(m, dtype=float) for m in (Gc.A, Gc.B, Gc.C, Gc.D)), ts)
+    zc, pc, kc = _zpk(*_controller_matrices(design, ts, method), ts)
     fp = _Factored(zeros=pp.zeros, poles=_snap(pp.poles, ts), gain=pp.gain, ts=ts, boundary=())
     fc = _Factored(zeros=np.asarray(zc, complex), poles=_snap(pc, ts), gain=float(np.real(kc)), ts=ts, boundary=())
     with np.errstate(divide="ignore", invalid="ignore"):

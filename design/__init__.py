@@ -6,23 +6,44 @@ The stage's public objects::
     ObserverStructure     the family (n, m, resonances); reso(), gpio(), eso()
     Design                frozen numeric design; .discretize(ts) -> DiscreteDesign
     step / step_program   the single discrete step definition (module ``program``)
+
+The names below are loaded on first use (as in :mod:`eadrc.analysis`), so ``import eadrc.design`` costs
+nothing: the numeric design and the command line never import SymPy (only the symbolic derivations of
+:mod:`~eadrc.design.observer`, :mod:`~eadrc.design.controller` and :mod:`~eadrc.design.plant` do, when called).
 """
 
-from . import controller, numeric, observer
+from __future__ import annotations
+
+import importlib
+
 from ._validate import InputError
-from .controller import ControllerTF, controller_state_space_symbolic, controller_tf_symbolic, theorem1_Hq
-from .discrete import DiscreteDesign
-from .numeric import PAPER_WR, Design, as_design
-from .observer import ObserverStructure, controller_gains, eso, gpio, reso
-from .plant import Modes, Plant
-from .program import ControllerState, StepOps, initial_state, reset, step, step_program
+
+_EXPORTS = {
+    "controller": ("ControllerTF", "controller_tf_symbolic", "controller_state_space_symbolic", "theorem1_Hq"),
+    "discrete": ("DiscreteDesign",),
+    "numeric": ("PAPER_WR", "Design", "as_design"),
+    "observer": ("ObserverStructure", "controller_gains", "eso", "gpio", "reso"),
+    "plant": ("Modes", "Plant"),
+    "program": ("ControllerState", "StepOps", "initial_state", "reset", "step", "step_program"),
+}
+_WHERE = {name: mod for mod, names in _EXPORTS.items() for name in names}
+_MODULES = ("controller", "discrete", "limits", "numeric", "observer", "plant", "program")
+
+
+def __getattr__(name: str):
+    if name in _WHERE:
+        return getattr(importlib.import_module(f"{__name__}.{_WHERE[name]}"), name)
+    if name in _MODULES:
+        return importlib.import_module(f"{__name__}.{name}")
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def clear_derivation_caches() -> None:
     """Forget the derivations cached per observer structure (symbolic matrices, cofactors, gains, controller
-    transfer function, compiled numeric functions): the next use derives them again (benchmarks of cold runs)."""
-    for f in (observer._matrices, observer._cofactors, observer._gains_in_alpha, controller.controller_tf_symbolic,
-              numeric._numeric_functions):
+    transfer function): the next use derives them again (benchmarks of cold runs)."""
+    from . import controller, observer
+
+    for f in (observer._matrices, observer._cofactors, observer._gains_in_alpha, controller.controller_tf_symbolic):
         f.cache_clear()
 
 

@@ -1,7 +1,10 @@
 """The frozen, validated numeric design: plant, observer structure, ω_c, ω_o, resonances, b_0.
 
-The numbers are the symbolic results of :mod:`eadrc.design.observer` and :mod:`eadrc.design.controller`
-evaluated (``lambdify``, compiled once per structure), so numeric and symbolic designs cannot drift apart.
+The numbers come from the numeric forms of the family (:meth:`ObserverStructure.numeric_model`,
+:meth:`ObserverStructure.numeric_gains`: the same model and the same coefficient matching as the symbolic
+derivation of :mod:`eadrc.design.observer`, in floating point), so a design needs no SymPy at run time; the
+tests compare them with the SymPy closed forms (1e-12 relative over the family), so numeric and symbolic
+designs cannot drift apart.
 
 Examples
 --------
@@ -14,18 +17,17 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from functools import cache, cached_property
-from typing import TYPE_CHECKING, NamedTuple
+from functools import cached_property
+from typing import TYPE_CHECKING
 
 import numpy as np
-import sympy as sp
 
 from ._validate import InputError, distinct_positive, finite, positive
 from .discrete import DiscreteDesign
 from .limits import check
-from .observer import ObserverStructure, b_0, controller_gains, gpio, omega_c, reso
+from .observer import ObserverStructure, controller_gains_numeric, gpio, reso
 from .plant import Plant
 
 if TYPE_CHECKING:  # python-control is imported where it is used: it costs seconds at start-up
@@ -35,29 +37,6 @@ __all__ = ["Design", "PAPER_WR", "as_design"]
 
 PAPER_WR = 2.0 * math.pi * 2.44
 """The paper's identified resonant frequency ω̂_r = 2π·2.44 rad/s (Exp1)."""
-
-
-class _Compiled(NamedTuple):
-    """The numeric functions of one structure, compiled from its symbolic results."""
-
-    A: Callable  # A(ω_c, ω_r…, b_0)
-    b: Callable  # b(ω_c, ω_r…, b_0)
-    observer_gains: Callable  # L(ω_c, ω_r…, α…)
-    controller_gains: Callable  # k(ω_c)
-
-
-@cache
-def _numeric_functions(structure: ObserverStructure) -> _Compiled:
-    """Compiled A, b, observer gains and controller gains for one structure."""
-    mats = structure.matrices
-    args = (omega_c, *structure.omega_r, b_0)
-    alpha, gains = structure.gains_in_target_coefficients()
-    return _Compiled(
-        A=sp.lambdify(args, mats.A, "numpy"),
-        b=sp.lambdify(args, mats.b, "numpy"),
-        observer_gains=sp.lambdify((omega_c, *structure.omega_r, *alpha), list(gains), "numpy"),
-        controller_gains=sp.lambdify((omega_c,), list(controller_gains(structure.n)), "numpy"),
-    )
 
 
 def _readonly(a: np.ndarray) -> np.ndarray:
@@ -148,23 +127,27 @@ class Design:
     @cached_property
     def controller_gains(self) -> np.ndarray:
         """``(k_1, …, k_n)`` from ``(s + ω_c)^n``."""
-        return _readonly(_numeric_functions(self.observer).controller_gains(self.wc))
+        return _readonly(controller_gains_numeric(self.observer.n, self.wc))
 
     @cached_property
     def observer_gains(self) -> np.ndarray:
         """Continuous observer gains L (state order) from the closed-form formulas."""
         alpha = np.real(np.poly(self.target_poles))[1:]
-        return _readonly(_numeric_functions(self.observer).observer_gains(self.wc, *self.wr, *alpha))
+        return _readonly(self.observer.numeric_gains(self.wc, self.wr, alpha))
+
+    @cached_property
+    def _model(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.observer.numeric_model(self.wc, self.wr, self.b0)
 
     @cached_property
     def A(self) -> np.ndarray:
         """Observer model matrix A (N × N)."""
-        return _readonly(_numeric_functions(self.observer).A(self.wc, *self.wr, self.b0))
+        return _readonly(self._model[0])
 
     @cached_property
     def b(self) -> np.ndarray:
         """Observer input vector b (N,)."""
-        return _readonly(np.ravel(_numeric_functions(self.observer).b(self.wc, *self.wr, self.b0)))
+        return _readonly(self._model[1])
 
     @cached_property
     def C(self) -> np.ndarray:
@@ -178,16 +161,24 @@ class Design:
         """Estimation-error matrix ``A − L C``."""
         return _readonly(self.A - np.outer(self.observer_gains, self.C))
 
-    def controller_ss(self) -> control.StateSpace:
-        """Continuous controller Gc from e to τ as a python-control ``StateSpace``."""
-        import control
+    def controller_matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``(Ac, Bc, Cc, Dc)`` of the continuous controller Gc from e to τ (numpy, no python-control).
+
+        ``Ac = H + b·Kx``, ``Bc = L + b·k_1/b_0``, ``Cc = Kx = e_Fᵀ/b_0``, ``Dc = k_1/b_0`` (1 × 1).
+        """
         N, iF = self.observer.order, self.observer.disturbance_index
         k1 = self.controller_gains[0]
         Kx = np.zeros((1, N))
         Kx[0, iF] = 1.0 / self.b0
         Ac = self.H + np.outer(self.b, Kx)
         Bc = (self.observer_gains + self.b * k1 / self.b0).reshape(-1, 1)
-        return control.ss(Ac, Bc, Kx, np.array([[k1 / self.b0]]))
+        return Ac, Bc, Kx, np.array([[k1 / self.b0]])
+
+    def controller_ss(self) -> control.StateSpace:
+        """Continuous controller Gc from e to τ as a python-control ``StateSpace``."""
+        import control
+
+        return control.ss(*self.controller_matrices())
 
     def controller_tf(self) -> control.TransferFunction:
         """Continuous controller Gc(s) as a python-control ``TransferFunction``."""

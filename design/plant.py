@@ -29,29 +29,47 @@ from functools import cache
 from typing import TYPE_CHECKING
 
 import numpy as np
-import sympy as sp
 
 from ._validate import InputError, finite, integer_at_least, nonnegative, positive
 from .limits import check
 
-if TYPE_CHECKING:  # python-control is imported where it is used: it costs seconds at start-up
+if TYPE_CHECKING:  # python-control and SymPy are imported where they are used: they cost seconds at start-up
     import control
+    import sympy as sp
 
 __all__ = [
     "Plant",
     "Modes",
-    "SYMBOLS",
+    "SYMBOLS",  # noqa: F822 - module __getattr__
     "symbolic_matrices",
     "symbolic_transfer_functions",
     "appendix_a_coefficients",
     "reduced_disturbance",
 ]
 
-s = sp.Symbol("s")
-J1, J2, J3 = sp.symbols("J_1 J_2 J_3", positive=True)
-K1, K2 = sp.symbols("kappa_1 kappa_2", positive=True)
-C1, C2, C3 = sp.symbols("c_1 c_2 c_3", nonnegative=True)
-SYMBOLS = {"J_1": J1, "J_2": J2, "J_3": J3, "kappa_1": K1, "kappa_2": K2, "c_1": C1, "c_2": C2, "c_3": C3}
+_NAMES = ("J_1", "J_2", "J_3", "kappa_1", "kappa_2", "c_1", "c_2", "c_3")
+
+
+@cache
+def _symbols() -> tuple[sp.Symbol, ...]:
+    """``s, J_1, J_2, J_3, kappa_1, kappa_2, c_1, c_2, c_3`` (SymPy imported on first use)."""
+    import sympy as sp
+
+    return (sp.Symbol("s"), *sp.symbols("J_1 J_2 J_3", positive=True), *sp.symbols("kappa_1 kappa_2", positive=True),
+            *sp.symbols("c_1 c_2 c_3", nonnegative=True))
+
+
+_MODULE_SYMBOLS = ("s", "J1", "J2", "J3", "K1", "K2", "C1", "C2", "C3")
+
+
+def __getattr__(name: str):
+    """``SYMBOLS`` (name → SymPy symbol of the plant's parameters) and the symbols ``s, J1, J2, J3, K1, K2, C1, C2,
+    C3``, created when first asked for."""
+    if name == "SYMBOLS":
+        return dict(zip(_NAMES, _symbols()[1:], strict=True))
+    if name in _MODULE_SYMBOLS:
+        return _symbols()[_MODULE_SYMBOLS.index(name)]
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 @dataclass(frozen=True)
@@ -162,15 +180,48 @@ class Plant:
 
     def substitutions(self) -> dict[sp.Symbol, sp.Rational | sp.Float]:
         """Map of the plant's SymPy symbols to this plant's values (exact rationals of the floats)."""
+        import sympy as sp
+
         vals = (self.J1, self.J2, self.J3, self.kappa1, self.kappa2, self.c1, self.c2, self.c3)
-        return {sym: sp.nsimplify(v, rational=True) for sym, v in zip(SYMBOLS.values(), vals, strict=True)}
+        return {sym: sp.nsimplify(v, rational=True) for sym, v in zip(_symbols()[1:], vals, strict=True)}
 
     def matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Numeric (A, B, C) of the linear model, state ``[θ1, θ2, θ3, θ1', θ2', θ3']``."""
-        A, B, C = symbolic_matrices()
-        sub = {k: float(v) for k, v in self.substitutions().items()}
-        to = lambda M: np.array(M.subs(sub).evalf(), dtype=float)  # noqa: E731
-        return to(A), to(B), to(C)
+        """Numeric (A, B, C) of the linear model, state ``[θ1, θ2, θ3, θ1', θ2', θ3']``.
+
+        ``A = [[0, I], [−J⁻¹K, −J⁻¹C]]``, ``B = e_4/J1``, ``C = e_1ᵀ`` from the numbers (no SymPy);
+        ``tests/test_plant.py`` compares them with :func:`symbolic_matrices` evaluated at this plant.
+        """
+        J = np.array([self.J1, self.J2, self.J3])
+        k1, k2 = self.kappa1, self.kappa2
+        K = np.array([[k1, -k1, 0.0], [-k1, k1 + k2, -k2], [0.0, -k2, k2]])
+        Cm = np.diag([self.c1, self.c2, self.c3])
+        A = np.zeros((6, 6))
+        A[:3, 3:] = np.eye(3)
+        A[3:, :3] = -K / J[:, None]
+        A[3:, 3:] = -Cm / J[:, None]
+        A[A == 0.0] = 0.0  # no −0.0 entries
+        B = np.zeros((6, 1))
+        B[3, 0] = 1.0 / self.J1
+        C = np.zeros((1, 6))
+        C[0, 0] = 1.0
+        return A, B, C
+
+    def tf_coefficients(self, output: int = 1) -> tuple[np.ndarray, np.ndarray]:
+        """θ_output/τ as numerator and denominator coefficients (highest power first), from numbers.
+
+        The polynomials of eq. (38) through the coefficients of Appendix A (:func:`appendix_a_coefficients`,
+        evaluated in floating point): ``D(s) = a41 s⁶ + … + a46 s`` (the constant term is exactly 0, the
+        rigid-body mode), ``N1 = a11 s⁴ + … + a15``, ``N2 = a21 s² + a22 s + a23``, ``N3 = a31``. The same
+        rational function as :meth:`transfer_function` without SymPy or python-control (that one scales
+        numerator and denominator by a common factor); ``tests/test_plant.py`` compares them.
+        """
+        if output not in (1, 2, 3):
+            raise InputError(f"output must be 1, 2 or 3, got {output!r}")
+        a = _appendix_a(self.J1, self.J2, self.J3, self.kappa1, self.kappa2, self.c1, self.c2, self.c3)
+        den = np.array([a["a41"], a["a42"], a["a43"], a["a44"], a["a45"], a["a46"], 0.0])
+        num = {1: [a["a11"], a["a12"], a["a13"], a["a14"], a["a15"]], 2: [a["a21"], a["a22"], a["a23"]],
+               3: [a["a31"]]}[output]
+        return np.array(num, dtype=float), den
 
     def state_space(self, output: int = 1) -> control.StateSpace:
         """The linear model as a python-control ``StateSpace`` from τ to θ_output (1, 2 or 3)."""
@@ -187,6 +238,9 @@ class Plant:
         import control
         if output not in (1, 2, 3):
             raise InputError(f"output must be 1, 2 or 3, got {output!r}")
+        import sympy as sp
+
+        s = _symbols()[0]
         tf = symbolic_transfer_functions()[output - 1].subs(self.substitutions())
         num, den = sp.fraction(sp.together(tf))
         num_c = [float(c) for c in sp.Poly(num, s).all_coeffs()]
@@ -222,6 +276,9 @@ class Plant:
 @cache
 def symbolic_matrices() -> tuple[sp.Matrix, sp.Matrix, sp.Matrix]:
     """SymPy (A, B, C) of the linear model in the plant's symbols; output θ1."""
+    import sympy as sp
+
+    _, J1, J2, J3, K1, K2, C1, C2, C3 = _symbols()
     Jm = sp.diag(J1, J2, J3)
     Km = sp.Matrix([[K1, -K1, 0], [-K1, K1 + K2, -K2], [0, -K2, K2]])
     Cm = sp.diag(C1, C2, C3)
@@ -239,6 +296,9 @@ def symbolic_transfer_functions() -> tuple[sp.Expr, sp.Expr, sp.Expr]:
     Derived from the Laplace transform of the ODEs, ``(J s² + C s + K) Θ(s) = [τ, 0, 0]ᵀ``, by Cramer's rule:
     D is the determinant and N_i the cofactors of the first column.
     """
+    import sympy as sp
+
+    s, J1, J2, J3, K1, K2, C1, C2, C3 = _symbols()
     M = sp.Matrix(
         [
             [J1 * s**2 + C1 * s + K1, -K1, 0],
@@ -252,6 +312,11 @@ def symbolic_transfer_functions() -> tuple[sp.Expr, sp.Expr, sp.Expr]:
 
 def appendix_a_coefficients() -> dict[str, sp.Expr]:
     """The coefficients a_ij of Appendix A as printed (commas of the typesetting dropped)."""
+    return _appendix_a(*_symbols()[1:])
+
+
+def _appendix_a(J1, J2, J3, K1, K2, C1, C2, C3) -> dict:
+    """Appendix A's a_ij of the given parameters: SymPy symbols (:func:`appendix_a_coefficients`) or floats."""
     return {
         "a41": J1 * J2 * J3,
         "a42": J1 * J2 * C3 + J1 * J3 * C2 + J2 * J3 * C1,
@@ -281,6 +346,9 @@ def reduced_disturbance() -> dict[str, sp.Expr]:
         ``"d_tilde"``: d̃ of eq. (6) in the symbols ``theta_1, theta_2, ddtheta_2, ddtheta_3``;
         ``"theta1_ddot"``: the right-hand side of eq. (4) (τ/J1 + d̃) with symbol ``tau``.
     """
+    import sympy as sp
+
+    _, J1, J2, J3, K1, K2, C1, C2, C3 = _symbols()
     th1, th2, dd2, dd3, tau = sp.symbols("theta_1 theta_2 ddtheta_2 ddtheta_3 tau")
     g = K1 * K2 / (J1 * (K1 + K2))
     d = -g * th1 + g * th2 - J2 * K1 / (J1 * (K1 + K2)) * dd2 - J3 * K1 / (J1 * (K1 + K2)) * dd3

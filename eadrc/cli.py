@@ -1,7 +1,10 @@
 """The ``eadrc`` command line: a thin layer over the library.
 
 Each subcommand lives in :mod:`eadrc.commands` as a module with ``register(subparsers)`` that adds its
-parser and sets ``func``. Bad input (:class:`eadrc.InputError`, and unreadable or unwritable files) is
+parser and sets ``func``. Only the module of the command being run is imported (:data:`COMMANDS` holds the
+names and the one-line help that ``eadrc --help`` lists), so ``--help``, ``--version`` and a command's start-up
+pay for nothing else; the numeric path (``margins``, ``simulate``, ``codegen``) never imports SymPy. Every
+option's help shows its default. Bad input (:class:`eadrc.InputError`, and unreadable or unwritable files) is
 reported as one line on stderr with exit code 2, never a traceback. Any other exception is a bug: one line
 ``eadrc: internal error: …`` and exit code 1 (the traceback with ``--debug``). Warnings of numpy, scipy and
 CasADi are not shown (``--debug`` shows them).
@@ -20,10 +23,11 @@ import sys
 import tempfile
 import traceback
 import warnings
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from eadrc import __version__
 from eadrc.design._validate import InputError
 from eadrc.design.limits import LIMITS, check
 
@@ -33,8 +37,35 @@ if TYPE_CHECKING:
 __all__ = ["main", "CliError", "InputError", "parse_float_list", "parse_one", "parse_number", "parse_int",
            "add_design_flags", "designs_from_args", "codegen_command_line", "Outputs", "warn", "warn_unstable"]
 
-# subcommand modules under eadrc.commands, in the order --help lists them
-COMMANDS = ("derive", "margins", "simulate", "identify", "codegen", "tune", "demo")
+COMMANDS: dict[str, str] = {
+    "derive": "symbolic observer matrices, char. polynomial and gains",
+    "margins": "gain/phase/disk/delay margins of the loop Gc·Gp (Tables 1–2)",
+    "simulate": "closed-loop simulation of the paper's experiments",
+    "identify": "dominant frequency of a CSV column (or a simulated open-loop run) by PSD",
+    "codegen": "C99 code of the discrete controller step",
+    "tune": "tune wo, wr (optionally wc, b0) under margin, noise and decay constraints",
+    "demo": "tune the default plant (ECP 205a) at Ts = 1 ms and write build/demo/",
+}
+"""Subcommand → its one-line help, in the order ``--help`` lists them; each is the module
+``eadrc.commands.<name>``, imported only when that command runs (a test checks that the help equals the one
+the module registers)."""
+
+DEFAULTS_EPILOG = ("defaults of the design flags: --observer reso, --wc 8 rad/s, --wo 150 rad/s (all observer poles "
+                   "at -wo), --wr 2π·2.44 = 15.33 rad/s, --b0 1/J1 = 270.3 (ECP 205a plant); sampled commands: "
+                   "--ts 0.001 s, ZOH, Francis law. `eadrc COMMAND --help` shows every option with its default.")
+"""The top-level ``--help`` epilog (a test compares the numbers with :class:`eadrc.design.Design`)."""
+
+
+class _HelpFormatter(argparse.HelpFormatter):
+    """Appends ``(default: X)`` to an option's help unless the help already names its default, or the default
+    is None or False (a flag, or a value the help describes)."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        if (not action.option_strings or action.default in (None, False, argparse.SUPPRESS)
+                or "default" in text.lower() or getattr(action, "required", False)):
+            return text
+        return (text + " " if text else "") + "(default: %(default)s)"
 
 
 class CliError(InputError):
@@ -43,6 +74,7 @@ class CliError(InputError):
 
 class _Parser(argparse.ArgumentParser):
     def __init__(self, *args, **kwargs) -> None:
+        kwargs.setdefault("formatter_class", _HelpFormatter)
         super().__init__(*args, **kwargs)
         # a value such as -1e-3, -inf or -nan is a (bad) value of the flag before it, not an unknown option: the
         # error then names the flag and its range instead of "expected one argument"
@@ -251,11 +283,14 @@ def add_design_flags(p: argparse.ArgumentParser, *, lists: bool = False) -> None
     (several resonances, or a grid of single resonances when ``lists``).
     """
     p.add_argument("--observer", default="reso", choices=("reso", "gpio"), help="observer (default reso)")
-    p.add_argument("--wc", default="8", help="controller bandwidth ω_c [rad/s]" + (" (comma list)" if lists else ""))
-    p.add_argument("--wo", default="150", help="observer bandwidth ω_o [rad/s]" + (" (comma list)" if lists else ""))
-    p.add_argument("--wr", default=None, help="resonant frequency ω_r [rad/s], comma list (default 2π·2.44; "
-                   "not used by GPIO)")
-    p.add_argument("--b0", default=None, type=str, help="input gain b_0 (default 1/J1 of the plant)")
+    p.add_argument("--wc", default="8", help="controller bandwidth ω_c [rad/s]" + (", comma list" if lists else "")
+                   + " (default 8)")
+    p.add_argument("--wo", default="150", help="observer bandwidth ω_o [rad/s], all observer poles at -ω_o"
+                   + (", comma list" if lists else "") + " (default 150)")
+    p.add_argument("--wr", default=None, help="resonant frequency ω_r [rad/s], comma list (default 2π·2.44 = "
+                   "15.33; not used by GPIO)")
+    p.add_argument("--b0", default=None, type=str, help="input gain b_0 (default 1/J1 of the plant: 270.3 for the "
+                   "ECP 205a)")
 
 
 def designs_from_args(args: argparse.Namespace, *, lists: bool = False, plant=None, prefix: str = "--",
@@ -334,18 +369,37 @@ def codegen_command_line(dd: DiscreteDesign, name: str, precision: str, out_dir:
     return " ".join(parts)
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The top-level parser with every subcommand registered."""
-    parser = _Parser(prog="eadrc", description="Error-based ADRC with a resonant ESO: design, analysis, C code.")
+def build_parser(commands: Iterable[str] | None = None) -> argparse.ArgumentParser:
+    """The top-level parser; the subcommands in ``commands`` (default: all) registered with their options.
+
+    Every other subcommand gets a placeholder with its :data:`COMMANDS` help only, so that ``--help`` lists it
+    without importing its module. :func:`main` registers just the command on its command line.
+    """
+    full = set(COMMANDS) if commands is None else set(commands)
+    parser = _Parser(prog="eadrc", description="Error-based ADRC with a resonant ESO: design, analysis, C code.",
+                     epilog=DEFAULTS_EPILOG)
+    parser.add_argument("--version", action="version", version=f"eadrc {__version__}")
     parser.add_argument("--debug", action="store_true",
                         help="show the traceback of an internal error and the warnings of numpy, scipy and CasADi")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
-    for name in COMMANDS:
+    for name, text in COMMANDS.items():
         if importlib.util.find_spec(f"eadrc.commands.{name}") is None:
             continue  # a command whose module is not part of this build
-        importlib.import_module(f"eadrc.commands.{name}").register(sub)
+        if name in full:
+            importlib.import_module(f"eadrc.commands.{name}").register(sub)
+        else:
+            sub.add_parser(name, help=text)
     return parser
+
+
+def _command_of(argv: Sequence[str]) -> str | None:
+    """The subcommand on a command line: the first argument that is not an option (the top-level options take
+    no value), when it names one."""
+    for a in argv:
+        if not a.startswith("-"):
+            return a if a in COMMANDS else None
+    return None
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -362,7 +416,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         with warnings.catch_warnings():
             if not debug:
                 warnings.simplefilter("ignore")
-            parser = build_parser()
+            command = _command_of(argv)
+            parser = build_parser(() if command is None else (command,))
             args = parser.parse_args(argv)
             return int(args.func(args) or 0)
     except InputError as exc:
