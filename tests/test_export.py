@@ -1,0 +1,201 @@
+"""The edge: every JSON document has ``units``; the exported discrete controller (JSON, .mat) reproduces the step."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+import scipy.io
+from eadrc.design import Design, initial_state, step
+
+from eadrc.cli import main
+from eadrc.export import (
+    MARGINS_UNITS,
+    MAT_KEYS,
+    METRIC_UNITS,
+    crossing_unit,
+    discrete_document,
+    margins_document,
+    mat_arrays,
+    write_mat,
+)
+
+
+def _json(capsys, *argv) -> dict:
+    assert main(list(argv)) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+def _replay(doc: dict, errors: np.ndarray) -> np.ndarray:
+    """The step written from the exported arrays alone (what a MATLAB user would write)."""
+    Ad, Bd, Lc, Lp, Kw = (np.asarray(doc[k], float) for k in ("Ad", "Bd", "Lc", "Lp", "Kw"))
+    lo = -math.inf if doc["u_min"] is None else doc["u_min"]
+    hi = math.inf if doc["u_max"] is None else doc["u_max"]
+    x = np.zeros(len(Bd))
+    out = []
+    for e in errors:
+        nu = e - x[0]
+        xhat = x + Lc * nu
+        u = min(max(doc["kx"] * e + Kw @ xhat, lo), hi)
+        x = Ad @ xhat + Bd * u + Lp * nu
+        out.append(u)
+    return np.array(out)
+
+
+def _python_step(dd, errors: np.ndarray) -> np.ndarray:
+    st = initial_state(dd)
+    out = []
+    for e in errors:
+        st = step(dd, st, float(e))
+        out.append(st.u)
+    return np.array(out)
+
+
+ERRORS = 0.02 * np.sin(2 * np.pi * 2.44 * 1e-3 * np.arange(100)) + 0.01  # 100 samples at 1 ms
+
+
+@pytest.mark.parametrize("method", ["zoh", "euler"])
+def test_exported_matrices_reproduce_the_python_step(method):
+    dd = Design(wo=100.0).discretize(1e-3, method=method, u_max=0.5)
+    doc = json.loads(json.dumps(discrete_document(dd)))  # through JSON text
+    ref = _python_step(dd, ERRORS)
+    assert np.max(np.abs(ref)) > 0.1 and np.any(np.abs(ref) == 0.5)  # a real signal, saturating at times
+    np.testing.assert_allclose(_replay(doc, ERRORS), ref, rtol=1e-9, atol=1e-12)
+
+
+def test_mat_round_trip_equals_the_json_arrays_exactly(tmp_path):
+    dd = Design().discretize(1e-3)  # unlimited command: -Inf/Inf in the .mat, null in JSON
+    doc = json.loads(json.dumps(discrete_document(dd)))
+    f = tmp_path / "c.mat"
+    write_mat(f, doc)
+    m = scipy.io.loadmat(f)
+    for key in MAT_KEYS:
+        want = doc[key]
+        if key in ("u_min", "u_max"):
+            assert want is None
+            want = -math.inf if key == "u_min" else math.inf
+        np.testing.assert_array_equal(m[key].ravel(), np.ravel(want), err_msg=key)
+    assert m["Ad"].shape == (5, 5) and m["Bd"].shape == (5, 1) and m["Kw"].shape == (1, 5)
+    assert [str(s[0]) for s in m["states"].ravel()] == ["e", "e_d1", "F", "Fw1_d1", "Fw1_d2"]
+    assert str(m["units"]["kx"][0, 0][0]) == "N m/rad"
+    assert doc["k"] == [64.0, 16.0] and doc["L"][0] == pytest.approx(734.0)
+    assert doc["kx"] == pytest.approx(64.0 / doc["b0"], rel=1e-15)
+
+
+def test_mat_arrays_shapes():
+    doc = discrete_document(Design(observer=Design().observer, wo=120.0).discretize(2e-3, u_max=2.0))
+    a = mat_arrays(doc)
+    assert a["u_max"][0, 0] == 2.0 and a["u_min"][0, 0] == -2.0 and a["ts"][0, 0] == 2e-3
+    assert a["L"].shape == (5, 1) and a["k"].shape == (1, 2)
+
+
+def test_margins_json_has_units_and_a_unit_per_crossing(capsys):
+    doc = _json(capsys, "margins", "--json", "--wc", "10", "--wo", "80", "--wr", "4")
+    assert doc["units"] == MARGINS_UNITS
+    assert doc["units"]["pm_deg"] == "deg" and doc["units"]["delay_margin_s"] == "s"
+    row = doc["rows"][0]
+    assert set(MARGINS_UNITS) - {"crossings[].omega", "crossings[].value", "unstable_poles"} <= set(row)
+    kinds = {c["kind"]: c for c in row["crossings"]}
+    assert kinds["gain"]["unit"] == "deg" and kinds["gain"]["pm_deg"] == kinds["gain"]["value"]
+    assert kinds["phase"]["unit"] == "dB" and kinds["phase"]["gm_db"] == kinds["phase"]["value"]
+    # the row's PM is the value of the gain crossing at w_gc (deg); -GM the gain margin of a phase crossing (dB)
+    gc = next(c for c in row["crossings"] if c["kind"] == "gain" and c["omega"] == row["w_gc"])
+    assert gc["pm_deg"] == row["pm_deg"] == pytest.approx(18.71, abs=0.01)
+    assert row["gm_lower_db"] in [c["gm_db"] for c in row["crossings"] if c["kind"] == "phase"]
+    assert row["gm_lower_db"] == pytest.approx(-6.24, abs=0.01)
+    assert row["gain_interval_db"][0] == pytest.approx(-0.99, abs=0.01)  # the Table 1 row the footer explains
+
+
+def test_margins_table_footer_explains_gm_and_the_stable_range(capsys):
+    assert main(["margins", "--wc", "10", "--wo", "80", "--wr", "4"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert "w_gc[rad/s]" in out[0] and "+GM[dB]" in out[0] and "delay[ms]" in out[0]
+    assert "-6.24" in out[1] and "-0.99..9.98" in out[1]
+    assert out[-2].startswith("wc, wo, wr, w_gc in rad/s")
+    assert "last phase crossing below w_gc" in out[-1] and "stable gain range" in out[-1]
+
+
+def test_crossing_unit():
+    assert (crossing_unit("phase"), crossing_unit("gain")) == ("dB", "deg")
+    doc = margins_document([{"crossings": None, "stable": False}])
+    assert doc["rows"][0]["crossings"] is None
+
+
+def test_simulate_json_has_a_unit_for_every_metric(capsys):
+    doc = _json(capsys, "simulate", "--experiment", "exp1", "--duration", "0.5", "--json")
+    metrics = doc["runs"][0]["metrics"]
+    assert set(metrics) == set(METRIC_UNITS)
+    assert {k.removeprefix("runs[].metrics.") for k in doc["units"] if k.startswith("runs[].metrics.")} == set(metrics)
+    assert doc["units"]["runs[].metrics.control_rms"] == "N m" and metrics["control_rms"] > 0.01
+
+
+def test_simulate_table_headers_carry_units(capsys):
+    assert main(["simulate", "--experiment", "exp1", "--duration", "0.5"]) == 0
+    head = capsys.readouterr().out.splitlines()[1]
+    assert "rms_error[rad]" in head and "iae[rad s]" in head and "control_noise_rms[N m]" in head
+
+
+def test_derive_json_carries_the_numeric_controller(capsys, tmp_path):
+    f = tmp_path / "d.mat"
+    doc = _json(capsys, "derive", "--format", "json", "--wo", "120", "--ts", "0.002", "--mat", str(f))
+    dd = Design(wo=120.0).discretize(2e-3)
+    ref = discrete_document(dd)
+    for key in MAT_KEYS:
+        assert doc["discrete"][key] == ref[key], key
+    assert "wo=120" in doc["discrete_design"] and "ts=0.002 s" in doc["discrete_design"]
+    assert doc["units"]["discrete.kx"] == "N m/rad" and doc["units"]["discrete.ts"] == "s"
+    assert doc["A"] and doc["gains"]  # the symbolic document is unchanged
+    m = scipy.io.loadmat(f)
+    np.testing.assert_array_equal(m["Ad"], np.asarray(doc["discrete"]["Ad"]))
+    np.testing.assert_allclose(_replay(doc["discrete"], ERRORS), _python_step(dd, ERRORS), rtol=1e-9, atol=1e-12)
+
+
+def test_derive_says_when_there_is_no_numeric_design(capsys):
+    doc = _json(capsys, "derive", "--format", "json", "--observer", "eso")
+    assert doc["discrete"] is None and doc["discrete_design"].startswith("none: ")
+    doc = _json(capsys, "derive", "--format", "json", "--harmonics", "2", "--wr", "15,30")
+    assert doc["discrete"]["wr"] == [15.0, 30.0] and len(doc["discrete"]["Ad"]) == 7
+
+
+def test_tune_json_units_discrete_and_mat(capsys, tmp_path):
+    f = tmp_path / "t.mat"
+    doc = _json(capsys, "tune", "--starts", "1", "--no-simulate", "--json", "--ts", "1e-3", "--mat", str(f))
+    u = doc["units"]
+    assert u["design.wc"] == "rad/s" and u["margins.pm_deg"] == "deg" and u["baseline.margins.gm_upper_db"] == "dB"
+    assert u["discrete.Kw"].startswith("N m") and u["solve_time_s"] == "s"
+    units = {c["name"]: c["unit"] for c in doc["constraints"]}
+    assert units["disk_margin"] == "1" and units["noise_gain"] == "dB" and units["decay"] == "1/s"
+    disc = doc["discrete"]
+    assert disc["ts"] == 1e-3 and (disc["u_min"], disc["u_max"]) == (-2.0, 2.0)
+    assert disc["wo"] == doc["design"]["wo"] and disc["wr"] == doc["design"]["wr"]
+    d = Design(wc=disc["wc"], wo=disc["wo"], wr=tuple(disc["wr"]), b0=disc["b0"])
+    dd = d.discretize(1e-3, u_min=-2.0, u_max=2.0)
+    np.testing.assert_allclose(_replay(disc, 5 * ERRORS), _python_step(dd, 5 * ERRORS), rtol=1e-9, atol=1e-12)
+    m = scipy.io.loadmat(f)
+    for key in ("Ad", "Bd", "Lc", "Kw", "kx", "u_min", "u_max", "e_max", "ts", "L", "k"):
+        np.testing.assert_array_equal(m[key].ravel(), np.ravel(disc[key]), err_msg=key)
+
+
+def test_tune_report_names_units():
+    from eadrc.reports import tune_report_lines
+
+    m = {"disk_margin": 0.47, "gm_upper_db": 11.0, "gm_lower_db": -9.8, "pm_deg": 27.0, "delay_margin_s": 0.0027}
+    des = {"wc": 8.0, "wo": 170.0, "wr": [15.4], "b0": 270.27, "ts": 0.001}
+    c = [{"name": "decay", "bound": 0.2, "value": 0.57, "kind": "min", "active": False, "unit": "1/s"}]
+    doc = {"design": des, "margins": m, "objective": 1.4, "objective_terms": {"ref": 0.45}, "constraints": c,
+           "solve_time_s": 1.0, "starts": 1,
+           "baseline": {"design": des, "margins": m, "objective": 3.0, "constraints": c}}
+    lines = tune_report_lines(doc)
+    text = "\n".join(lines)
+    assert "quantity [unit]" in text and "PM [deg]" in text and "delay margin [s]" in text
+    assert "decay >= 0.2 1/s" in text and "ts=0.001 s" in lines[0]
+
+
+def test_tuning_figure_labels_the_start_design():
+    from eadrc.analysis.plot_tuning import is_paper_hand_tuning, start_label
+
+    assert is_paper_hand_tuning(Design()) and start_label(Design()) == "hand tuning (paper)"
+    assert start_label(Design(wo=200.0)) == "start design"
+    assert start_label(Design(b0=300.0)) == "start design"
