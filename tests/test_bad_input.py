@@ -134,6 +134,24 @@ row("derive --plant-order 8 --poly-order 8 --harmonics 8", "--plant-order 8")
 row("derive --observer eso --plant-order 8", "--plant-order 8")
 row("derive --observer pid", "--observer")
 row("derive --format yaml", "--format")
+for flag in ("--wc", "--wo", "--b0", "--ts"):                     # the numeric design (JSON "discrete", --mat)
+    for bad in ("1e308", "nan", "-1", "0", "x"):
+        row(["derive", "--format", "json", flag, bad], flag)
+for bad in ("nan", "-3", "x", "1,x"):
+    row(["derive", "--format", "json", "--wr", bad], "--wr")
+row("derive --format json --wr 10,20", "--wr")                   # one harmonic
+row("derive --format json --harmonics 2 --wr 10", "--wr")
+row("derive --harmonics 2 --mat {d}/h.mat", "--wr")              # two harmonics need --wr for a numeric design
+row("derive --format json --observer gpio --wr 10", "--wr")      # GPIO has no resonance
+row("derive --format json --ts 0.2", "wo*ts")
+row("derive --format json --ts 1e-3 --wr 4000", "Nyquist")
+row("derive --observer eso --mat {d}/e.mat", "eso")              # an output-based ESO has no numeric design
+row("derive --observer eso --format json --wo 100", "eso")
+row("derive --mat {d}/d.txt", "--mat")
+row("derive --mat {d}", "--mat")                                 # a folder
+row("derive --mat {d}/missing/d.mat", "--mat")
+row("derive --mat /proc/eadrc-nowhere.mat", "--mat")
+row("derive --ts 0.2 --mat {d}/d.mat", "wo*ts")                  # the .mat is not written
 
 # --- identify ---------------------------------------------------------------------------------------------------
 SIG = "t,theta1\n" + "".join(f"{k / 1000:.3f},{np.sin(k / 10):.6f}\n" for k in range(64))
@@ -217,6 +235,12 @@ for body, needle in (
     row("tune {d}/s.toml", needle, files={"s.toml": body})
 row("tune --observer gpio", "--observer")                               # not a tune flag
 row(["tune", "--free", "wo,wr", "{d}/g.toml"], "--free", files={"g.toml": '[design]\nobserver = "gpio"'})
+row("tune --mat {d}/t.txt", "--mat")
+row("tune --mat {d}", "--mat")                                   # a folder
+row("tune --mat {d}/missing/t.mat", "--mat")
+row("tune --mat /proc/eadrc-nowhere.mat", "--mat")
+row("tune --mat {d}/adir.mat", "--mat", files={"adir.mat/keep": ""})
+row("tune --ts 0 --mat {d}/t.mat", "--ts")                       # nothing written
 
 # --- demo -------------------------------------------------------------------------------------------------------
 row("demo --out {d}/f.txt", "--out", files={"f.txt": ""})
