@@ -304,7 +304,7 @@ class ObserverStructure:
         """``(A, b)`` of :attr:`matrices` at ``ω_c = wc``, ``ω_r = wr``, ``b_0 = b0``, built from numbers.
 
         Entry by entry the same arithmetic as evaluating the symbolic matrices (``−binom·ω_c^p``, ``−ω_r²``,
-        ``∓b_0``); ``tests/test_observer.py`` compares the two.
+        ``∓b_0``); ``tests/test_numeric_design.py`` compares the two.
         """
         n, m, N = self.n, self.m, self.order
         wr = tuple(float(w) for w in wr)
@@ -381,7 +381,7 @@ class ObserverStructure:
         :meth:`numeric_char_poly_parts` matched to ``α``: a linear system. For one resonance or none it is lower
         triangular with a unit diagonal (forward substitution); otherwise it is solved after Theorem 1's scaling
         (``s = ω·σ`` with ``ω = |α_N|^(1/N)``, gain i scaled by ``ω^(level_i + 1)``), which makes its entries O(1).
-        ``tests/test_observer.py`` checks it against the SymPy closed form (1e-12 relative over the family).
+        ``tests/test_numeric_design.py`` checks it against the SymPy closed form (1e-12 relative over the family).
         """
         N = self.order
         alpha = np.asarray(alpha, dtype=float).reshape(-1)

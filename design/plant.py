@@ -189,7 +189,7 @@ class Plant:
         """Numeric (A, B, C) of the linear model, state ``[θ1, θ2, θ3, θ1', θ2', θ3']``.
 
         ``A = [[0, I], [−J⁻¹K, −J⁻¹C]]``, ``B = e_4/J1``, ``C = e_1ᵀ`` from the numbers (no SymPy);
-        ``tests/test_plant.py`` compares them with :func:`symbolic_matrices` evaluated at this plant.
+        ``tests/test_numeric_design.py`` compares them with :func:`symbolic_matrices` evaluated at this plant.
         """
         J = np.array([self.J1, self.J2, self.J3])
         k1, k2 = self.kappa1, self.kappa2
@@ -213,7 +213,7 @@ class Plant:
         evaluated in floating point): ``D(s) = a41 s⁶ + … + a46 s`` (the constant term is exactly 0, the
         rigid-body mode), ``N1 = a11 s⁴ + … + a15``, ``N2 = a21 s² + a22 s + a23``, ``N3 = a31``. The same
         rational function as :meth:`transfer_function` without SymPy or python-control (that one scales
-        numerator and denominator by a common factor); ``tests/test_plant.py`` compares them.
+        numerator and denominator by a common factor); ``tests/test_numeric_design.py`` compares them.
         """
         if output not in (1, 2, 3):
             raise InputError(f"output must be 1, 2 or 3, got {output!r}")
