@@ -58,6 +58,9 @@ METRIC_UNITS: dict[str, str] = {
 }
 """The metrics of one simulated run (:class:`eadrc.analysis.simulation.Metrics`)."""
 
+EXP1_METRICS = ("rms_error_ss", "max_error_ss", "ise", "control_rms", "control_noise_rms")
+"""The Exp1 metrics of a tuning document (:data:`eadrc.analysis.tuning.EXP1_KEYS`, which a test checks)."""
+
 SIMULATE_UNITS: dict[str, str] = {
     "runs[].wc": "rad/s", "runs[].wo": "rad/s", "runs[].wr": "rad/s", "runs[].b0": B0_UNIT,
     **{f"runs[].metrics.{k}": u for k, u in METRIC_UNITS.items()},
@@ -95,7 +98,7 @@ def _tune_units() -> dict[str, str]:
         "objective": "1 (sum of terms, each relative to the baseline's: the baseline scores one per term)",
         "objective_terms": "1 (relative to the baseline's)",
         "constraints[].bound": "see constraints[].unit", "constraints[].value": "see constraints[].unit",
-        **_prefixed("exp1", METRIC_UNITS),
+        **_prefixed("exp1", {k: METRIC_UNITS[k] for k in EXP1_METRICS}),
     }
     out = dict(part)
     out.update(_prefixed("baseline", {k: v for k, v in part.items() if k != "objective_terms"}))

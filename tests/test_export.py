@@ -199,3 +199,12 @@ def test_tuning_figure_labels_the_start_design():
     assert is_paper_hand_tuning(Design()) and start_label(Design()) == "hand tuning (paper)"
     assert start_label(Design(wo=200.0)) == "start design"
     assert start_label(Design(b0=300.0)) == "start design"
+
+
+def test_tune_units_name_the_exp1_metrics():
+    from eadrc.analysis.tuning import EXP1_KEYS
+
+    from eadrc.export import EXP1_METRICS, TUNE_UNITS
+
+    assert EXP1_METRICS == EXP1_KEYS
+    assert {k.removeprefix("exp1.") for k in TUNE_UNITS if k.startswith("exp1.")} == set(EXP1_KEYS)
