@@ -29,8 +29,8 @@ import numpy as np
 if TYPE_CHECKING:
     from eadrc.design import DiscreteDesign
 
-__all__ = ["MARGINS_UNITS", "METRIC_UNITS", "SIMULATE_UNITS", "DESIGN_UNITS", "DISCRETE_UNITS", "TUNE_UNITS",
-           "LMI_UNITS", "DERIVE_UNITS", "crossing_unit", "margins_document", "simulate_document",
+__all__ = ["MARGINS_UNITS", "METRIC_UNITS", "EXP1_METRICS", "SIMULATE_UNITS", "DESIGN_UNITS", "DISCRETE_UNITS",
+           "TUNE_UNITS", "LMI_UNITS", "DERIVE_UNITS", "crossing_unit", "margins_document", "simulate_document",
            "discrete_document", "tune_document", "lmi_document", "derive_document", "mat_arrays", "write_mat",
            "MAT_KEYS"]
 
