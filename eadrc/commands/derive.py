@@ -110,18 +110,72 @@ def run(args) -> int:
 
         print(json.dumps(derive_document(_to_json(d), dd, which), indent=2))
         return 0
-    fmt = sp.latex if args.format == "latex" else sp.pretty
+    latex = args.format == "latex"
+    fmt = sp.latex if latex else (lambda x: sp.pretty(x, num_columns=TEXT_COLUMNS))
     print(f"observer {d['observer']} (n={d['n']}, m={d['m']}, K={d['harmonics']}, {d['kind']}-based)")
     print("states: " + ", ".join(d["states"]))
     for key in ("A", "b", "C", "E"):
-        print(f"{key} =\n{fmt(d[key])}")
-    print(f"det(sI - H) =\n{fmt(d['char_poly'])}")
+        if latex or d[key].cols > 1:
+            print(f"{key} =\n{fmt(d[key])}")
+        else:  # a column as a transposed row: one line instead of 2N − 1
+            print(f"{key} = transpose of\n{fmt(d[key].T)}")
+    if latex:
+        print(f"det(sI - H) =\n{fmt(d['char_poly'])}")
+    else:
+        print("det(sI - H), by power of s:")
+        print("\n".join(by_power(d["char_poly"])))
     print("gains for (s + omega_o)^N:")
     for sym, g in zip(d["gain_symbols"], d["gains"], strict=True):
-        print(f"  {sym} = {sp.latex(g) if args.format == 'latex' else g}")
-    print(f"Gc(s) numerator =\n{fmt(d['Gc_num'])}")
-    print(f"Gc(s) denominator =\n{fmt(d['Gc_den'])}")
+        print(f"  {sym} = {sp.latex(g) if latex else _shorter(g)}")
+    if latex:
+        print(f"Gc(s) numerator =\n{fmt(d['Gc_num'])}")
+        print(f"Gc(s) denominator =\n{fmt(d['Gc_den'])}")
+        print(f"Gc(s) factored =\n{sp.latex(sp.factor(d['Gc_num'], _S) / sp.factor(d['Gc_den'], _S))}")
+    else:
+        print("Gc(s) = numerator / denominator, factored (a factor of degree > 2 by power of s):")
+        print("\n".join(factored("numerator", d["Gc_num"]) + factored("denominator", d["Gc_den"])))
     return 0
+
+
+TEXT_COLUMNS = 160
+"""Width of the text format's pretty-printed matrices (SymPy wraps at 80 columns otherwise)."""
+
+_S = sp.Symbol("s")
+
+
+def _shorter(expr: sp.Expr) -> str:
+    """``expr`` as text, factored when that is shorter."""
+    plain, fac = str(expr), str(sp.factor(expr))
+    return fac if len(fac) < len(plain) else plain
+
+
+def by_power(poly: sp.Expr, indent: str = "  ") -> list[str]:
+    """One line per power of s, highest first: ``s^k: <coefficient>`` (each coefficient factored when shorter)."""
+    p = sp.Poly(sp.expand(poly), _S)
+    return [f"{indent}s^{k}: {_shorter(c)}" for (k,), c in p.terms()]
+
+
+def factored(name: str, poly: sp.Expr) -> list[str]:
+    """``name = c·F1^k1·F2…`` from ``sympy.factor_list`` over the other symbols; factors of degree <= 2 in s inline,
+    longer ones named ``P1, P2, …`` and listed :func:`by_power`."""
+    const, factors = sp.factor_list(sp.expand(poly), _S)
+    parts = [] if const == 1 else [str(const)]
+    long: list[tuple[str, sp.Expr]] = []
+    for f, k in factors:
+        if sp.degree(f, _S) <= 2:
+            text = str(f) if f.is_Symbol else f"({f})"
+        else:
+            text = f"P{len(long) + 1}"
+            long.append((text, f))
+        parts.append(text if k == 1 else f"{text}**{k}")
+    if parts == ["P1"]:  # no factor found
+        f = long[0][1]
+        return [f"  {name} (no factor found; degree {sp.degree(f, _S)} in s), by power of s:", *by_power(f, "    ")]
+    lines = [f"  {name} = {'*'.join(parts) or '1'}"]
+    for label, f in long:
+        lines.append(f"    {label} (degree {sp.degree(f, _S)} in s), by power of s:")
+        lines += by_power(f, indent="      ")
+    return lines
 
 
 NUMERIC_FLAGS = ("wc", "wo", "wr", "b0", "ts")
