@@ -1,23 +1,313 @@
-"""Every notebook in notebooks/ runs top to bottom (headless) without error."""
+"""The notebooks in notebooks/ run headless, their stored outputs match a fresh run, they show their figures.
 
+The notebooks are stored *with* their outputs (a reader sees the figures, tables and derivations on GitHub or
+in JupyterLab without running anything). The outputs are those of a full-size run, written by::
+
+    .venv/bin/python tests/test_notebooks.py --store            # every notebook
+    .venv/bin/python tests/test_notebooks.py --store 03 07      # those whose name starts with 03 or 07
+
+(the same execution as the test below, in a temporary working directory, without ``EADRC_NOTEBOOK_TEST``; no
+timing metadata, no widget state, PNG figures palette-encoded; the outputs of cells tagged ``ui`` — the live
+sliders — are not stored).
+
+Comparison scheme (``test_notebook_matches_its_stored_outputs``): each notebook is executed afresh with
+``EADRC_NOTEBOOK_TEST=1``, which a notebook's first cell reads (``TEST``) to shorten its heavy parts, and
+compared with the stored file code cell by code cell:
+
+* numbers: every number in the cell's text outputs (stdout, and the ``text/plain``, ``text/markdown``,
+  ``text/html``, ``text/latex`` data of display/result outputs; memory addresses ``0x…`` dropped) must agree
+  with the stored one in count and pairwise within 1e-6 relative (``math.isclose(rel_tol=1e-6)``, exact at 0);
+* the text around the numbers (numbers replaced by a placeholder) must be the same;
+* images: a cell whose source calls a plotting function (:data:`PLOT_CALL`) must have an ``image/png`` output,
+  in the stored file and in the fresh run; the number of images of every cell must agree;
+* no cell may raise.
+
+A cell whose results depend on the reduced size carries the tag ``size-dependent``: under the test setting its
+numbers and text are not compared (it must still run and show its images). ``EADRC_NOTEBOOK_FULL=1`` runs the
+test at full size, and then every cell is compared. A notebook with a ``size-dependent`` cell must read
+``EADRC_NOTEBOOK_TEST`` (else the tag hides a comparison for nothing). Cells tagged ``ui`` (widgets) are executed,
+never compared. The stored files hold no path of the machine they were stored on (``test_no_machine_paths``).
+"""
+
+from __future__ import annotations
+
+import math
+import os
 import pathlib
+import re
+import sys
+import tempfile
 
 import nbformat
 import pytest
 from nbclient import NotebookClient
 
-NOTEBOOKS = sorted((pathlib.Path(__file__).resolve().parent.parent / "notebooks").glob("*.ipynb"))
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb"))
+
+REL_TOL = 1e-6
+SIZE_TAG = "size-dependent"
+UI_TAG = "ui"
+TEXT_MIMES = ("text/plain", "text/markdown", "text/html", "text/latex")
+PLOT_CALL = re.compile(
+    r"\b(?:plot_\w+|\w+_plot|\w+_figure|tv\.update|plt\.(?:subplots|figure|plot))\s*\(|\.(?:plot|semilogx|semilogy|loglog)\s*\("
+)
+"""A call in a cell's source that draws a figure (the plot_* modules' functions, pyplot, Axes plotting, the
+interactive view's update)."""
+
+NUMBER = re.compile(r"[-+−]?(?:\d+\.\d*|\.\d+|\d+)(?:[eE][-+]?\d+)?|\bnan\b|\binf\b")
+ADDRESS = re.compile(r"0x[0-9a-fA-F]+")
+
+
+def _tags(cell) -> set[str]:
+    return set(cell.get("metadata", {}).get("tags", []))
+
+
+def execute(path: pathlib.Path, *, test: bool) -> nbformat.NotebookNode:
+    """Run the notebook at ``path`` (``test``: with ``EADRC_NOTEBOOK_TEST=1``) in a temporary directory."""
+    nb = nbformat.read(path, as_version=4)
+    env = {"EADRC_NOTEBOOK_TEST": "1" if test else "0", "MPLBACKEND": "module://matplotlib_inline.backend_inline"}
+    old = {k: os.environ.get(k) for k in env}
+    os.environ.update(env)
+    try:
+        with tempfile.TemporaryDirectory() as tmp:
+            NotebookClient(nb, timeout=600, kernel_name="python3", record_timing=False, store_widget_state=True,
+                           resources={"metadata": {"path": tmp}}).execute()
+    finally:
+        for k, v in old.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+    return nb
+
+
+def _texts(cell) -> list[str]:
+    out = []
+    for o in cell.get("outputs", []):
+        if o.output_type == "stream" and o.name == "stdout":
+            out.append(o.text)
+        elif o.output_type in ("display_data", "execute_result"):
+            out += [o.data[m] for m in TEXT_MIMES if m in o.data]
+    return [ADDRESS.sub("0x…", t if isinstance(t, str) else "".join(t)) for t in out]
+
+
+def numbers_and_text(cell) -> tuple[list[float], str]:
+    """The numbers of a cell's text outputs, and the text with every number replaced by ``#``."""
+    text = "\n".join(_texts(cell))
+    nums = [float(m.replace("−", "-")) for m in NUMBER.findall(text)]
+    return nums, NUMBER.sub("#", text)
+
+
+def images(cell) -> int:
+    return sum("image/png" in o.get("data", {}) for o in cell.get("outputs", []))
+
+
+def calls_plot(cell) -> bool:
+    return bool(PLOT_CALL.search(cell.source))
+
+
+def close(a: float, b: float) -> bool:
+    if math.isnan(a) or math.isnan(b):
+        return math.isnan(a) and math.isnan(b)
+    return math.isclose(a, b, rel_tol=REL_TOL, abs_tol=0.0)
+
+
+def compare(stored: nbformat.NotebookNode, fresh: nbformat.NotebookNode, *, reduced: bool) -> list[str]:
+    """Differences between a stored notebook and a fresh run of it (empty: they agree); see the module docstring."""
+    problems = []
+    code = [(i, s, f) for i, (s, f) in enumerate(zip(stored.cells, fresh.cells, strict=True)) if s.cell_type == "code"]
+    for i, s, f in code:
+        where = f"cell {i} ({s.source.splitlines()[0][:50] if s.source else ''!r})"
+        errors = [o for o in f.get("outputs", []) if o.output_type == "error"]
+        if errors:
+            problems.append(f"{where}: raised {errors[0].ename}: {errors[0].evalue}")
+            continue
+        if UI_TAG in _tags(s):
+            continue
+        if calls_plot(s):
+            if not images(s):
+                problems.append(f"{where}: plots, but the stored notebook has no image/png output")
+            if not images(f):
+                problems.append(f"{where}: plots, but the fresh run shows no image/png output")
+        if images(s) != images(f):
+            problems.append(f"{where}: {images(s)} stored images, {images(f)} in the fresh run")
+        if reduced and SIZE_TAG in _tags(s):
+            continue
+        (ns, ts), (nf, tf) = numbers_and_text(s), numbers_and_text(f)
+        if ts != tf:
+            problems.append(f"{where}: text differs\n--- stored\n{ts[:2000]}\n--- fresh\n{tf[:2000]}")
+        elif len(ns) != len(nf):
+            problems.append(f"{where}: {len(ns)} stored numbers, {len(nf)} fresh")
+        else:
+            bad = [(a, b) for a, b in zip(ns, nf, strict=True) if not close(a, b)]
+            if bad:
+                problems.append(f"{where}: {len(bad)} numbers differ beyond {REL_TOL:g} relative, e.g. "
+                                f"stored {bad[0][0]!r} vs fresh {bad[0][1]!r}")
+    return problems
+
+
+def small_png(data: str) -> str:
+    """A base64 PNG re-encoded with a 256-colour palette (figures: a few colours, 3-4x smaller), if smaller."""
+    import base64
+    import io
+
+    from PIL import Image
+
+    raw = base64.b64decode(data)
+    im = Image.open(io.BytesIO(raw))
+    out = io.BytesIO()
+    im.convert("RGB").quantize(colors=256).save(out, format="PNG", optimize=True)
+    return base64.b64encode(out.getvalue()).decode("ascii") + "\n" if out.tell() < len(raw) else data
+
+
+def clean_for_storing(nb: nbformat.NotebookNode) -> nbformat.NotebookNode:
+    """The executed notebook as stored: no outputs of ``ui`` cells, no widget state, a generic kernelspec, the
+    PNG figures palette-encoded (:func:`small_png`)."""
+    for c in nb.cells:
+        for o in c.get("outputs", []):
+            if "image/png" in o.get("data", {}):
+                o.data["image/png"] = small_png(o.data["image/png"])
+        if c.cell_type == "code" and UI_TAG in _tags(c):
+            c.outputs = []
+            c.execution_count = None
+        c.get("metadata", {}).pop("execution", None)
+    nb.metadata.pop("widgets", None)
+    nb.metadata["kernelspec"] = {"display_name": "Python 3 (ipykernel)", "language": "python", "name": "python3"}
+    lang = nb.metadata.get("language_info", {})
+    nb.metadata["language_info"] = {k: lang[k] for k in ("name", "mimetype", "file_extension") if k in lang}
+    return nb
+
+
+def machine_paths(text: str) -> list[str]:
+    """Paths of this machine found in ``text`` (the repository, the home directory, /tmp, /work)."""
+    needles = {str(ROOT), str(pathlib.Path.home()) + "/", "/tmp/", "/work/", tempfile.gettempdir() + "/"}
+    return sorted(n for n in needles if len(n) > 2 and n in text)
+
+
+# -- tests --------------------------------------------------------------------------------------------------------
+def test_there_are_notebooks():
+    assert len(NOTEBOOKS) >= 6
+    assert any("interactive" in p.name for p in NOTEBOOKS)
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.name for p in NOTEBOOKS])
+def test_stored_notebook_has_outputs_and_its_figures(path):
+    """Stored with outputs: every code cell (but ``ui`` cells) has run, every plotting cell holds a PNG."""
+    nb = nbformat.read(path, as_version=4)
+    code = [c for c in nb.cells if c.cell_type == "code"]
+    assert code
+    for c in code:
+        if UI_TAG in _tags(c):
+            continue
+        assert c.execution_count is not None, f"{path.name}: not executed: {c.source[:60]!r}"
+        assert not [o for o in c.outputs if o.output_type == "error"], f"{path.name}: stored error"
+        if calls_plot(c):
+            assert images(c) >= 1, f"{path.name}: no stored image for {c.source[:60]!r}"
+    if any(SIZE_TAG in _tags(c) for c in code):
+        assert "EADRC_NOTEBOOK_TEST" in code[0].source, f"{path.name}: size-dependent cells, no test setting read"
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.name for p in NOTEBOOKS])
+def test_no_machine_paths(path):
+    found = machine_paths(path.read_text(encoding="utf-8"))
+    assert not found, f"{path.name} holds {found}"
+
+
+def test_png_figures_are_modest():
+    """The figures are stored at a modest dpi: no notebook file above 1.5 MB."""
+    sizes = {p.name: p.stat().st_size for p in NOTEBOOKS}
+    assert max(sizes.values()) < 1_500_000, sizes
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.name for p in NOTEBOOKS])
-def test_notebook_runs(path, tmp_path, monkeypatch):
-    monkeypatch.setenv("MPLBACKEND", "Agg")
-    nb = nbformat.read(path, as_version=4)
-    NotebookClient(nb, timeout=300, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}}).execute()
-    errors = [o for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", []) if o.output_type == "error"]
-    assert not errors
+def test_notebook_matches_its_stored_outputs(path):
+    full = os.environ.get("EADRC_NOTEBOOK_FULL") == "1"
+    stored = nbformat.read(path, as_version=4)
+    fresh = execute(path, test=not full)
+    problems = compare(stored, fresh, reduced=not full)
+    assert not problems, f"{path.name} (re-store: python tests/test_notebooks.py --store {path.name[:2]}):\n" + \
+        "\n".join(problems)
 
 
-def test_there_are_notebooks():
-    assert len(NOTEBOOKS) >= 1
+# -- the comparison itself ----------------------------------------------------------------------------------------
+def _nb(*cells):
+    nb = nbformat.v4.new_notebook()
+    nb.cells = list(cells)
+    return nb
+
+
+def _cell(src, text=None, png=False, tags=()):
+    c = nbformat.v4.new_code_cell(src)
+    c.execution_count = 1
+    if text is not None:
+        c.outputs.append(nbformat.v4.new_output("execute_result", data={"text/plain": text}, execution_count=1))
+    if png:
+        c.outputs.append(nbformat.v4.new_output("display_data", data={"image/png": "iVBOR", "text/plain": "<Figure>"}))
+    if tags:
+        c.metadata["tags"] = list(tags)
+    return c
+
+
+def test_compare_accepts_numbers_within_the_tolerance_and_refuses_beyond():
+    a = _nb(_cell("x", "PM 26.37 deg, -GM −9.923 dB at 0x7f00aa"))
+    assert compare(a, _nb(_cell("x", "PM 26.3700001 deg, -GM −9.923 dB at 0x7f11bb")), reduced=True) == []
+    bad = compare(a, _nb(_cell("x", "PM 26.38 deg, -GM −9.923 dB at 0x7f11bb")), reduced=True)
+    assert len(bad) == 1 and "differ beyond 1e-06" in bad[0] and "26.37" in bad[0]
+    assert compare(a, _nb(_cell("x", "PM 26.37 rad, -GM −9.923 dB")), reduced=True)[0].count("text differs") == 1
+    assert "text differs" in compare(a, _nb(_cell("x", "PM 26.37 deg, -GM −9.923 dB 1")), reduced=True)[0]
+    assert compare(_nb(_cell("x", "0.0 nan")), _nb(_cell("x", "0.0 nan")), reduced=True) == []
+    assert compare(_nb(_cell("x", "0.0")), _nb(_cell("x", "1e-300")), reduced=True)  # no absolute floor
+
+
+def test_compare_skips_size_dependent_cells_only_in_a_reduced_run():
+    a = _nb(_cell("x", "n 16", tags=(SIZE_TAG,)))
+    b = _nb(_cell("x", "n 2", tags=(SIZE_TAG,)))
+    assert compare(a, b, reduced=True) == []
+    assert compare(a, b, reduced=False)
+
+
+def test_compare_requires_an_image_where_a_cell_plots():
+    src = "plot_time.plot_run(r);"
+    assert compare(_nb(_cell(src, png=True)), _nb(_cell(src, png=True)), reduced=True) == []
+    missing = compare(_nb(_cell(src)), _nb(_cell(src, png=True)), reduced=True)
+    assert any("stored notebook has no image" in p for p in missing)
+    assert any("fresh run shows no image" in p for p in compare(_nb(_cell(src, png=True)), _nb(_cell(src)),
+                                                                 reduced=True))
+    assert calls_plot(_cell("fig, ax = plt.subplots()")) and calls_plot(_cell("pf.loop_bode_plot(d, m);"))
+    assert not calls_plot(_cell("res = margins(d)"))
+
+
+def test_numbers_are_read_from_text_markdown_and_latex():
+    c = nbformat.v4.new_code_cell("x")
+    c.outputs = [nbformat.v4.new_output("stream", name="stdout", text="a 1.5e-3\n"),
+                 nbformat.v4.new_output("display_data", data={"text/markdown": "| −2 |", "text/latex": "$x^{3}$",
+                                                              "text/plain": "<Markdown>"})]
+    nums, text = numbers_and_text(c)
+    assert nums == [1.5e-3, -2.0, 3.0]
+    assert "#" in text and "1.5" not in text
+
+
+def main(argv: list[str]) -> int:
+    if not argv or argv[0] != "--store":
+        print(__doc__)
+        return 2
+    chosen = [p for p in NOTEBOOKS if not argv[1:] or any(p.name.startswith(a) for a in argv[1:])]
+    for p in chosen:
+        nb = clean_for_storing(execute(p, test=False))
+        errors = [o for c in nb.cells if c.cell_type == "code" for o in c.outputs if o.output_type == "error"]
+        if errors:
+            print(f"{p.name}: {errors[0].ename}: {errors[0].evalue}", file=sys.stderr)
+            return 1
+        text = nbformat.writes(nb) + "\n"
+        if machine_paths(text):
+            print(f"{p.name}: outputs hold {machine_paths(text)}", file=sys.stderr)
+            return 1
+        p.write_text(text, encoding="utf-8")
+        print(f"stored {p.relative_to(ROOT)} ({len(text) // 1024} kB)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
