@@ -96,13 +96,15 @@ def _structures(draw):
     wc = wo * draw(st.floats(0.02, 0.5))
     fr = draw(st.lists(st.floats(0.01, 0.9), min_size=k, max_size=k, unique=True))
     wr = tuple(wo * f for f in fr)
-    if k and min(abs(a - b) for a in wr for b in wr + (0.0,) if a != b) < 1e-3 * wo:
+    # distinct floats can round to the same wo*f: compare every pair by position (and each with 0)
+    if k and min(abs(wr[i] - b) for i in range(k) for j, b in enumerate(wr + (0.0,)) if j != i) < 1e-3 * wo:
         wr = tuple(wo * (0.1 + 0.25 * i) for i in range(k))
     ts = draw(st.floats(0.01, 1.0)) / wo
     return ObserverStructure(n, m, k), wc, wo, wr, ts
 
 
-@settings(max_examples=500, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=500, deadline=None, suppress_health_check=[HealthCheck.too_slow], derandomize=True,
+          database=None)  # the same 500 examples on every machine and run: no test that depends on luck
 @given(_structures())
 def test_gains_place_every_pole_at_minus_wo(case):
     structure, wc, wo, wr, ts = case
