@@ -95,6 +95,9 @@ class Loop:
         Controller and plant used.
     ts : float or None
         Sampling time (None: continuous).
+
+    Every system names its signals: W e → theta1, S (= Ge) r → e, T r → theta1, Gd d → theta1, Gn n → tau,
+    Gc e → tau, Gp tau → theta1.
     """
 
     W: control.StateSpace
@@ -246,15 +249,19 @@ def loop(design: Design, plant: Plant | None = None, ts: float | None = None, me
 
     plant, ts = _checked(design, plant, ts, method)
     pp = _plant_parts(plant, ts)
-    Gp = control.ss(pp.A, pp.B, pp.C, 0.0, ts) if ts is not None else control.ss(pp.A, pp.B, pp.C, 0.0)
+    dt = {} if ts is None else {"dt": ts}
+    Gp = control.ss(pp.A, pp.B, pp.C, 0.0, inputs="tau", outputs="theta1", name="Gp", **dt)
     Gc = _controller_ss(design, ts, method)
     W = control.series(Gc, Gp)
-    one = control.ss([], [], [], [[1.0]], ts) if ts is not None else control.ss([], [], [], [[1.0]])
-    S = control.feedback(one, W)
-    T = control.feedback(W, one)
-    Gd = control.feedback(Gp, Gc)
-    Gn = control.feedback(Gc, Gp)
-    return Loop(W=W, S=S, T=T, Ge=S, Gd=Gd, Gn=Gn, Gc=Gc, Gp=Gp, ts=ts)
+    one = control.ss([], [], [], [[1.0]], **dt)
+
+    def named(sys, name: str, inp: str, out: str):  # python-control's interconnections drop the signal names
+        return control.ss(sys, inputs=inp, outputs=out, name=name)
+
+    S = named(control.feedback(one, W), "S", "r", "e")
+    return Loop(W=named(W, "W", "e", "theta1"), S=S, T=named(control.feedback(W, one), "T", "r", "theta1"), Ge=S,
+                Gd=named(control.feedback(Gp, Gc), "Gd", "d", "theta1"),
+                Gn=named(control.feedback(Gc, Gp), "Gn", "n", "tau"), Gc=Gc, Gp=Gp, ts=ts)
 
 
 # ---------------------------------------------------------------------------------------------------------------

@@ -279,10 +279,11 @@ class DiscreteDesign:
         return float(np.max(np.abs(self.closed_loop_poles)))
 
     def controller_ss(self) -> control.StateSpace:
-        """The linear (unsaturated) discrete controller e → τ on the predicted state, dt = Ts."""
+        """The linear (unsaturated) discrete controller e → τ on the predicted state, dt = Ts (signals ``e`` →
+        ``tau``)."""
         import control
         Ac, Bc, Cc, Dc = self.controller_matrices()
-        return control.ss(Ac, Bc, Cc, [[Dc]], self.ts)
+        return control.ss(Ac, Bc, Cc, [[Dc]], self.ts, inputs="e", outputs="tau", name="Gc")
 
     def to_dict(self) -> dict:
         """Plain-data summary of the discrete design."""

@@ -175,15 +175,15 @@ class Design:
         return Ac, Bc, Kx, np.array([[k1 / self.b0]])
 
     def controller_ss(self) -> control.StateSpace:
-        """Continuous controller Gc from e to τ as a python-control ``StateSpace``."""
+        """Continuous controller Gc from e to τ as a python-control ``StateSpace`` (signals ``e`` → ``tau``)."""
         import control
 
-        return control.ss(*self.controller_matrices())
+        return control.ss(*self.controller_matrices(), inputs="e", outputs="tau", name="Gc")
 
     def controller_tf(self) -> control.TransferFunction:
-        """Continuous controller Gc(s) as a python-control ``TransferFunction``."""
+        """Continuous controller Gc(s) as a python-control ``TransferFunction`` (signals ``e`` → ``tau``)."""
         import control
-        return control.ss2tf(self.controller_ss())
+        return control.ss2tf(self.controller_ss(), name="Gc")
 
     def to_dict(self) -> dict:
         """A plain-data summary (for JSON and headers)."""

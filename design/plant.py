@@ -224,17 +224,19 @@ class Plant:
         return np.array(num, dtype=float), den
 
     def state_space(self, output: int = 1) -> control.StateSpace:
-        """The linear model as a python-control ``StateSpace`` from τ to θ_output (1, 2 or 3)."""
+        """The linear model as a python-control ``StateSpace`` from τ to θ_output (1, 2 or 3); signals ``tau`` →
+        ``theta1`` (``theta2``, ``theta3``)."""
         import control
         if output not in (1, 2, 3):
             raise InputError(f"output must be 1, 2 or 3, got {output!r}")
         A, B, _ = self.matrices()
         C = np.zeros((1, 6))
         C[0, output - 1] = 1.0
-        return control.ss(A, B, C, 0.0)
+        return control.ss(A, B, C, 0.0, inputs="tau", outputs=f"theta{output}", name="Gp")
 
     def transfer_function(self, output: int = 1) -> control.TransferFunction:
-        """θ_output/τ as a python-control ``TransferFunction`` built from the SymPy coefficients."""
+        """θ_output/τ as a python-control ``TransferFunction`` built from the SymPy coefficients (signals ``tau``
+        → ``theta1`` …)."""
         import control
         if output not in (1, 2, 3):
             raise InputError(f"output must be 1, 2 or 3, got {output!r}")
@@ -245,7 +247,7 @@ class Plant:
         num, den = sp.fraction(sp.together(tf))
         num_c = [float(c) for c in sp.Poly(num, s).all_coeffs()]
         den_c = [float(c) for c in sp.Poly(den, s).all_coeffs()]
-        return control.tf(num_c, den_c)
+        return control.tf(num_c, den_c, inputs="tau", outputs=f"theta{output}", name="Gp")
 
     def modes(self) -> Modes:
         """Natural frequencies, mode shapes and θ1/τ antiresonances of the undamped model."""

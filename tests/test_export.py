@@ -208,3 +208,22 @@ def test_tune_units_name_the_exp1_metrics():
 
     assert EXP1_METRICS == EXP1_KEYS
     assert {k.removeprefix("exp1.") for k in TUNE_UNITS if k.startswith("exp1.")} == set(EXP1_KEYS)
+
+
+@pytest.mark.parametrize("ts", [None, 1e-3])
+def test_python_control_objects_name_their_signals(ts):
+    from eadrc.analysis.frequency import loop
+    from eadrc.design import Design
+
+    d = Design()
+    lp = loop(d, ts=ts)
+    names = {k: (getattr(lp, k).input_labels, getattr(lp, k).output_labels) for k in ("W", "S", "T", "Gd", "Gn",
+                                                                                       "Gc", "Gp")}
+    assert names == {"W": (["e"], ["theta1"]), "S": (["r"], ["e"]), "T": (["r"], ["theta1"]),
+                     "Gd": (["d"], ["theta1"]), "Gn": (["n"], ["tau"]), "Gc": (["e"], ["tau"]),
+                     "Gp": (["tau"], ["theta1"])}
+    # renaming kept the numbers: S + T = 1 at a test frequency
+    x = 1j * 7.0 if ts is None else np.exp(1j * 7.0 * ts)
+    assert abs(complex(lp.S(x)) + complex(lp.T(x)) - 1.0) < 1e-9
+    assert (d.controller_tf().input_labels, d.controller_tf().output_labels) == (["e"], ["tau"])
+    assert d.plant.transfer_function(3).output_labels == ["theta3"]
