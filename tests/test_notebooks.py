@@ -195,6 +195,7 @@ def test_there_are_notebooks():
 def test_stored_notebook_has_outputs_and_its_figures(path):
     """Stored with outputs: every code cell (but ``ui`` cells) has run, every plotting cell holds a PNG."""
     nb = nbformat.read(path, as_version=4)
+    nbformat.validate(nb)
     code = [c for c in nb.cells if c.cell_type == "code"]
     assert code
     for c in code:
