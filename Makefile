@@ -9,7 +9,7 @@ LOCK    := requirements.lock
 PIP     := pip==26.0.1
 PIPTOOLS := pip-tools==7.6.2
 
-.PHONY: demo test test-fast bench lint lock clean pil
+.PHONY: demo test test-fast bench lint lock clean pil lab
 
 $(STAMP): pyproject.toml $(LOCK)
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
@@ -41,6 +41,10 @@ bench: $(STAMP)
 # processor-in-the-loop: the generated float controllers on QEMU's Cortex-M4F (mps2-an386), bit for bit
 pil: $(STAMP)
 	@$(BIN)/python tests/bench/bench_pil.py --strict
+
+# the notebooks in JupyterLab (the interactive tuning notebook needs a live kernel)
+lab: $(STAMP)
+	$(BIN)/jupyter lab notebooks/
 
 lint: $(STAMP)
 	$(BIN)/python -m ruff check .
