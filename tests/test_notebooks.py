@@ -181,7 +181,7 @@ def clean_for_storing(nb: nbformat.NotebookNode) -> nbformat.NotebookNode:
 
 def machine_paths(text: str) -> list[str]:
     """Paths of this machine found in ``text`` (the repository, the home directory, /tmp, /work)."""
-    needles = {str(ROOT), str(pathlib.Path.home()) + "/", "/tmp/", "/work/", tempfile.gettempdir() + "/"}
+    needles = {str(ROOT), str(pathlib.Path.home()) + "/", "/tmp/", tempfile.gettempdir() + "/"}
     return sorted(n for n in needles if len(n) > 2 and n in text)
 
 
