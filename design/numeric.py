@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ._validate import InputError, distinct_positive, finite, positive
-from .discrete import DiscreteDesign
+from .discrete import DiscreteDesign, _readonly
 from .limits import check
 from .observer import ObserverStructure, controller_gains_numeric, gpio, reso
 from .plant import Plant
@@ -37,12 +37,6 @@ __all__ = ["Design", "PAPER_WR", "as_design"]
 
 PAPER_WR = 2.0 * math.pi * 2.44
 """The paper's identified resonant frequency ω̂_r = 2π·2.44 rad/s (Exp1)."""
-
-
-def _readonly(a: np.ndarray) -> np.ndarray:
-    a = np.array(a, dtype=float)
-    a.setflags(write=False)
-    return a
 
 
 @dataclass(frozen=True, eq=False)

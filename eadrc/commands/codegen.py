@@ -97,11 +97,6 @@ def _config(path: str) -> tuple[dict, dict]:
     return out, where
 
 
-def settings(args: argparse.Namespace) -> dict:
-    """The merged settings: command-line flag, else config value, else default."""
-    return _settings(args)[0]
-
-
 def _settings(args: argparse.Namespace) -> tuple[dict, dict]:
     """The merged settings and, for each, the name an error shows (``--ts`` or ``--config: codegen.ts``)."""
     cfg, where = _config(args.config) if args.config else ({}, {})
