@@ -35,7 +35,8 @@ if TYPE_CHECKING:
     from eadrc.design import Design, DiscreteDesign
 
 __all__ = ["main", "CliError", "InputError", "parse_float_list", "parse_one", "parse_number", "parse_int",
-           "add_design_flags", "designs_from_args", "codegen_command_line", "Outputs", "warn", "warn_unstable"]
+           "add_design_flags", "designs_from_args", "codegen_command_line", "Outputs", "warn", "warn_unstable",
+           "unstable_note", "slow_observer_note"]
 
 COMMANDS: dict[str, str] = {
     "derive": "symbolic observer matrices, char. polynomial and gains",
@@ -153,12 +154,26 @@ def warn(message: str) -> None:
     print(f"eadrc: warning: {message}", file=sys.stderr)
 
 
+def unstable_note(dd) -> str | None:
+    """The words for a discrete design whose sampled loop with its nominal plant is unstable, else None."""
+    if dd.pole_radius >= 1.0:
+        return f"the sampled loop with the nominal plant is unstable (largest |z| = {dd.pole_radius:.4g})"
+    return None
+
+
+def slow_observer_note(design) -> str | None:
+    """The words for a design whose observer is not faster than the loop (ω_o ≤ ω_c), else None."""
+    if design.wo <= design.wc:
+        return f"wo = {design.wo:g} <= wc = {design.wc:g}: the observer is not faster than the loop"
+    return None
+
+
 def warn_unstable(dd) -> bool:
     """Warn (one line) when the sampled loop of ``dd`` with its nominal plant is unstable; True if it is."""
-    if dd.pole_radius >= 1.0:
-        warn(f"the sampled loop with the nominal plant is unstable (largest |z| = {dd.pole_radius:.4g})")
-        return True
-    return False
+    note = unstable_note(dd)
+    if note is not None:
+        warn(note)
+    return note is not None
 
 
 def _plot_suffixes() -> tuple[str, ...]:

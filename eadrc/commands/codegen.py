@@ -12,7 +12,17 @@ import argparse
 import tomllib
 from pathlib import Path
 
-from eadrc.cli import CliError, Outputs, add_design_flags, codegen_command_line, designs_from_args, parse_number, warn
+from eadrc.cli import (
+    CliError,
+    Outputs,
+    add_design_flags,
+    codegen_command_line,
+    designs_from_args,
+    parse_number,
+    slow_observer_note,
+    unstable_note,
+    warn,
+)
 from eadrc.design import DiscreteDesign
 from eadrc.design.limits import check
 
@@ -124,15 +134,11 @@ def run(args) -> int:
     design = designs_from_args(ns, names=names)
     dd = DiscreteDesign.from_design(design, ts=s["ts"], method=s["method"], law=s["law"], u_min=s["umin"],
                                     u_max=s["umax"], e_max=s["e_max"])
-    if dd.pole_radius >= 1.0 and not args.allow_unstable:
-        raise CliError(f"the sampled loop with the nominal plant is unstable (largest |z| = {dd.pole_radius:.4g}); "
-                       "--allow-unstable writes it anyway")
-    notes = []  # one warning line, however many reasons
-    if design.wo <= design.wc:
-        notes.append(f"wo = {design.wo:g} <= wc = {design.wc:g}: the observer is not faster than the loop")
-    if dd.pole_radius >= 1.0:
-        notes.append(f"the sampled loop with the nominal plant is unstable (largest |z| = {dd.pole_radius:.4g}); "
-                     "written because of --allow-unstable")
+    unstable = unstable_note(dd)
+    if unstable is not None and not args.allow_unstable:
+        raise CliError(f"{unstable}; --allow-unstable writes it anyway")
+    notes = [n for n in (slow_observer_note(design), unstable and f"{unstable}; written because of --allow-unstable")
+             if n]  # one warning line, every reason
     if notes:
         warn("; ".join(notes))
     command = codegen_command_line(dd, s["name"], s["precision"], out_dir=s["out"])

@@ -10,7 +10,16 @@ import json
 import math
 from typing import TYPE_CHECKING
 
-from eadrc.cli import CliError, Outputs, add_design_flags, designs_from_args, parse_float_list, parse_one, warn
+from eadrc.cli import (
+    CliError,
+    Outputs,
+    add_design_flags,
+    designs_from_args,
+    parse_float_list,
+    parse_one,
+    slow_observer_note,
+    warn,
+)
 
 if TYPE_CHECKING:
     from eadrc.analysis.frequency import MarginResult
@@ -53,9 +62,8 @@ def run(args) -> int:
     if ts is not None:
         for d in designs:  # Nyquist, wo*ts and the Euler stability check, before any work
             d.discretize(ts, method=method)
-    for d in designs:
-        if d.wo <= d.wc:
-            warn(f"wo = {d.wo:g} <= wc = {d.wc:g}: the observer is not faster than the loop")
+    for note in filter(None, map(slow_observer_note, designs)):
+        warn(note)
     results = [margins(d, ts=ts, method=method) for d in designs]
     if plot is not None:
         with Outputs() as out:

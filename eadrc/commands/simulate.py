@@ -14,6 +14,8 @@ from eadrc.cli import (
     designs_from_args,
     parse_int,
     parse_number,
+    slow_observer_note,
+    unstable_note,
     warn,
 )
 from eadrc.design.limits import LIMITS
@@ -57,11 +59,7 @@ def run(args) -> int:
         raise CliError("--csv and --plot name the same file")
     design = designs_from_args(args)
     dd = design.discretize(ts, method=args.method, law=args.law)  # Nyquist, wo*ts: before the long run
-    notes = []  # one warning line, however many reasons
-    if design.wo <= design.wc:
-        notes.append(f"wo = {design.wo:g} <= wc = {design.wc:g}: the observer is not faster than the loop")
-    if dd.pole_radius >= 1.0:
-        notes.append(f"the sampled loop with the nominal plant is unstable (largest |z| = {dd.pole_radius:.4g})")
+    notes = [n for n in (slow_observer_note(design), unstable_note(dd)) if n]  # one warning line, every reason
     if notes:
         warn("; ".join(notes))
     wr = design.wr[0] if design.wr else None
