@@ -1158,6 +1158,9 @@ def from_control(sys, **extras) -> TfPlant | FrdPlant:
     if isinstance(sys, control.FrequencyResponseData):
         if sys.ninputs != 1 or sys.noutputs != 1:
             raise InputError("the frequency response must be SISO")
+        if extras.get("relative_degree") is None:  # a measurement does not show it: asked for, never guessed
+            raise InputError("a FrequencyResponseData plant needs its relative degree: pass plant=from_control(frd, "
+                             "relative_degree=..., integrators=...) (eadrc.design.from_control)")
         resp = np.asarray(sys.frdata[0, 0, :], complex)
         return FrdPlant(w=tuple(np.asarray(sys.omega, float)), mag=tuple(np.abs(resp)),
                         phase_deg=tuple(np.rad2deg(np.unwrap(np.angle(resp)))), **extras)

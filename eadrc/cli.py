@@ -23,7 +23,7 @@ import sys
 import tempfile
 import traceback
 import warnings
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -36,7 +36,7 @@ if TYPE_CHECKING:
 
 __all__ = ["main", "CliError", "InputError", "parse_float_list", "parse_one", "parse_number", "parse_int",
            "add_design_flags", "designs_from_args", "codegen_command_line", "Outputs", "warn", "warn_unstable",
-           "unstable_note", "slow_observer_note"]
+           "unstable_note", "slow_observer_note", "missing_design_values", "required_message"]
 
 COMMANDS: dict[str, str] = {
     "derive": "symbolic observer matrices, char. polynomial and gains",
@@ -363,6 +363,22 @@ def plant_from_args(args: argparse.Namespace, name: str = "--plant"):
     return load_plant(DEFAULT_PLANT if spec is None else spec, name)
 
 
+def missing_design_values(args: argparse.Namespace, plant, nm: Callable[[str], str] = lambda k: "--" + k
+                          ) -> list[str]:
+    """The names (``nm(key)``: ``--wc`` or ``design.wc``) of ω_c, ω_o and (RESO) ω_r that neither ``args`` nor the
+    plant's ``[defaults]`` give, in that order."""
+    known = plant.defaults
+    keys = ("wc", "wo", "wr") if args.observer == "reso" else ("wc", "wo")
+    return [nm(k) for k in keys if getattr(args, k) is None and getattr(known, k) is None]
+
+
+def required_message(missing: Sequence[str]) -> str:
+    """One line naming every value a plant without ``[defaults]`` needs (``missing``, in flag or key names)."""
+    verb = "is" if len(missing) == 1 else "are"
+    return (f"{', '.join(missing)} {verb} required for this plant (its plant file has no [defaults] "
+            f"value{'s' if len(missing) > 1 else ''} for {'them' if len(missing) > 1 else 'it'})")
+
+
 def designs_from_args(args: argparse.Namespace, *, lists: bool = False, plant=None, prefix: str = "--",
                       names: dict[str, str] | None = None) -> Design | list[Design]:
     """Build the design(s) the flags describe (a list when ``lists``, else one design).
@@ -381,12 +397,14 @@ def designs_from_args(args: argparse.Namespace, *, lists: bool = False, plant=No
     plant = plant if plant is not None else plant_from_args(args)
     known = plant.defaults
 
+    missing = missing_design_values(args, plant, nm)
+    if missing:
+        raise CliError(required_message(missing))
+
     def values(key: str, default) -> list[float]:
         text = getattr(args, key)
         if text is not None:
             return parse_float_list(nm(key), text, key="frequency")
-        if default is None:
-            raise CliError(f"{nm(key)} is required for this plant (its plant file gives no default {key})")
         return list(default) if isinstance(default, tuple) else [default]
 
     wcs = values("wc", known.wc)
@@ -419,10 +437,12 @@ def designs_from_args(args: argparse.Namespace, *, lists: bool = False, plant=No
     return out
 
 
-def codegen_command_line(dd: DiscreteDesign, name: str, precision: str, out_dir: str = ".") -> str | None:
+def codegen_command_line(dd: DiscreteDesign, name: str, precision: str, out_dir: str = ".",
+                         plant_file: str | None = None) -> str | None:
     """The ``eadrc codegen`` command line that regenerates ``dd``, or None when no flags describe it.
 
-    The CLI covers the nominal plant, the RESO (one resonance) and GPIO members with all observer poles
+    The CLI covers a built-in plant, or the plant file ``plant_file`` (the ``--plant FILE.toml`` the design's
+    plant was read from, named as given), the RESO (one resonance) and GPIO members with all observer poles
     at ``-ω_o``; other designs are regenerated from Python with :func:`eadrc.codegen.emit`. The ``codegen``
     and ``tune`` commands pass it to :func:`~eadrc.codegen.emit` for the header of the files they write.
 
@@ -439,6 +459,8 @@ def codegen_command_line(dd: DiscreteDesign, name: str, precision: str, out_dir:
 
     d = dd.design
     plant = builtin_name_of(d.plant)
+    if plant is None and plant_file is not None and str(plant_file).endswith(".toml"):
+        plant = shlex.quote(str(plant_file))
     if plant is None or d.poles is not None or d.observer.name not in ("reso", "gpio"):
         return None
     parts = ["eadrc codegen"] + ([f"--plant {plant}"] if plant != DEFAULT_PLANT else [])

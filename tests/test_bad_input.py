@@ -107,7 +107,7 @@ row("margins --plot {d}/fig.png --plot-kind polar", "--plot-kind")
 row("margins --plot {d}/fig.png --plot-kind", "--plot-kind")
 row("margins --plot-kind bode", "--plot-kind")                 # needs --plot
 row("margins --plot {d}/fig.png --plot-kind nyquist --wo 100,110,120,130,140", "--plot-kind")  # > 4 designs
-row("margins --plant two-mass", "--wc is required")             # a plant without defaults
+row("margins --plant two-mass", "--wc, --wo, --wr are required")             # a plant without defaults
 row("margins --plant two-mass --wc 10 --wo 400", "--wr is required")
 
 
@@ -152,6 +152,11 @@ row(f"{X1} --duration 0.01 --csv {{d}}/same.png --plot {{d}}/same.png", "same fi
 row(f"{X1} --duration 0.01 --b0 1000", "unstable (largest |z| = 1.002)", W)
 TWO = "simulate --plant two-mass --wc 10 --wo 400 --duration 0.5"           # a plant without [defaults]
 row(f"{TWO} --experiment exp1 --wr 6.28", "--amplitude")
+# every value a plant without [defaults] lacks, in one line
+row("simulate --plant two-mass --experiment exp1", "--wc, --wo, --wr, --amplitude are required for this plant")
+row("simulate --plant two-mass --experiment exp3 --wo 400", "--wc, --wr, --amplitude, --load are required")
+row("simulate --plant two-mass --experiment exp1 --observer gpio", "--wc, --wo, --amplitude, --reference-hz are")
+row("codegen --plant two-mass --wc 3 --out {d}/c", "--wo, --wr are required for this plant")
 row(f"{TWO} --experiment exp3 --wr 6.28 --amplitude 1", "--load")
 row(f"{TWO} --experiment exp1 --observer gpio --amplitude 1", "--reference-hz")
 row(f"{TWO} --experiment exp4 --observer gpio --amplitude 1 --reference-hz 1", "--wr")
@@ -209,7 +214,7 @@ row(f"{CG} --wc 200 --wo 150 --allow-unstable", "wo = 150 <= wc = 200", W)
 CG_FRD = {"f.toml": '[plant]\nkind = "frd"\nfile = "s.csv"\nrelative_degree = 2\n',
           "s.csv": "w,mag,phase_deg\n" + "".join(f"{10.0 ** (k / 8):.6g},{1e-2 / (k + 1):.6g},-180\n"
                                                   for k in range(24))}
-row(f"{CG} --plant two-mass", "--wc is required")                  # no defaults in its file
+row(f"{CG} --plant two-mass", "--wc, --wo, --wr are required")                  # no defaults in its file
 row(f"{CG} --plant two-mass --wc 10 --wo 400", "--wr is required")
 row(f"{CG} --plant nosuch", "--plant")
 row(f"{CG} --plant {{d}}/missing.toml", "missing.toml")
@@ -258,8 +263,8 @@ row("derive --plant nosuch", "--plant")
 row("derive --plant {d}/missing.toml", "missing.toml")
 row("derive --plant {d}/p.toml", "stiffness", files={"p.toml": '[plant]\nkind = "chain"\ninertias = [1.0, 2.0]\n'
                                                                 'stiffness = [1.0, 2.0]\n'})
-row("derive --plant two-mass --format json --wc 10", "--wo is required")
-row("derive --plant two-mass --mat {d}/t.mat", "--wc is required")  # the .mat is not written
+row("derive --plant two-mass --format json --wc 10", "--wo, --wr are required")
+row("derive --plant two-mass --mat {d}/t.mat", "--wc, --wo, --wr are required")  # the .mat is not written
 row("derive --plant-order 3 --format json --wc 8", "give --plant")
 
 # --- identify ---------------------------------------------------------------------------------------------------
@@ -378,9 +383,14 @@ TUNE_FRD = ('[plant]\nkind = "frd"\nfile = "s.csv"\nrelative_degree = 2\nintegra
             "[design]\nwc = 8.0\nwo = 150.0\nwr = 15.0\nb0 = 270.0\n")
 TUNE_CSV = "w,mag,phase_deg\n" + "".join(f"{10.0 ** (i / 10)},{270.0 / 10.0 ** (i / 5)},-180\n" for i in range(-10, 41))
 row(["tune", "--plant", "two-mass", "{d}/p.toml"], "--plant", files={"p.toml": TUNE_PTF + TUNE_DES})
-row("tune --plant two-mass", "--wc (or [design] wc) is required")     # no default wc for this plant
+row("tune --plant two-mass", "--wc (or [design] wc), --wo (or [design] wo), --wr (or [design] wr) are required")
 row("tune --plant two-mass --wc 2 --wo 40", "--wr (or [design] wr) is required")
 row("tune --plant nosuch", "--plant")
+for bad in ("x", "0", "nan", "inf", "1e308"):                         # the Exp1 comparison's reference amplitude
+    row(f"tune --plant two-mass --amplitude {bad}", "--amplitude")
+row("tune --amplitude 0.5 --no-simulate", "--amplitude sets the reference of the Exp1 comparison, which --no-simulate")
+row("tune --plant {d}/p.toml --b0 270 --amplitude 0.5" + MFLAGS, "--amplitude: a measured frequency response cannot",
+    files={"p.toml": MFRD, "s.csv": _ecp_sweep(0.05, 2e4)})
 row("tune {d}/p.toml", "[defaults]", files={"p.toml": "[defaults]\nwc = 8.0\n"})
 row("tune {d}/p.toml", "bogus", files={"p.toml": TUNE_PTF + "bogus = 1\n" + TUNE_DES})
 row("tune {d}/p.toml", "den", files={"p.toml": '[plant]\nkind = "tf"\nnum = [1.0]\nden = [0.0, 1.0, 0.0]\n' + TUNE_DES})
@@ -635,3 +645,46 @@ def test_margins_method_euler_differs_from_zoh(capsys):
     assert rows["zoh"]["stable"] and rows["euler"]["stable"]
     assert rows["zoh"]["pm_deg"] != pytest.approx(rows["euler"]["pm_deg"], rel=1e-6)
 
+
+
+# --- the library (Python calls): one-line InputError naming the parameter ----------------------------------------
+def _frd_design():
+    import control
+    from eadrc.design import Design, Plant
+
+    Design(plant=control.frd(Plant().state_space(), np.logspace(-1, 3, 50)))
+
+
+def _tune(*args):
+    from eadrc.analysis import tune
+
+    tune(*args)
+
+
+def _design():
+    from eadrc.design import Design
+
+    return Design()
+
+
+def _spec():
+    from eadrc.analysis import TuneSpec
+
+    return TuneSpec()
+
+
+PY_ROWS = [
+    (_frd_design, (), r"from_control\(frd, relative_degree=\.\.\., integrators=\.\.\.\)"),
+    (_tune, ("reso",), r"^tune: spec must be a TuneSpec \(or give the Design first: tune\(design, spec\)\)"),
+    (lambda: _tune(_spec(), _spec()), (), r"^tune: design= must be a Design"),
+    (lambda: _tune(_design(), _design()), (), r"^tune: spec must be a TuneSpec"),
+]
+
+
+@pytest.mark.parametrize("fn, args, pattern", PY_ROWS, ids=range(len(PY_ROWS)))
+def test_bad_python_input(fn, args, pattern):
+    from eadrc.design import InputError
+
+    with pytest.raises(InputError, match=pattern) as exc:
+        fn(*args)
+    assert "\n" not in str(exc.value)

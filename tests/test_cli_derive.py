@@ -112,7 +112,7 @@ def test_two_mass_chain_derived_symbolically_and_with_its_numbers(capsys):
     _same_tf(pm["num"], pm["den"], *_ss((0.005, 0.005), (700.0,), (0.0, 0.0), (0.01,), 1))
     assert pm["values"] == {"J_1": 0.005, "J_2": 0.005, "kappa_1": 700.0, "c_1": 0.0, "c_2": 0.0, "d_1": 0.01}
     # the numeric design needs values the plant file does not give
-    assert out["discrete"] is None and "--wc is required" in out["discrete_design"]
+    assert out["discrete"] is None and "--wc, --wo, --wr are required" in out["discrete_design"]
 
 
 def test_default_ecp205a_transfer_function_is_eq_38(capsys):

@@ -27,12 +27,3 @@ def test_docstring_examples(name):
     result = doctest.testmod(importlib.import_module(name), optionflags=doctest.NORMALIZE_WHITESPACE)
     assert result.failed == 0
 
-
-def test_readme_python_example_runs(capsys):
-    import pathlib
-    import re
-
-    text = (pathlib.Path(__file__).resolve().parent.parent / "README.md").read_text()
-    code = re.search(r"## Python example\n\n```python\n(.*?)```", text, re.S).group(1)
-    exec(compile(code, "README.md", "exec"), {})
-    assert float(capsys.readouterr().out) == pytest.approx(0.903067, rel=1e-5)

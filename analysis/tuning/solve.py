@@ -28,7 +28,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ...design import Design
-from ...design._validate import integer_at_least
+from ...design._validate import InputError, integer_at_least
 from ...design.limits import check
 from .infeasibility import analyse_infeasibility
 from .loop import Problem, quantities
@@ -114,11 +114,27 @@ def _tighten(d: Design, spec: TuneSpec, targets: dict, plants: Sequence[PlantBas
     return tightened
 
 
-def tune(spec: TuneSpec | None = None, design: Design | None = None, *, n_starts: int = 4,
+def _spec_and_design(spec, design) -> tuple[TuneSpec | None, Design | None]:
+    """``(spec, design)`` of :func:`tune`'s first two arguments in either order (a Design first, as in
+    ``margins(design)``); anything else is refused in one line naming ``spec`` or ``design=``."""
+    if isinstance(spec, Design) and (design is None or isinstance(design, TuneSpec)):
+        spec, design = design, spec
+    if spec is not None and not isinstance(spec, TuneSpec):
+        raise InputError(f"tune: spec must be a TuneSpec (or give the Design first: tune(design, spec)), got "
+                         f"{type(spec).__name__}")
+    if design is not None and not isinstance(design, Design):
+        raise InputError(f"tune: design= must be a Design (the start design), got {type(design).__name__}")
+    return spec, design
+
+
+def tune(spec: TuneSpec | Design | None = None, design: Design | TuneSpec | None = None, *, n_starts: int = 4,
          verify_result: bool = True, progress: Callable[[str], None] | None = None,
          max_refine: int = 3, scenarios: Sequence[PlantBase] | None = None) -> TuneResult:
     """Tune ``design`` (default: the paper's hand tuning on the ECP 205a, which is also the baseline) under
     ``spec``.
+
+    ``tune(design)`` and ``tune(design, spec)`` are accepted too, with the design first as in ``margins(design)``:
+    the two types tell the arguments apart (:func:`_spec_and_design`).
 
     Parameters
     ----------
@@ -155,6 +171,7 @@ def tune(spec: TuneSpec | None = None, design: Design | None = None, *, n_starts
         still fails after :data:`VERIFY_REFINEMENTS` refinements (names the constraint and its best verified
         value).
     """
+    spec, design = _spec_and_design(spec, design)
     user_start = design is not None
     base = design or Design()
     spec = (spec or TuneSpec()).resolved(base.plant, base)

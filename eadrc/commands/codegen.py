@@ -180,7 +180,7 @@ def run(args) -> int:
                          beyond) if n]  # one warning line, every reason
     if notes:
         warn("; ".join(notes))
-    command = codegen_command_line(dd, s["name"], s["precision"], out_dir=s["out"])
+    command = codegen_command_line(dd, s["name"], s["precision"], out_dir=s["out"], plant_file=s["plant"])
     if s["adaptive"]:
         if s["method"] != "zoh" or s["law"] not in (None, "francis"):
             raise CliError("--adaptive needs the zoh current observer with the francis law (--method, --law)")

@@ -331,7 +331,7 @@ def numeric_design(args, structure: ObserverStructure, plant=None):
     ``--wr``; a value the plant gives no default for; no plant of the structure's order) and neither a numeric flag
     nor ``--mat`` asks for one; raises :class:`~eadrc.cli.CliError` naming the flag when they do.
     """
-    from eadrc.cli import CliError, InputError, parse_float_list, parse_number, warn_unstable
+    from eadrc.cli import CliError, InputError, parse_float_list, parse_number, required_message, warn_unstable
     from eadrc.design import Design
     from eadrc.plants import builtin_name_of
 
@@ -344,13 +344,13 @@ def numeric_design(args, structure: ObserverStructure, plant=None):
     try:
         if plant is None:
             raise InputError(f"no plant of relative degree {structure.n} (--plant-order): give --plant")
-        for key, v in (("wc", wc), ("wo", wo)):
-            if v is None and getattr(plant.defaults, key) is None:
-                raise InputError(f"--{key} is required for this plant (its plant file gives no default {key})")
+        one_wr = structure.kind == "error" and structure.n_resonances == 1
+        missing = [f"--{key}" for key, v in (("wc", wc), ("wo", wo), ("wr", wr if one_wr else 0))
+                   if v is None and getattr(plant.defaults, key) is None]
+        if missing:  # every value at once, in the words of the other commands
+            raise InputError(required_message(missing))
         if structure.kind == "error" and structure.n_resonances > 1 and wr is None:
             raise InputError(f"--wr must give {structure.n_resonances} resonant frequencies (one per harmonic)")
-        if structure.kind == "error" and structure.n_resonances == 1 and wr is None and plant.defaults.wr is None:
-            raise InputError("--wr is required for this plant (its plant file gives no default wr)")
         if wr is not None and len(wr) != structure.n_resonances:
             raise InputError(f"--wr must have {structure.n_resonances} values for observer {structure.name} "
                              f"(--harmonics), got {len(wr)}")

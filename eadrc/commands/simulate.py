@@ -18,10 +18,12 @@ from eadrc.cli import (
     Outputs,
     add_design_flags,
     designs_from_args,
+    missing_design_values,
     parse_float_list,
     parse_int,
     parse_number,
     plant_from_args,
+    required_message,
     slow_observer_note,
     unstable_note,
     warn,
@@ -92,6 +94,15 @@ def run(args) -> int:
     given = [adaptive.flag(k) for k in adaptive.KEYS if getattr(args, k) is not None]
     if given:
         raise CliError(f"{given[0]} is used by --experiment exp5 only")
+    known = plant.defaults  # every value this plant has no default for, in one line
+    missing = missing_design_values(args, plant) + [
+        f for f, given, default in (("--amplitude", args.amplitude, known.reference_amplitude),
+                                    ("--load", args.load if args.experiment == "exp3" else 0, known.load),
+                                    ("--reference-hz", args.reference_hz if args.observer == "gpio"
+                                     and args.experiment != "exp4" else 0, known.reference_hz))
+        if given is None and default is None]
+    if missing:
+        raise CliError(required_message(missing))
     amplitude, reference_hz, load, load_discs = _scenario(args, plant)
     if reference_hz is not None and not reference_hz < 0.5 / ts:
         raise CliError(f"--reference-hz must be below the Nyquist frequency 1/(2 ts) = {0.5 / ts:.6g} Hz at ts = "

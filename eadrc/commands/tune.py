@@ -47,7 +47,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from eadrc.cli import CliError, InputError, Outputs, read_toml, warn_unstable
+from eadrc.cli import CliError, InputError, Outputs, read_toml, warn, warn_unstable
 
 if TYPE_CHECKING:
     from eadrc.analysis.tuning import TuneResult, TuneSpec
@@ -137,6 +137,10 @@ def register(sub) -> None:
                    help="with --scenarios: out-of-sample draws 0 ... N-1 with the uncertainty's seed + 1, N in "
                         "[0, 100000] (default 1000; 0: no check)")
     p.add_argument("--no-simulate", action="store_true", help="skip the simulated Exp1 comparison")
+    p.add_argument("--amplitude", default=None,
+                   help="reference amplitude of the Exp1 comparison, in the plant's output unit (default: the plant "
+                        "file's [defaults] reference_amplitude, 0.5 rad for the ECP 205a; required for the comparison "
+                        "on a plant without one)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.add_argument("--emit-c", default=None, metavar="DIR", help="write the tuned controller's C code to DIR")
     p.add_argument("--plot", default=None, metavar="FILE", help="write the tuning figure (PNG/PDF/SVG)")
@@ -465,8 +469,12 @@ def run(args) -> int:
     from eadrc.export import with_plant
     from eadrc.reports import tune_report_lines
 
+    amplitude = _amplitude(args)
     job = build(args)
     spec, design, n_starts = job.spec, job.design, job.n_starts
+    if amplitude is not None and not design.plant.has_model:
+        raise CliError("--amplitude: a measured frequency response cannot be simulated (no Exp1 comparison to give "
+                       "it to)")
     c_names = tuple(f"{C_NAME}{x}" for x in (".h", ".c", "_example.c", ".mk"))
     emit_dir = Outputs.directory("--emit-c", args.emit_c, names=c_names) if args.emit_c is not None else None
     plot = Outputs.file("--plot", args.plot, plot=True) if args.plot is not None else None
@@ -490,13 +498,13 @@ def run(args) -> int:
         designs = {"nominal": (nominal or res).design, "scenario": res.design}
         check = out_of_sample(designs, res.spec, job.uncertainty, job.check_samples, progress=progress)
     exp1 = None
-    skip = _no_exp1_reason(design.plant)
+    skip = _no_exp1_reason(design.plant, amplitude)
     if not args.no_simulate and skip is None:
         if tty:
             print("tune: simulating Exp1 (tuned and baseline)", file=sys.stderr)
-        exp1 = exp1_comparison(res)
+        exp1 = exp1_comparison(res, amplitude)
     elif not args.no_simulate:
-        print(f"eadrc: tune: no Exp1 comparison: {skip}", file=sys.stderr)
+        warn(f"no Exp1 comparison: {skip}")
     from eadrc.export import tune_document, write_mat
 
     doc = with_plant(tune_document(res.to_dict(exp1), emitted_controller(res)), design.plant, design.observer.n)
@@ -516,7 +524,8 @@ def run(args) -> int:
 
             dd = emitted_controller(res)
             warn_unstable(dd)
-            command = codegen_command_line(dd, C_NAME, "double", out_dir=args.emit_c)
+            command = codegen_command_line(dd, C_NAME, "double", out_dir=args.emit_c,
+                                           plant_file=getattr(args, "plant", None))
             files = emit(dd, name=C_NAME, command=command)
             Outputs.directory("--emit-c", args.emit_c, names=tuple(files))
             for fname, text in files.items():
@@ -539,15 +548,29 @@ def run(args) -> int:
     return 0
 
 
-def _no_exp1_reason(plant) -> str | None:
-    """Why the Exp1 comparison cannot run on ``plant`` (None: it can)."""
+def _amplitude(args) -> float | None:
+    """``--amplitude`` [output unit] checked (nonzero, finite, in the plant-coefficient range), else None."""
+    from eadrc.cli import parse_number
+
+    if args.amplitude is None:
+        return None
+    if args.no_simulate:
+        raise CliError("--amplitude sets the reference of the Exp1 comparison, which --no-simulate skips")
+    amplitude = parse_number("--amplitude", args.amplitude, "plant_coefficient")
+    if amplitude == 0:
+        raise CliError("--amplitude must be nonzero (a number in the plant's output unit), got 0")
+    return amplitude
+
+
+def _no_exp1_reason(plant, amplitude: float | None = None) -> str | None:
+    """Why the Exp1 comparison cannot run on ``plant`` with the reference ``amplitude`` (None: it can)."""
     from eadrc.analysis.tuning.result import exp1_plant
 
     if not plant.has_model:
         return "a measured frequency response cannot be simulated (it needs a plant model)"
-    if exp1_plant(plant).defaults.reference_amplitude is None:
-        return ("the plant has no default reference amplitude (give [defaults] reference_amplitude in its plant "
-                "file, or run eadrc simulate with --amplitude)")
+    if amplitude is None and exp1_plant(plant).defaults.reference_amplitude is None:
+        return (f"the plant has no default reference amplitude: give --amplitude ({plant.output_unit}) or "
+                "[defaults] reference_amplitude in its plant file, or --no-simulate")
     return None
 
 
