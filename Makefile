@@ -9,7 +9,7 @@ LOCK    := requirements.lock
 PIP     := pip==26.0.1
 PIPTOOLS := pip-tools==7.6.2
 
-.PHONY: demo test test-fast bench lint lock clean pil lab
+.PHONY: demo test test-fast bench lint lock clean pil lab deps
 
 $(STAMP): pyproject.toml $(LOCK)
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
@@ -42,9 +42,15 @@ bench: $(STAMP)
 pil: $(STAMP)
 	@$(BIN)/python tests/bench/bench_pil.py --strict
 
-# the notebooks in JupyterLab (the interactive tuning notebook needs a live kernel)
+# the notebooks in JupyterLab (the interactive tuning notebook needs a live kernel); Jupyter refuses root
+# without --allow-root, so it is given when make runs as root (a container)
 lab: $(STAMP)
-	$(BIN)/jupyter lab notebooks/
+	$(BIN)/jupyter lab notebooks/ $(if $(filter 0,$(shell id -u)),--allow-root)
+
+# the Debian packages of the C checks (gcc, valgrind, gcc-arm-none-eabi, libnewlib-arm-none-eabi,
+# qemu-system-arm, cppcheck): those missing, with apt-get (sudo when not root); .ci/run uses it too
+deps:
+	.ci/deps
 
 lint: $(STAMP)
 	$(BIN)/python -m ruff check .

@@ -50,6 +50,7 @@ __all__ = [
     "run_exp5",
     "exp5_frequencies",
     "settle_time",
+    "settled_at",
     "FrozenMargins",
     "frozen_margins",
     "LyapunovCertificate",
@@ -234,6 +235,20 @@ def settle_time(t: np.ndarray, wr: np.ndarray, target: float, t_from: float, ban
     return float(t[bad[-1] + 1] - t_from)
 
 
+def settled_at(t: np.ndarray, wr: np.ndarray, target: np.ndarray, band: float = SETTLE_BAND) -> float:
+    """The time [s] from which on ``wr`` stays within ``band`` (relative) of ``target`` (an array over ``t``, e.g.
+    2π·f(t)), over the whole record: the sample after the last one outside the band; ``t[0]`` when it never
+    leaves the band, ``inf`` when it is outside at the end. Unlike :func:`settle_time` nothing before an event
+    is left out, so an excursion at the start counts too."""
+    t, wr, target = (np.asarray(x, dtype=float) for x in (t, wr, target))
+    bad = np.flatnonzero(np.abs(wr - target) > band * np.abs(target))
+    if bad.size == 0:
+        return float(t[0])
+    if bad[-1] == t.size - 1:
+        return math.inf
+    return float(t[bad[-1] + 1])
+
+
 def exp5_frequencies(duration: float = EXP5_DURATION) -> tuple[Callable, Callable]:
     """The reference frequency f(t) [Hz] of Exp5's two cases for a run of ``duration`` [s]: the switch
     (2.44 → 1.8 Hz at 10 s) and the drift (the chirp of :data:`EXP5_DRIFT`, ended 1 s before the run's end when
@@ -252,15 +267,17 @@ class Exp5Run:
     wr_trace: np.ndarray | None = None
     wr_final: float | None = None
     wr_settle_s: float | None = None
+    wr_settled_at_s: float | None = None
 
     def to_dict(self) -> dict:
-        """Plain data: label, observer, metrics and, for the adaptive run, ``wr_final`` [rad/s] and ``wr_settle_s``
-        [s] (None when ω̂_r never settles)."""
+        """Plain data: label, observer, metrics and, for the adaptive run, ``wr_final`` [rad/s], ``wr_settle_s``
+        [s] and ``wr_settled_at_s`` [s] (:func:`settled_at` against f(t); None when ω̂_r never settles)."""
         out = {"label": self.label, "observer": self.observer, "metrics": self.result.metrics.to_dict()}
         if self.wr_final is not None:
             out["wr_final"] = self.wr_final
-            out["wr_settle_s"] = self.wr_settle_s if self.wr_settle_s is not None and math.isfinite(
-                self.wr_settle_s) else None
+            for key in ("wr_settle_s", "wr_settled_at_s"):
+                v = getattr(self, key)
+                out[key] = v if v is not None and math.isfinite(v) else None
         return out
 
 
@@ -294,7 +311,8 @@ def _case(ad, ad_fixed_dd, gpio_dd, plant, ref, freq, t_from, target, duration, 
     tick()
     a = simulate_adaptive(ad, plant, ref, duration, seed=seed, ss_start=ss_start)
     ts = settle_time(a.result.t, a.wr, target, t_from)
-    runs.append(Exp5Run(prefix + "reso-adaptive", "reso", a.result, a.wr, float(a.wr[-1]), ts))
+    at = settled_at(a.result.t, a.wr, 2 * np.pi * np.asarray(freq(a.result.t), dtype=float))
+    runs.append(Exp5Run(prefix + "reso-adaptive", "reso", a.result, a.wr, float(a.wr[-1]), ts, at))
     tick()
     res = simulate(gpio_dd, plant, ref, duration, seed=seed, ss_start=ss_start)
     runs.append(Exp5Run(prefix + "gpio", "gpio", res))

@@ -193,10 +193,13 @@ def _exp4(obs, wc, wo, wr, b0, plant, duration, setup):
 EXPERIMENTS: dict[str, tuple[str, Callable]] = {
     "exp1": ("nominal performance", _exp1),
     "exp2": ("robustness to the choice of wr and b0", _exp2),
-    "exp3": ("robustness to a load step on each disc (a tf plant: an input disturbance)", _exp3),
+    "exp3": ("robustness to a load step on each disc", _exp3),
     "exp4": ("GPIO vs RESO at conservative / moderate / aggressive wo", _exp4),
 }
-"""Experiment name -> (description, run-list builder)."""
+"""Experiment name -> (description, run-list builder); a tf plant's Exp3 says :data:`EXP3_TF` instead."""
+
+EXP3_TF = "robustness to a step of the input disturbance"
+"""Exp3's description on a plant without discs (a tf plant: one load, at its input)."""
 
 
 def _load_discs(plant, load_discs: Sequence[int] | None) -> tuple[int, ...]:
@@ -281,6 +284,8 @@ def run_experiment(name: str, observer: str = "reso", wc: float | None = None, w
     setup = experiment_setup(name, plant, wr, amplitude=amplitude, reference_hz=reference_hz, load=load, ts=ts,
                              load_discs=load_discs)
     desc, build = EXPERIMENTS[name]
+    if name == "exp3" and not isinstance(plant, Chain):
+        desc = EXP3_TF
     specs = build(observer, wc, wo, wr, b0, plant, duration, setup)
     designs = []
     for sp in specs:  # validate every design before the first (long) run

@@ -56,9 +56,11 @@ def _case_column(ax: np.ndarray, runs: tuple[Exp5Run, ...], freq, title: str, ba
     # the adaptive run's summary, on the estimate's panel
     ad = next((r for r in runs if r.wr_final is not None), None)
     if ad is not None:
-        st = "never" if ad.wr_settle_s is None or not math.isfinite(ad.wr_settle_s) else f"{ad.wr_settle_s:.2f} s"
-        ax[0].text(0.01, 0.04, f"ω̂r final {ad.wr_final:.4g} rad/s ({ad.wr_final / (2 * math.pi):.4g} Hz), "
-                   f"settled within ±{100 * band:g} % after {st}", transform=ax[0].transAxes, fontsize=7)
+        at = ad.wr_settled_at_s
+        st = ("never settles" if at is None or not math.isfinite(at) else
+              f"within ±{100 * band:g} % of f(t) from t = {at:.2f} s on")
+        ax[0].text(0.01, 0.04, f"ω̂r final {ad.wr_final:.4g} rad/s ({ad.wr_final / (2 * math.pi):.4g} Hz), {st}",
+                   transform=ax[0].transAxes, fontsize=7)
     for a in ax:
         a.grid(True, alpha=0.3)
 

@@ -74,16 +74,15 @@ def _fmt_ts(ts: float) -> str:
 
 
 def _b0_unit(design: Design) -> str:
-    """b0's unit: 1/(kg·m²) for a chain driven by a torque (n = 2), else output/(sⁿ·input) in the plant's units."""
+    """b0's unit, spelt as in the JSON documents and the C header: output/(s^n input) in the plant's units
+    (``rad/(s^2 N m)`` for a chain driven by a torque)."""
     p, n = design.plant, design.observer.n
-    if (p.output_unit, p.input_unit, n) == ("rad", "N m", 2):
-        return "1/(kg·m²)"
-    return f"{p.output_unit}/(s^{n}·{p.input_unit})"
+    return f"{p.output_unit}/(s^{n} {p.input_unit})"
 
 
 def design_label(design: Design, ts: float | None = None, *, fields: Sequence[str] | None = None) -> str:
-    """One line naming a design: observer, ωc, ωo, ωr [rad/s], b0 [1/(kg·m²) for a chain, else the plant's
-    output/(sⁿ·input)] and Ts (or "continuous").
+    """One line naming a design: observer, ωc, ωo, ωr [rad/s], b0 [the plant's output/(s^n input), rad/(s^2 N m)
+    for a chain] and Ts (or "continuous").
 
     Parameters
     ----------
@@ -97,7 +96,7 @@ def design_label(design: Design, ts: float | None = None, *, fields: Sequence[st
     --------
     >>> from eadrc.design import as_design
     >>> design_label(as_design("reso", wc=8, wo=150, wr=(15.33,)), 1e-3)
-    'RESO ωc=8, ωo=150, ωr=15.33 rad/s, b0=270.3 1/(kg·m²), Ts=1 ms'
+    'RESO ωc=8, ωo=150, ωr=15.33 rad/s, b0=270.3 rad/(s^2 N m), Ts=1 ms'
     """
     want = ("observer", "wc", "wo", "wr", "b0", "ts") if fields is None else tuple(fields)
     parts = {

@@ -58,7 +58,7 @@ from ..design._validate import finite, positive
 from .physical import ECP205A_PHYSICAL, measured_output, min_substeps, n_loads, n_states, rk4_function, simulable
 
 __all__ = ["PSDResult", "OpenLoopRun", "CsvTable", "welch_psd", "read_csv_table", "read_csv_column",
-           "sample_rate", "sniff_delimiter", "open_loop_run", "TIME_COLUMNS", "TIME_JITTER", "ZERO_PAD",
+           "sample_rate", "time_jitter", "sniff_delimiter", "open_loop_run", "TIME_COLUMNS", "TIME_JITTER", "ZERO_PAD",
            "DELIMITERS", "EXCITATION_FRACTION"]
 
 TIME_COLUMNS = ("t", "time")
@@ -249,13 +249,21 @@ def sample_rate(t, name: str = "t", jitter: float = TIME_JITTER) -> float:
     med = float(np.median(dt))
     dev = np.abs(dt - med) / med
     k = int(np.argmax(dev))
-    if dev[k] > jitter:
+    if dev[k] > jitter:  # time_jitter(t) is dev[k]
         raise InputError(f"time column {name!r} must be uniformly sampled (every interval within "
                          f"{100 * jitter:g} % of the median {med:.6g} s), got {dt[k]:.6g} s between samples "
                          f"{k + 1} and {k + 2}")
     from ..design.limits import check
 
     return float(check("fs", 1.0 / med, f"the sampling frequency of time column {name!r}"))
+
+
+def time_jitter(t) -> float:
+    """The measured jitter of a time column ``t`` [s]: the largest deviation of a sample interval from their
+    median, as a fraction of the median (what :func:`sample_rate` compares with its allowed ``jitter``)."""
+    dt = np.diff(np.asarray(t, dtype=float).ravel())
+    med = float(np.median(dt))
+    return float(np.max(np.abs(dt - med)) / med)
 
 
 def sniff_delimiter(header: str) -> str:

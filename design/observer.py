@@ -154,6 +154,13 @@ class ObserverStructure:
         return f"n{self.n}-m{self.m}-r{self.n_resonances}"
 
     @property
+    def label(self) -> str:
+        """:attr:`name` for people: the paper's members as they are, any other with its state count N
+        (``n4-m1-r1 (7 states)``), so that the name says what the README and the generated header count."""
+        name = self.name
+        return name if name in ("reso", "gpio", "eso") else f"{name} ({self.order} states)"
+
+    @property
     def state_names(self) -> tuple[str, ...]:
         """State names in state order (``e_d1`` is e', ``Fw2_d1`` the first state of resonance 2)."""
         y = "e" if self.kind == "error" else "y"

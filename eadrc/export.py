@@ -82,7 +82,9 @@ EXP5_UNITS: dict[str, str] = {
     **{f"{part}[].{k}": u for part in ("runs", "drift") for k, u in (
         ("wr_final", "rad/s (estimate at the end of the run; adaptive run only)"),
         ("wr_settle_s", "s (after the switch or the end of the drift until the estimate stays within 2 % of the "
-                        "final frequency; null: never)"))},
+                        "final frequency; null: never)"),
+        ("wr_settled_at_s", "s (time from which on the estimate stays within 2 % of the reference frequency f(t), "
+                            "over the whole run; null: never)"))},
     **{f"{part}[].metrics.{k}": u for part in ("runs", "drift") for k, u in METRIC_UNITS.items()},
     **{f"adaptive.{k}": u for k, u in ADAPTIVE_UNITS.items()},
 }

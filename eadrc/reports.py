@@ -12,8 +12,12 @@ def _fmt(v) -> str:
 
 
 MARGIN_ROWS = (("disk_margin", "disk margin [1]"), ("gm_upper_db", "+GM [dB]"), ("gm_lower_db", "-GM [dB]"),
-               ("pm_deg", "PM [deg]"), ("delay_margin_s", "delay margin [s]"))
-"""The margin rows of :func:`tune_report_lines`: document key, label with its unit."""
+               ("pm_deg", "PM [deg]"), ("delay_margin_s", "delay margin [ms]"))
+"""The margin rows of :func:`tune_report_lines`: document key, label with its unit (:data:`ROW_SCALE`)."""
+
+ROW_SCALE = {"delay_margin_s": 1e3}
+"""Factor from a margin's document unit to its row's (the delay margin in ms, as the margins table and the
+README show it)."""
 
 EXP1_UNITS = {"rms_error_ss": "rad", "max_error_ss": "rad", "ise": "rad^2 s", "control_rms": "N m",
               "control_noise_rms": "N m"}
@@ -61,7 +65,9 @@ def tune_report_lines(doc: dict) -> list[str]:
              + ", ".join(f"{k} {v:.3g}" for k, v in doc["objective_terms"].items()) + ")",
              f"{'quantity [unit]':24s}{'tuned':>12s}{'baseline':>12s}"]
     for key, label in MARGIN_ROWS:
-        lines.append(f"{label:24s}{_fmt(doc['margins'][key]):>12s}{_fmt(doc['baseline']['margins'][key]):>12s}")
+        tuned, base = (None if v is None else v * ROW_SCALE.get(key, 1.0) for v in (doc["margins"][key],
+                                                                                   doc["baseline"]["margins"][key]))
+        lines.append(f"{label:24s}{_fmt(tuned):>12s}{_fmt(base):>12s}")
     violated = False
     for c, cb in zip(doc["constraints"], doc["baseline"]["constraints"], strict=True):
         rel = ">=" if c["kind"] == "min" else "<="

@@ -20,7 +20,7 @@ SLIDERS = {
     "wc": ("ω_c [rad/s]", 2.0, 30.0, 0.5, 8.0),
     "wo": ("ω_o [rad/s]", 40.0, 400.0, 5.0, 150.0),
     "wr": ("ω̂_r [rad/s]", 5.0, 40.0, 0.05, round(PAPER_WR, 2)),
-    "b0": ("b_0 [1/(kg·m²)]", round(0.5 * _B0, 1), round(1.5 * _B0, 1), 0.5, round(_B0, 1)),
+    "b0": ("b_0 [rad/(s^2 N m)]", round(0.5 * _B0, 1), round(1.5 * _B0, 1), 0.5, round(_B0, 1)),
 }
 """Slider name -> (description, min, max, step, initial value)."""
 

@@ -210,6 +210,12 @@ def test_exp5_meets_its_targets():
     assert abs(adapt.control_noise_rms / fixed.control_noise_rms - 1) <= 0.1
     d = m["drift reso-adaptive"].result.metrics
     assert d.rms_error_ss <= 0.2 * m["drift reso-fixed"].result.metrics.rms_error_ss
+    # settled: the last excursion from ±2 % of f(t). The switch's is after the switch (both measures agree);
+    # the drift's estimate follows the chirp inside the band, its only excursion is the start-up (about 0.3-1.6 s),
+    # which the figure must not hide behind "0.00 s after the chirp"
+    sw, dr = m["reso-adaptive"], m["drift reso-adaptive"]
+    assert sw.wr_settled_at_s == pytest.approx(10.0 + sw.wr_settle_s, abs=1e-9)
+    assert dr.wr_settle_s == 0.0 and 0.5 < dr.wr_settled_at_s < 3.0
 
 
 def test_exp5_plot_and_csv(tmp_path, capsys):
@@ -227,20 +233,34 @@ def test_exp5_plot_and_csv(tmp_path, capsys):
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 20_000
     with open(table, newline="") as fh:
         rows = list(csv.reader(fh))
-    assert rows[0] == ["case", "run", "t[s]", "r[rad]", "f_ref[Hz]", "theta1[rad]", "e[rad]", "u[N m]", "wr_hat[rad/s]"]
+    # the column names of the other experiments' files (exp1: t, theta1, ...), one name per run
+    assert rows[0] == ["case", "run", "t", "r", "f_ref", "theta1", "e", "u", "wr_hat"]
     data: dict = {}
     for case, run, t, r, f, th, e, _u, wr in rows[1:]:
         data.setdefault((case, run), []).append((float(t), float(r), float(f), float(th), float(e),
                                                  math.nan if wr == "" else float(wr)))
     assert len(data) == 8 and all(len(v) == 11500 for v in data.values())
+    assert len({run for _case, run in data}) == 8
+    from eadrc.analysis.adaptive import settled_at
+
     for part, case in (("runs", "switch"), ("drift", "drift")):
         for run in doc[part]:
-            a = np.array(data[(case, run["label"].removeprefix("drift "))])
+            name = run["label"].replace(" ", "-")
+            assert name.startswith("drift-") == (case == "drift")
+            a = np.array(data[(case, name)])
             assert np.allclose(a[:, 4], a[:, 1] - a[:, 3], rtol=0, atol=1e-12)  # e = r - theta1
             ss = a[:, 0] >= 1.5 - 1e-9
             assert np.sqrt(np.mean(a[ss, 4] ** 2)) == pytest.approx(run["metrics"]["rms_error_ss"], rel=2e-3)
             if run.get("wr_final") is not None:
                 assert a[-1, 5] == run["wr_final"]
+                # from the written signals: the last time outside ±2 % of f(t), start-up included
+                at = settled_at(a[:, 0], a[:, 5], 2 * np.pi * a[:, 2])
+                expected = None if math.isinf(at) else pytest.approx(at, abs=1.5e-6)  # t written with 6 decimals
+                assert run["wr_settled_at_s"] == expected
+    # identify reads one run of the file by its name
+    assert main(["identify", str(table), "--column", "e", "--run", "drift-reso-adaptive", "--json"]) == 0
+    ident = json.loads(capsys.readouterr().out)
+    assert ident["source"].endswith("(run 'drift-reso-adaptive')") and ident["fs"] == pytest.approx(1000.0)
     switch = np.array(data[("switch", "reso-oracle")])
     assert np.all(np.abs(switch[switch[:, 0] > 10.1, 5] / (2 * np.pi) - 1.8) < 1e-9)  # the oracle's given value
 

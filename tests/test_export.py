@@ -193,7 +193,9 @@ def test_tune_report_names_units():
            "baseline": {"design": des, "margins": m, "objective": 3.0, "constraints": c}}
     lines = tune_report_lines(doc)
     text = "\n".join(lines)
-    assert "quantity [unit]" in text and "PM [deg]" in text and "delay margin [s]" in text
+    assert "quantity [unit]" in text and "PM [deg]" in text and "delay margin [ms]" in text
+    row = next(ln for ln in lines if ln.startswith("delay margin"))
+    assert row.split()[-2:] == ["2.7", "2.7"]  # 0.0027 s in ms, the unit of the margins table and the README
     assert "decay >= 0.2 1/s" in text and "ts=0.001 s" in lines[0]
 
 

@@ -126,31 +126,32 @@ def run_exp5(args, design, ts: float, duration: float | None, seed: int, plot, c
 
 
 EXP5_CSV_COLUMNS = ("case", "run", "t", "r", "f_ref", "theta1", "e", "u", "wr_hat")
-"""Columns of ``--csv`` for exp5: case (switch or drift), run label, t [s], reference r [rad], its frequency
-f_ref [Hz], theta1 [rad], e = r - theta1 [rad], command u [N m], and wr_hat [rad/s] (the estimate, or the
-oracle's scheduled value; empty for the fixed-frequency runs)."""
+"""Columns of ``--csv`` for exp5, named as in the other experiments' files (units in the README, not in the
+names): case (switch or drift), run name (unique in the file, so ``eadrc identify --run NAME`` picks one: the
+switch case's runs by their label, ``reso-fixed`` …, the drift case's as ``drift-reso-fixed`` …), t [s], reference
+r [rad], its frequency f_ref [Hz], theta1 [rad], e = r - theta1 [rad], command u [N m], and wr_hat [rad/s] (the
+estimate, or the oracle's scheduled value; empty for the fixed-frequency runs)."""
 
 
 def write_exp5_csv(path: str, out) -> None:
     """The sampled signals of every run of Exp5 (:data:`EXP5_CSV_COLUMNS`), one row per sample; the first line
-    names the columns with their units."""
+    names the columns."""
     import csv
 
     from eadrc.analysis.adaptive import exp5_frequencies
 
     t0 = out.runs[0].result.t
     f_switch, f_drift = exp5_frequencies(float(t0[-1] + (t0[1] - t0[0])))
-    units = {"t": "s", "r": "rad", "f_ref": "Hz", "theta1": "rad", "e": "rad", "u": "N m", "wr_hat": "rad/s"}
     with open(path, "w", newline="") as fh:
         w = csv.writer(fh)
-        w.writerow([f"{c}[{units[c]}]" if c in units else c for c in EXP5_CSV_COLUMNS])
+        w.writerow(EXP5_CSV_COLUMNS)
         for case, runs, freq in (("switch", out.runs, f_switch), ("drift", out.drift, f_drift)):
             for run in runs:
                 res = run.result
                 f = freq(res.t)
                 wr = run.wr_trace
                 for k in range(res.t.size):
-                    w.writerow((case, run.label.removeprefix("drift "), f"{res.t[k]:.6f}", f"{res.r[k]:.17g}",
+                    w.writerow((case, run.label.replace(" ", "-"), f"{res.t[k]:.6f}", f"{res.r[k]:.17g}",
                                 f"{f[k]:.17g}", f"{res.theta[k, 0]:.17g}", f"{res.e[k]:.17g}", f"{res.u[k]:.17g}",
                                 "" if wr is None else f"{wr[k]:.17g}"))
 

@@ -105,8 +105,9 @@ def _nperseg(text: str | None) -> int | None:
 
 
 def _read(args):
-    """The signal, fs [Hz], where fs came from, the source text and the signal's unit, from FILE."""
-    from eadrc.analysis.psd import TIME_COLUMNS, read_csv_table, sample_rate
+    """The signal, fs [Hz], where fs came from, the source text, the signal's unit and the time column's measured
+    jitter (None with ``--fs``), from FILE."""
+    from eadrc.analysis.psd import TIME_COLUMNS, read_csv_table, sample_rate, time_jitter
 
     if args.column is None:
         raise CliError("identify: FILE needs --column NAME")
@@ -124,7 +125,7 @@ def _read(args):
     if x.size < LIMITS["csv_rows"].lo:
         raise CliError(f"{source}: the column must have at least {LIMITS['csv_rows'].lo:g} samples, got {x.size}")
     if fs is not None:
-        return x, fs, "--fs", source, SIGNAL_UNITS.get(args.column, "unit")
+        return x, fs, "--fs", source, SIGNAL_UNITS.get(args.column, "unit"), None
     if args.time_column is not None and args.time_column not in table.columns:
         shown = ", ".join(table.header)
         raise CliError(f"--time-column: column {args.time_column!r} not in {args.file} (columns: "
@@ -137,7 +138,8 @@ def _read(args):
         fs = sample_rate(table.columns[tc], tc)
     except InputError as exc:
         raise CliError(f"{args.file}: {exc}; name another with --time-column NAME or give --fs HZ") from None
-    return x, fs, f"column {tc!r}", source, SIGNAL_UNITS.get(args.column, "unit")
+    return (x, fs, f"column {tc!r}", source, SIGNAL_UNITS.get(args.column, "unit"),
+            time_jitter(table.columns[tc]))
 
 
 def run(args) -> int:
@@ -153,7 +155,7 @@ def run(args) -> int:
             raise CliError(f"identify: {', '.join(given)} need{'s' if len(given) == 1 else ''} FILE (without "
                            f"FILE a simulated run is analysed)")
         x, unit, source, plant = _simulated(args)
-        fs, fs_from = 1000.0, "simulation"
+        fs, fs_from, jitter = 1000.0, "simulation", None
     else:
         given = [f for f, v in (("--excitation-hz", args.excitation_hz), ("--amplitude", args.amplitude))
                  if v is not None]
@@ -162,7 +164,7 @@ def run(args) -> int:
         if plot is not None and Path(args.file).resolve() == plot.resolve():
             raise CliError("--plot names the input FILE")
         plant = plant_from_args(args) if args.plant is not None else None
-        x, fs, fs_from, source, unit = _read(args)
+        x, fs, fs_from, source, unit, jitter = _read(args)
         if plant is not None and args.column in SIGNAL_UNITS:
             from eadrc.export import units_for
 
@@ -190,9 +192,12 @@ def run(args) -> int:
         doc = {"source": source, "fs_from": fs_from, **res.to_dict(unit)}
         doc["wr"] = doc["dominant_rad_s"]
         doc["units"]["wr"] = "rad/s (the RESO's resonant frequency: --wr)"
-        if fs_from.startswith("column"):
-            doc["time_jitter"] = TIME_JITTER
-            doc["units"]["time_jitter"] = "1 (fraction of the median sample interval)"
+        if jitter is not None:  # measured, and the tolerance the file had to meet, apart
+            doc["time_jitter"] = jitter
+            doc["time_jitter_tolerance"] = TIME_JITTER
+            doc["units"]["time_jitter"] = ("1 (measured: largest deviation of a sample interval from the median, as a "
+                                           "fraction of the median)")
+            doc["units"]["time_jitter_tolerance"] = "1 (allowed time_jitter, fraction of the median sample interval)"
         if plant is not None:
             doc["plant"] = plant.table()  # units stay the signal's (export.with_plant would rewrite "rad")
         json.dump(doc, sys.stdout, indent=2)

@@ -78,7 +78,7 @@ def run(args) -> int:
         doc = with_plant(margins_document(r.to_dict() for r in results), plant, designs[0].observer.n)
         print(json.dumps(doc, indent=1))
     else:
-        print(format_table(results, plant=plant))
+        print(format_table(results, plant=plant, labels=[d.observer.label for d in designs]))
     return 0
 
 
@@ -163,7 +163,7 @@ def plant_line(plant) -> str:
     return f"plant: {name + ', ' + what if name else what}; input {plant.input_unit}, output {plant.output_unit}"
 
 
-def format_table(results: list[MarginResult], plant=None) -> str:
+def format_table(results: list[MarginResult], plant=None, labels: list[str] | None = None) -> str:
     """One line per loop: observer, ωc, ωo, ωr, +GM, −GM, PM, ω_gc, disk margin, delay margin, the stable gain
     range [dB] around the nominal loop, verdict.
 
@@ -172,11 +172,15 @@ def format_table(results: list[MarginResult], plant=None) -> str:
     Footer lines: the units of the columns without one in the header, and that difference (:data:`FOOTER`);
     with ``plant`` the line that names it (:func:`plant_line`); for a measured plant the note of the result
     (interpolation, band, Nyquist count), once when every row has the same, marked ``*`` on the verdicts.
+    ``labels``: the observer column's text per row (default each result's ``observer`` name; the command passes
+    :attr:`ObserverStructure.label`, which counts the states of a member that is not the paper's).
     """
-    head = (f"{'observer':8} {'wc':>6} {'wo':>7} {'wr':>8} {'+GM[dB]':>8} {'-GM[dB]':>8} {'PM[deg]':>8} "
+    labels = [r.observer for r in results] if labels is None else labels
+    width = max([8, *map(len, labels)])
+    head = (f"{'observer':{width}} {'wc':>6} {'wo':>7} {'wr':>8} {'+GM[dB]':>8} {'-GM[dB]':>8} {'PM[deg]':>8} "
             f"{'w_gc[rad/s]':>11} {'disk[1]':>7} {'delay[ms]':>9} {'stable gain [dB]':>17}  stable")
     lines = [head]
-    for r in results:
+    for r, label in zip(results, labels, strict=True):
         wr = ",".join(f"{w:.4g}" for w in r.wr) or "-"
         dm = None if r.delay_margin_s is None else 1e3 * r.delay_margin_s
         if r.method == "frd":
@@ -185,7 +189,7 @@ def format_table(results: list[MarginResult], plant=None) -> str:
         else:
             verdict = "yes" if r.stable else "NO: " + " ".join(f"{p.real:.4g}{p.imag:+.4g}j" for p in r.unstable_poles)
         gi = "-" if r.gain_interval_db is None else f"{_fmt(r.gain_interval_db[0])}..{_fmt(r.gain_interval_db[1])}"
-        lines.append(f"{r.observer:8} {r.wc:6.4g} {r.wo:7.4g} {wr:>8} {_fmt(r.gm_upper_db):>8} "
+        lines.append(f"{label:{width}} {r.wc:6.4g} {r.wo:7.4g} {wr:>8} {_fmt(r.gm_upper_db):>8} "
                      f"{_fmt(r.gm_lower_db):>8} {_fmt(r.pm_deg):>8} {_fmt(r.w_gc, '.4g'):>11} "
                      f"{_fmt(r.disk_margin, '.3f'):>7} {_fmt(dm, '.3f'):>9} {gi:>17}  {verdict}")
     foot = list(FOOTER)
