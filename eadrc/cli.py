@@ -461,11 +461,13 @@ def codegen_command_line(dd: DiscreteDesign, name: str, precision: str, out_dir:
     plant = builtin_name_of(d.plant)
     if plant is None and plant_file is not None and str(plant_file).endswith(".toml"):
         plant = shlex.quote(str(plant_file))
-    if plant is None or d.poles is not None or d.observer.name not in ("reso", "gpio"):
+    o = d.observer  # --observer reso|gpio is the member (n, 1, 1) or (n, 3, 0) at the plant's relative degree n
+    flag = {(1, 1): "reso", (3, 0): "gpio"}.get((o.m, o.n_resonances))
+    if plant is None or d.poles is not None or flag is None or o.kind != "error" or o.n != d.plant.relative_degree:
         return None
     parts = ["eadrc codegen"] + ([f"--plant {plant}"] if plant != DEFAULT_PLANT else [])
-    parts += [f"--observer {d.observer.name}", f"--wc {d.wc!r}", f"--wo {d.wo!r}"]
-    if d.observer.name == "reso":
+    parts += [f"--observer {flag}", f"--wc {d.wc!r}", f"--wo {d.wo!r}"]
+    if flag == "reso":
         parts.append("--wr " + ",".join(repr(w) for w in d.wr))
     parts += [f"--b0 {d.b0!r}", f"--ts {dd.ts!r}", f"--method {dd.method}", f"--law {dd.law}"]
     if math.isfinite(dd.u_max):

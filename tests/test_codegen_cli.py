@@ -110,7 +110,14 @@ def test_plant_file_from_the_config_third_order(tmp_path):
     assert (out / "v.c").read_text() == want["v.c"]
     header = (out / "v.h").read_text()
     assert "#define V_N_STATES 6" in header and "V_U_MAX ((v_real)24.0)" in header and "[V]" in header
-    assert "regenerate:    emit()" in header  # a user's file: regenerated from Python
+    # a user's file: the command names it as the config resolved it, and writes the same files again
+    line = re.search(r"regenerate:\s+(eadrc codegen .*)", header).group(1)
+    assert f"--plant {tmp_path / 'p.toml'} " in line and "--observer reso" in line
+    before = {p.name: p.read_text() for p in out.iterdir()}
+    for p in out.iterdir():
+        p.unlink()
+    assert main(shlex.split(line)[1:]) == 0
+    assert {p.name: p.read_text() for p in out.iterdir()} == before
 
 
 def test_frd_plant_needs_allow_unstable_and_says_why(tmp_path, capsys):

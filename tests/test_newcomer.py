@@ -114,9 +114,19 @@ def test_codegen_header_counts_the_observer_states(tmp_path, capsys):
     assert main(["codegen", "--plant", "buck-dc-motor", "--wc", "50", "--wo", "2000", "--wr", "100",
                  "--allow-unstable", "--out", str(tmp_path)]) == 0
     capsys.readouterr()
-    line = next(ln for ln in (tmp_path / "eadrc_ctrl.h").read_text().splitlines() if "observer   " in ln)
+    header = (tmp_path / "eadrc_ctrl.h").read_text()
+    line = next(ln for ln in header.splitlines() if "observer   " in ln)
     states = line.split("states: ")[1].split(", ")
     assert "n4-m1-r1 (7 states)" in line and len(states) == 7
+    # --observer reso is this member on a plant of relative degree 4: the header's command says so, and works
+    cmd = _regenerate(header)
+    assert cmd.startswith("eadrc codegen --plant buck-dc-motor --observer reso ")
+    first = _files(tmp_path)
+    for p in tmp_path.iterdir():
+        p.unlink()
+    assert main(shlex.split(cmd)[1:] + ["--allow-unstable"]) == 0
+    capsys.readouterr()
+    assert _files(tmp_path) == first
 
 
 def test_settled_at_is_the_last_time_outside_the_band():

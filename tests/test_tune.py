@@ -803,7 +803,7 @@ def test_cli_tune_with_a_plant_table(tmp_path, capsys):
     assert main(["tune", str(f), "--json"]) == 0
     cap = capsys.readouterr()
     doc = json.loads(cap.out)
-    assert "no Exp1 comparison" in cap.err
+    assert cap.err.splitlines()[-1].startswith("eadrc: warning: no Exp1 comparison: ") and "--amplitude" in cap.err
     assert doc["plant"]["inertias"] == [0.005, 0.005] and doc["discrete"]["u_max"] == 14.0
     assert doc["baseline"]["label"] == "start design" and doc["refinements"] >= 1
     assert doc["tune_settings"]["wo_range"] == [5.0, 320.0] and doc["tune_settings"]["w_ref"] == 15.0
