@@ -34,8 +34,11 @@ from ..design import (
 )
 from .frequency import Crossing, LoopModes, MarginResult, closed_loop_maps, loop_modes
 
-__all__ = ["sensitivity_plot", "sensitivity_title", "default_band", "loop_bode_plot", "nyquist_plot", "design_label",
-           "disk_exclusion"]
+__all__ = ["LEGEND_FONTSIZE", "sensitivity_plot", "sensitivity_title", "default_band", "loop_bode_plot", "nyquist_plot",
+           "design_label", "disk_exclusion"]
+
+LEGEND_FONTSIZE = 9.0
+"""Font size [pt] of the legends: capitals ~9 px tall at 100 dpi, the notebooks' figure resolution."""
 
 _WHICH = ("Ge", "Gd", "Gn")
 _LOWEST = 0.05
@@ -152,7 +155,7 @@ def sensitivity_plot(designs: Sequence[Design], which: str = "Ge", omega=None, t
     ax.set_title(sensitivity_title(which, designs[0].plant)
                  + ("" if not common else "\n" + design_label(designs[0], ts, fields=common)), fontsize=9)
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=7)
+    ax.legend(fontsize=LEGEND_FONTSIZE)
     return ax
 
 
@@ -313,7 +316,7 @@ def loop_bode_plot(design: Design, result: MarginResult, omega=None, ts: float |
     a1.set_title("Loop W = Gc·Gp: " + design_label(design, ts) + _margin_summary(result), fontsize=9)
     for ax in axes:
         ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
+        ax.legend(fontsize=LEGEND_FONTSIZE, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     return axes
 
 
@@ -500,6 +503,6 @@ def nyquist_plot(design: Design, result: MarginResult, omega=None, ts: float | N
     a1.set_title("overview (compressed radius)", fontsize=9)
     a2.set_title("zoom around −1 (linear)", fontsize=9)
     for ax in axes:
-        ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=2)
+        ax.legend(fontsize=LEGEND_FONTSIZE, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=2)
     a1.figure.suptitle("Nyquist of W = Gc·Gp: " + design_label(design, ts) + _margin_summary(result), fontsize=10)
     return axes

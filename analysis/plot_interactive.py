@@ -23,7 +23,7 @@ def tuning_view_figure(view: TuningView) -> Figure:
     The panels carry gids ``bode-mag``, ``bode-phase``, ``S``, ``GcS``, ``exp1-error``, ``exp1-control``; the
     curves of |S| and |Gc·S| the gids ``S`` and ``GcS`` (values ``20·log10|·|`` of ``view.maps``).
     """
-    fig = plt.figure(figsize=(11, 12))
+    fig = plt.figure(figsize=(9.5, 10.5))
     ax = fig.subplot_mosaic([["mag", "mag"], ["ph", "ph"], ["S", "GcS"], ["e", "u"]],
                             height_ratios=[1.0, 0.8, 1.0, 1.0])
     bm, bp, s, gcs, e, u = (ax[k] for k in ("mag", "ph", "S", "GcS", "e", "u"))

@@ -16,6 +16,7 @@ from eadrc.analysis.experiments import run_experiment
 from eadrc.analysis.frequency import closed_loop_maps, margins
 from eadrc.analysis.interactive import DEFAULT_OMEGA, EXP1_KEYS, evaluate, rows_markdown
 from eadrc.design import PAPER_WR, Plant, as_design
+from matplotlib.textpath import TextPath
 
 from eadrc import widgets as tv
 
@@ -132,23 +133,62 @@ def test_evaluate_matches_update():
     assert v.margins_sampled.ts == 1e-3
 
 
-def test_the_sliders_drive_update(monkeypatch):
-    pytest.importorskip("ipywidgets")
-    calls = []
+def test_the_sliders_drive_update_and_the_view_is_drawn_into_widgets_it_owns(monkeypatch):
+    """A slider change calls ``update`` with the sliders' values; the tables land in an ``HTML`` widget, the
+    figure as PNG bytes in an ``Image`` widget (no ``Output`` capture, no figure left open in pyplot)."""
+    w = pytest.importorskip("ipywidgets")
+    calls, real = [], tv.update
 
-    def fake(**kw):
+    def recording(**kw):
         calls.append(kw)
-        return tv.Update(None, None, "", "")
+        return real(**{**kw, "duration": 0.5})
 
-    monkeypatch.setattr(tv, "update", lambda *a, **kw: fake(**kw))
-    monkeypatch.setattr(tv, "show_tables", lambda u: None)
-    monkeypatch.setattr(tv, "close_figure", lambda f: None)
-    monkeypatch.setattr("IPython.display.display", lambda *a, **k: None)
-    ui = tv.tuning_ui(duration=3.0)
+    monkeypatch.setattr(tv, "update", recording)
+    ui = tv.tuning_ui(duration=3.0, dpi=40)
     sliders = {s.description: s for box in ui.children[0].children for s in box.children}
     assert set(sliders) == {d for d, *_ in tv.SLIDERS.values()}
     assert calls[-1] == {"wc": 8.0, "wo": 150.0, "wr": round(PAPER_WR, 2), "b0": round(Plant().b, 1), "ts": 1e-3,
-                         "duration": 3.0}
+                         "duration": 3.0, "draw": False}
+    status, tables, image = ui.children[1:]
+    assert isinstance(tables, w.HTML) and isinstance(image, w.Image)
+    assert not any(isinstance(c, w.Output) for c in ui.children)
+    png0, pm0 = image.value, margins(as_design("reso", b0=round(Plant().b, 1))).pm_deg
+    assert png0[:8] == b"\x89PNG\r\n\x1a\n" and f"<td style=\"text-align:right\">{pm0:.4g}</td>" in tables.value
     sliders[tv.SLIDERS["wo"][0]].value = 200.0
     assert calls[-1]["wo"] == 200.0 and len(calls) == 2
+    pm1 = margins(as_design("reso", wo=200.0, b0=round(Plant().b, 1))).pm_deg
+    assert f"{pm1:.4g}" in tables.value and f">{pm0:.4g}<" not in tables.value
+    assert image.value[:8] == b"\x89PNG\r\n\x1a\n" and image.value != png0
+    assert status.value == "view 2" and plt.get_fignums() == []
     assert all(not s.continuous_update for s in sliders.values())
+    # a design the library refuses: the message, and the last accepted view stays
+    monkeypatch.setattr(tv, "update", lambda **kw: (_ for _ in ()).throw(tv.InputError("wc: must be > 0")))
+    sliders[tv.SLIDERS["wc"][0]].value = 9.0
+    assert "wc: must be &gt; 0" in status.value and f"{pm1:.4g}" in tables.value
+
+
+def test_the_sliders_start_on_their_step_grid():
+    for name, (_, lo, hi, step, v0) in tv.SLIDERS.items():
+        assert lo < v0 < hi, name
+        assert (v0 - lo) / step == pytest.approx(round((v0 - lo) / step), abs=1e-9), name
+
+
+def test_markdown_tables_become_html(table1):
+    page = tv.markdown_table_html(table1.margins_markdown + "\n\n" + table1.exp1_markdown)
+    assert page.count("<table>") == 2 and page.startswith("<table><thead><tr><th>quantity</th>")
+    assert page.count("<tr>") == len(table1.view.rows) + 1 + len(EXP1_KEYS) + 1
+    assert "<p>Exp1, 2 s on the physical plant:</p>" in page
+    assert tv.markdown_table_html("| a | b |\n|---|---:|\n| **no** | x<1 |") == (
+        '<table><thead><tr><th>a</th><th>b</th></tr></thead><tbody><tr><td style="text-align:left"><b>no</b></td>'
+        '<td style="text-align:right">x&lt;1</td></tr></tbody></table>')
+
+
+def test_the_figure_png_and_its_legends_are_legible(table1):
+    """At the view's resolution the Bode legends' capitals are ≥ 9 px tall (they were ~5 px at 64 dpi, 7 pt)."""
+    png = tv.figure_png(table1.figure, dpi=tv.LIVE_DPI)
+    assert png[:8] == b"\x89PNG\r\n\x1a\n"
+    for gid in ("bode-mag", "bode-phase"):
+        for t in _axes(table1.figure, gid).get_legend().get_texts():
+            glyph = TextPath((0, 0), "W", size=t.get_fontsize(), prop=t.get_fontproperties())
+            cap_px = glyph.get_extents().height * tv.LIVE_DPI / 72  # the ink of a capital, in pixels
+            assert cap_px >= 9.0, (gid, t.get_text(), t.get_fontsize(), cap_px)
