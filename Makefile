@@ -1,6 +1,6 @@
 # eadrc — set-up, tests, demo and benchmarks. Every target creates .venv and installs into it when needed.
-# The environment is installed from requirements.lock (exact versions); `make lock` refreshes the lock from the
-# ranges in pyproject.toml.
+# The environment is installed from requirements.lock (exact versions); `make lock` adds what pyproject.toml
+# newly asks for and keeps every existing pin, `make lock-upgrade` moves every pin to the newest in its range.
 PY      ?= python3
 VENV    := .venv
 BIN     := $(VENV)/bin
@@ -9,7 +9,7 @@ LOCK    := requirements.lock
 PIP     := pip==26.0.1
 PIPTOOLS := pip-tools==7.6.2
 
-.PHONY: demo test test-fast bench lint lock clean pil lab
+.PHONY: demo test test-fast test-browser bench lint lock lock-upgrade clean pil lab
 
 $(STAMP): pyproject.toml $(LOCK)
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
@@ -19,11 +19,18 @@ $(STAMP): pyproject.toml $(LOCK)
 	touch $(STAMP)
 
 # pip-tools runs in a venv of its own, so the lock never depends on what the project venv holds
-lock:
+PIPCOMPILE := .venv-lock/bin/pip-compile --quiet --extra test --strip-extras --allow-unsafe --no-emit-index-url \
+	--no-emit-find-links --output-file $(LOCK)
+
+.venv-lock/bin/pip-compile:
 	test -x .venv-lock/bin/python || $(PY) -m venv .venv-lock
 	.venv-lock/bin/python -m pip install --quiet '$(PIP)' '$(PIPTOOLS)'
-	.venv-lock/bin/pip-compile --quiet --upgrade --extra test --strip-extras --allow-unsafe --no-emit-index-url \
-	    --no-emit-find-links --output-file $(LOCK) pyproject.toml
+
+lock: .venv-lock/bin/pip-compile
+	$(PIPCOMPILE) pyproject.toml
+
+lock-upgrade: .venv-lock/bin/pip-compile
+	$(PIPCOMPILE) --upgrade pyproject.toml
 
 demo: $(STAMP)
 	$(BIN)/eadrc demo
@@ -34,6 +41,10 @@ test: $(STAMP)
 
 test-fast: $(STAMP)
 	$(BIN)/python -m pytest -m 'not slow'
+
+# the notebooks in JupyterLab in headless Chromium (Debian's chromium and chromium-driver; CI installs them)
+test-browser: $(STAMP)
+	$(BIN)/python -m pytest -m browser tests/browser
 
 bench: $(STAMP)
 	@for f in tests/bench/bench_*.py; do echo "== $$f"; $(BIN)/python $$f || exit 1; done
