@@ -51,8 +51,8 @@ def tuning_view_figure(view: TuningView) -> Figure:
         e.plot(r.t, r.e, lw=0.7, color="C0")
         u.plot(r.t, r.u, lw=0.5, color="C3")
         m = view.exp1_metrics
-        e.set_title(f"Exp1 (physical plant, Ts = {view.ts * 1e3:g} ms): RMS e = {m['rms_error']:.3g} rad", fontsize=9)
-        u.set_title(f"control: RMS τ = {m['control_rms']:.3g} N·m, noise RMS {m['control_noise_rms']:.3g} N·m",
+        e.set_title(f"Exp1 (physical plant, Ts = {view.ts * 1e3:g} ms)\nRMS e = {m['rms_error']:.3g} rad", fontsize=9)
+        u.set_title(f"control: RMS τ = {m['control_rms']:.3g} N·m\nnoise RMS {m['control_noise_rms']:.3g} N·m",
                     fontsize=9)
     else:
         for a in (e, u):

@@ -163,7 +163,8 @@ def small_png(data: str) -> str:
 
 def clean_for_storing(nb: nbformat.NotebookNode) -> nbformat.NotebookNode:
     """The executed notebook as stored: no outputs of ``ui`` cells, no widget state, a generic kernelspec, the
-    PNG figures palette-encoded (:func:`small_png`)."""
+    PNG figures palette-encoded (:func:`small_png`), the kernel's ``language_info`` as it reported it (JupyterLab
+    writes the kernel's into the notebook when it connects: a notebook stored with less opens as modified)."""
     for c in nb.cells:
         for o in c.get("outputs", []):
             if "image/png" in o.get("data", {}):
@@ -174,8 +175,6 @@ def clean_for_storing(nb: nbformat.NotebookNode) -> nbformat.NotebookNode:
         c.get("metadata", {}).pop("execution", None)
     nb.metadata.pop("widgets", None)
     nb.metadata["kernelspec"] = {"display_name": "Python 3 (ipykernel)", "language": "python", "name": "python3"}
-    lang = nb.metadata.get("language_info", {})
-    nb.metadata["language_info"] = {k: lang[k] for k in ("name", "mimetype", "file_extension") if k in lang}
     return nb
 
 
