@@ -67,9 +67,13 @@ def show_tables(u: Update) -> None:
 
 
 def figure_png(fig, dpi: float = LIVE_DPI) -> bytes:
-    """The PNG bytes of ``fig`` at ``dpi`` (what the live view's ``Image`` widget shows)."""
+    """The PNG bytes of ``fig`` at ``dpi`` (what the live view's ``Image`` widget shows).
+
+    The whole figure, no ``bbox_inches="tight"``: the view's layout already holds its legends, and a tight box
+    costs a second rendering per slider move.
+    """
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight")
+    fig.savefig(buf, format="png", dpi=dpi)
     return buf.getvalue()
 
 
