@@ -24,6 +24,9 @@ def tuning_view_figure(view: TuningView) -> Figure:
     curves of |S| and |Gc·S| the gids ``S`` and ``GcS`` (values ``20·log10|·|`` of ``view.maps``).
     """
     fig = plt.figure(figsize=(9.5, 10.5))
+    # fixed margins, room for the Bode legends on the right: the same layout for every design, and no tight
+    # layout pass (it renders every tick label once more; the live view redraws this figure on every move)
+    fig.subplots_adjust(left=0.1, right=0.7, top=0.95, bottom=0.055, hspace=0.6, wspace=0.34)
     ax = fig.subplot_mosaic([["mag", "mag"], ["ph", "ph"], ["S", "GcS"], ["e", "u"]],
                             height_ratios=[1.0, 0.8, 1.0, 1.0])
     bm, bp, s, gcs, e, u = (ax[k] for k in ("mag", "ph", "S", "GcS", "e", "u"))
@@ -62,7 +65,6 @@ def tuning_view_figure(view: TuningView) -> Figure:
     for a in (e, u):
         a.set_xlabel("t [s]")
         a.grid(True, alpha=0.3)
-    fig.tight_layout()
     return fig
 
 
