@@ -154,6 +154,11 @@ return Array.from(w.content.widgets).filter(c => c.model.type === 'code').map(
   c => ({count: c.model.executionCount, state: c.model.executionState || null, outputs: c.model.outputs.length}));
 """
 
+JS_RESTART = """
+const done = arguments[arguments.length - 1];
+window.jupyterapp.shell.currentWidget.sessionContext.restartKernel().then(() => done(true));
+"""
+
 JS_COMMAND = "window.jupyterapp.commands.execute(arguments[0], arguments[1] || {}); return true;"
 
 JS_PIXELS = """

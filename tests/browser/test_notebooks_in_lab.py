@@ -76,10 +76,10 @@ def _open(drv, lab, name: str) -> dict:
     return L.wait_for(idle, 120, f"{name} open with an idle kernel")
 
 
-def _run_all(drv, command: str = "notebook:run-all-cells") -> None:
-    drv.execute_script(L.JS_COMMAND, command)
+def _run_all(drv) -> None:
+    drv.execute_script(L.JS_COMMAND, "notebook:run-all-cells")
     L.wait_for(lambda: drv.execute_script(L.JS_CELLS)[-1]["state"] == "running", 60, "the run to start",
-               poll=0.02) if command == "notebook:run-all-cells" else time.sleep(2.0)
+               poll=0.02)
 
     def done():
         cells = drv.execute_script(L.JS_CELLS)
@@ -145,6 +145,7 @@ def test_opening_does_not_mark_a_notebook_modified(browser):
         assert state["path"] == name and not state["dirty"], f"{name} opens as modified"
 
 
+@pytest.mark.slow
 def test_every_move_of_every_slider_draws_the_figure_and_updates_the_margins(browser):
     drv, lab = browser
     t0 = time.monotonic()
@@ -154,9 +155,11 @@ def test_every_move_of_every_slider_draws_the_figure_and_updates_the_margins(bro
     assert not _blank(first), first
     results = [_move(drv, i, dx) for i, dx in MOVES]
     # a kernel restart, run all again, and the first move after it
-    drv.execute_script(L.JS_COMMAND, "kernel:restart")
+    drv.execute_async_script(L.JS_RESTART)
     L.wait_for(lambda: drv.execute_script(L.JS_PANEL)["kernel"] == "idle", 120, "the restarted kernel")
     _run_all(drv)
+    counts = [c["count"] for c in drv.execute_script(L.JS_CELLS)]
+    assert counts == list(range(1, len(counts) + 1)), counts  # a fresh kernel ran them
     results.append(_move(drv, 1, 30))
     lat = [r["latency_ms"] for r in results if r["latency_ms"] == r["latency_ms"]]
     tab = [r["tables_ms"] for r in results if r["tables_ms"] == r["tables_ms"]]
