@@ -2,7 +2,8 @@
 
 Presentation only (imported by the notebook, by no library module): :func:`update` is the callback the sliders
 call, testable without a browser (it returns the figure and the tables); :func:`tuning_ui` builds the widgets
-(``ipywidgets``, imported when it is called).
+(``ipywidgets``, imported when it is called) and draws the view into widgets it owns (an ``HTML`` for the tables,
+an ``Image`` for the figure's PNG); ``tests/browser`` checks it in JupyterLab.
 """
 
 from __future__ import annotations

@@ -28,6 +28,8 @@ pytestmark = pytest.mark.browser
 ROOT = Path(__file__).resolve().parents[2]
 NOTEBOOKS = ROOT / "notebooks"
 LIVE = "07_interactive_tuning.ipynb"
+SLIDERS = ("wc", "wo", "wr", "b0")
+"""The live view's sliders in page order."""
 OPENED = ("02_frequency_analysis.ipynb", LIVE)
 MIN_DRAWN = 0.01
 """Least share of a figure's pixels that differ from its background (the live figure draws ~10 %; blank: 0)."""
@@ -127,9 +129,24 @@ def _move(drv, index: int, dx: int) -> dict:
     time.sleep(0.2)
     figs = _figures(drv)
     tables = drv.execute_script(L.JS_TABLES)
+    knobs = {k: float(v["value"]) for k, v in zip(SLIDERS, drv.execute_script(L.JS_SLIDERS), strict=True)}
     return {"slider": before["label"], "from": before["value"], "to": after["value"], "tables_ms": tables_ms,
-            "latency_ms": figure_ms,
-            "figures": figs, "tables_changed": tables != tables0 and bool(tables)}
+            "latency_ms": figure_ms, "figures": figs, "tables_changed": tables != tables0 and bool(tables),
+            "pm_shown": _pm(tables), "pm": _pm_of(**knobs)}
+
+
+def _pm(tables: str) -> str | None:
+    """The continuous loop's PM as the page's margins table shows it (cells of a row are tab-separated)."""
+    rows = [ln.split("\t") for ln in tables.splitlines()]
+    return next((r[2].strip() for r in rows if r[0].strip() == "PM"), None)
+
+
+def _pm_of(wc: float, wo: float, wr: float, b0: float) -> str:
+    """The PM of the sliders' design by the library, as the table writes it (4 significant digits)."""
+    from eadrc.analysis.frequency import margins
+    from eadrc.design import as_design
+
+    return f"{margins(as_design('reso', wc=wc, wo=wo, wr=(wr,), b0=b0)).pm_deg:.4g}"
 
 
 # slider index and drag [px] of each move: every slider, to the right and back
@@ -176,4 +193,5 @@ def test_every_move_of_every_slider_draws_the_figure_and_updates_the_margins(bro
     assert not blank, f"blank figures after {[(r['slider'], r['to']) for r in blank]}"
     assert all(len(r["figures"]) == 1 for r in results), [len(r["figures"]) for r in results]
     assert all(r["tables_changed"] for r in results), [r["slider"] for r in results if not r["tables_changed"]]
+    assert [r["pm_shown"] for r in results] == [r["pm"] for r in results]  # the library's margins, shown
     assert len(lat) == len(results)
