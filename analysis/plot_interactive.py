@@ -23,7 +23,10 @@ def tuning_view_figure(view: TuningView) -> Figure:
     The panels carry gids ``bode-mag``, ``bode-phase``, ``S``, ``GcS``, ``exp1-error``, ``exp1-control``; the
     curves of |S| and |Gc·S| the gids ``S`` and ``GcS`` (values ``20·log10|·|`` of ``view.maps``).
     """
-    fig = plt.figure(figsize=(11, 12))
+    fig = plt.figure(figsize=(9.5, 10.5))
+    # fixed margins, room for the Bode legends on the right: the same layout for every design, and no tight
+    # layout pass (it renders every tick label once more; the live view redraws this figure on every move)
+    fig.subplots_adjust(left=0.1, right=0.7, top=0.95, bottom=0.055, hspace=0.6, wspace=0.34)
     ax = fig.subplot_mosaic([["mag", "mag"], ["ph", "ph"], ["S", "GcS"], ["e", "u"]],
                             height_ratios=[1.0, 0.8, 1.0, 1.0])
     bm, bp, s, gcs, e, u = (ax[k] for k in ("mag", "ph", "S", "GcS", "e", "u"))
@@ -51,8 +54,8 @@ def tuning_view_figure(view: TuningView) -> Figure:
         e.plot(r.t, r.e, lw=0.7, color="C0")
         u.plot(r.t, r.u, lw=0.5, color="C3")
         m = view.exp1_metrics
-        e.set_title(f"Exp1 (physical plant, Ts = {view.ts * 1e3:g} ms): RMS e = {m['rms_error']:.3g} rad", fontsize=9)
-        u.set_title(f"control: RMS τ = {m['control_rms']:.3g} N·m, noise RMS {m['control_noise_rms']:.3g} N·m",
+        e.set_title(f"Exp1 (physical plant, Ts = {view.ts * 1e3:g} ms)\nRMS e = {m['rms_error']:.3g} rad", fontsize=9)
+        u.set_title(f"control: RMS τ = {m['control_rms']:.3g} N·m\nnoise RMS {m['control_noise_rms']:.3g} N·m",
                     fontsize=9)
     else:
         for a in (e, u):
@@ -62,7 +65,6 @@ def tuning_view_figure(view: TuningView) -> Figure:
     for a in (e, u):
         a.set_xlabel("t [s]")
         a.grid(True, alpha=0.3)
-    fig.tight_layout()
     return fig
 
 
