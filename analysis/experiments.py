@@ -45,7 +45,8 @@ from .references import Reference, plant_harmonic
 from .simulation import Load, SimResult, simulate, step_load
 
 __all__ = ["EXPERIMENTS", "EXP3_LOAD", "EXP4_SCALES", "Run", "ExperimentResult", "ExperimentSetup",
-           "run_experiment", "experiment_setup", "DEFAULT_DURATION", "FADE_IN", "NOISE_CORNER_FACTOR"]
+           "run_experiment", "experiment_setup", "DEFAULT_DURATION", "FADE_IN", "NOISE_CORNER_FACTOR",
+           "ExperimentPlan", "plan_experiment"]
 
 FADE_IN = 1.0
 """Fade-in of the harmonic reference [s]."""
@@ -246,20 +247,54 @@ def experiment_setup(name: str, plant, wr: float | None = None, *, amplitude: fl
                                                NOISE_CORNER_FACTOR * float(hz)), reference=ref)
 
 
-def run_experiment(name: str, observer: str = "reso", wc: float | None = None, wo: float | None = None,
-                   wr: float | None = None, duration: float | None = None, seed: int = 0, *,
-                   b0: float | None = None, plant=None, ts: float = 1e-3, method: str = "zoh",
-                   law: str | None = None, amplitude: float | None = None, reference_hz: float | None = None,
-                   load: float | None = None, load_discs: Sequence[int] | None = None,
-                   progress: Callable[[float], None] | None = None, jit: bool = False) -> ExperimentResult:
-    """Run experiment ``name`` (``exp1`` … ``exp4``) on ``plant`` and return its runs.
+@dataclass(frozen=True, eq=False)
+class ExperimentPlan:
+    """An experiment whose every design is built and discretised, before any run is simulated
+    (:func:`plan_experiment`): an invalid design fails here, before the first (long) run.
 
-    ``plant`` defaults to :data:`ECP205A_PHYSICAL` (a chain or a TF; a measured response is refused). ``wc``,
-    ``wo`` and ``wr`` (ignored by GPIO) default to the plant's defaults, required otherwise; ``b0`` to the
-    plant's high-frequency gain; ``amplitude``, ``reference_hz``, ``load`` and ``load_discs`` as in the module
-    docstring; ``duration`` to :data:`DEFAULT_DURATION`. ``method`` and ``law`` are the discretisation (see the
-    design stage; ``law`` None = its default). Every run uses the same noise ``seed``. ``progress`` is passed to
-    :func:`~eadrc.analysis.simulation.simulate` for every run (the fraction of that run done; 1.0 ends a run).
+    Attributes
+    ----------
+    name, description : str
+        The experiment (``exp1`` … ``exp4``) and what it tests.
+    setup : ExperimentSetup
+        Reference, load and noise corner.
+    plant : PlantBase
+        The simulated plant.
+    duration : float
+        Run length [s].
+    runs : tuple of (label, Design, DiscreteDesign, loads)
+        One entry per run, in order.
+    """
+
+    name: str
+    description: str
+    setup: ExperimentSetup
+    plant: object
+    duration: float
+    runs: tuple[tuple[str, Design, DiscreteDesign, tuple[Load, ...]], ...]
+
+    def run(self, seed: int = 0, *, progress: Callable[[float], None] | None = None,
+            jit: bool = False) -> ExperimentResult:
+        """Simulate every run with the noise ``seed`` (``progress``, ``jit``: as :func:`run_experiment`)."""
+        runs = []
+        for label, d, dd, loads in self.runs:
+            res = simulate(dd, self.plant, self.setup.reference, self.duration, seed=seed, loads=loads,
+                           progress=progress, jit=jit, noise_corner_hz=self.setup.noise_corner_hz)
+            runs.append(Run(label, d, dd, res, loads))
+        return ExperimentResult(self.name, self.description, tuple(runs), self.setup)
+
+
+def plan_experiment(name: str, observer: str = "reso", wc: float | None = None, wo: float | None = None,
+                    wr: float | None = None, duration: float | None = None, *, b0: float | None = None, plant=None,
+                    ts: float = 1e-3, method: str = "zoh", law: str | None = None, amplitude: float | None = None,
+                    reference_hz: float | None = None, load: float | None = None,
+                    load_discs: Sequence[int] | None = None) -> ExperimentPlan:
+    """The validated runs of experiment ``name`` (arguments as :func:`run_experiment`), none simulated yet.
+
+    Raises
+    ------
+    InputError
+        Any argument, or any run's design (e.g. the 110 % ω̂_r of ``exp2`` above the Nyquist frequency).
     """
     choice("experiment", name, EXPERIMENTS)
     choice("observer", observer, ("reso", "gpio"))
@@ -281,16 +316,30 @@ def run_experiment(name: str, observer: str = "reso", wc: float | None = None, w
     setup = experiment_setup(name, plant, wr, amplitude=amplitude, reference_hz=reference_hz, load=load, ts=ts,
                              load_discs=load_discs)
     desc, build = EXPERIMENTS[name]
-    specs = build(observer, wc, wo, wr, b0, plant, duration, setup)
-    designs = []
-    for sp in specs:  # validate every design before the first (long) run
+    runs = []
+    for sp in build(observer, wc, wo, wr, b0, plant, duration, setup):
         d = as_design(sp.observer, wc=sp.wc, wo=sp.wo, wr=(sp.wr,) if sp.observer == "reso" else (), b0=sp.b0,
                       plant=plant)
-        dd = d.discretize(ts, method=method, law=law)
-        designs.append((d, dd))
-    runs = []
-    for sp, (d, dd) in zip(specs, designs, strict=True):
-        res = simulate(dd, plant, setup.reference, duration, seed=seed, loads=sp.loads, progress=progress,
-                       jit=jit, noise_corner_hz=setup.noise_corner_hz)
-        runs.append(Run(sp.label, d, dd, res, sp.loads))
-    return ExperimentResult(name, desc, tuple(runs), setup)
+        runs.append((sp.label, d, d.discretize(ts, method=method, law=law), sp.loads))
+    return ExperimentPlan(name, desc, setup, plant, duration, tuple(runs))
+
+
+def run_experiment(name: str, observer: str = "reso", wc: float | None = None, wo: float | None = None,
+                   wr: float | None = None, duration: float | None = None, seed: int = 0, *,
+                   b0: float | None = None, plant=None, ts: float = 1e-3, method: str = "zoh",
+                   law: str | None = None, amplitude: float | None = None, reference_hz: float | None = None,
+                   load: float | None = None, load_discs: Sequence[int] | None = None,
+                   progress: Callable[[float], None] | None = None, jit: bool = False) -> ExperimentResult:
+    """Run experiment ``name`` (``exp1`` … ``exp4``) on ``plant`` and return its runs.
+
+    ``plant`` defaults to :data:`ECP205A_PHYSICAL` (a chain or a TF; a measured response is refused). ``wc``,
+    ``wo`` and ``wr`` (ignored by GPIO) default to the plant's defaults, required otherwise; ``b0`` to the
+    plant's high-frequency gain; ``amplitude``, ``reference_hz``, ``load`` and ``load_discs`` as in the module
+    docstring; ``duration`` to :data:`DEFAULT_DURATION`. ``method`` and ``law`` are the discretisation (see the
+    design stage; ``law`` None = its default). Every run uses the same noise ``seed``. ``progress`` is passed to
+    :func:`~eadrc.analysis.simulation.simulate` for every run (the fraction of that run done; 1.0 ends a run).
+    Every design is validated before the first run (:func:`plan_experiment`).
+    """
+    return plan_experiment(name, observer, wc, wo, wr, duration, b0=b0, plant=plant, ts=ts, method=method, law=law,
+                           amplitude=amplitude, reference_hz=reference_hz, load=load,
+                           load_discs=load_discs).run(seed, progress=progress, jit=jit)

@@ -10,7 +10,7 @@ import math
 from collections.abc import Iterable
 
 __all__ = ["InputError", "positive", "nonnegative", "finite", "integer_at_least", "distinct_positive", "choice",
-           "instance_of"]
+           "instance_of", "not_text"]
 
 
 class InputError(ValueError):
@@ -21,8 +21,30 @@ class InputError(ValueError):
     """
 
 
+def not_text(name: str, value: object, expected: str = "a number") -> object:
+    """Return ``value`` unless it is a string (or bytes), which is refused where a number is ``expected``.
+
+    The one rule of every TOML file and every library call: ``wc = "8"`` is text, not the number 8, and is not
+    converted (the command line converts the text of its flags itself, before the value gets here).
+
+    Examples
+    --------
+    >>> not_text("tune.ts", 1e-3)
+    0.001
+    >>> not_text("ts", "1e-3")
+    Traceback (most recent call last):
+    ...
+    eadrc.design._validate.InputError: ts must be a number, got the string '1e-3' (write numbers without quotes)
+    """
+    if isinstance(value, (str, bytes)):
+        raise InputError(f"{name} must be {expected}, got the string {value!r} (write numbers without quotes)")
+    return value
+
+
 def finite(name: str, value: float) -> float:
-    """Return ``value`` as float, or raise :class:`InputError` if it is not a finite real number."""
+    """Return ``value`` as float, or raise :class:`InputError` if it is not a finite real number (a string is
+    refused: :func:`not_text`)."""
+    not_text(name, value, "a finite real number")
     try:
         v = float(value)
     except (TypeError, ValueError):

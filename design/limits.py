@@ -19,7 +19,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from ._validate import InputError
+from ._validate import InputError, not_text
 
 __all__ = ["Limit", "LIMITS", "check", "markdown_table"]
 
@@ -115,7 +115,9 @@ def check(key: str, value: object, name: str | None = None) -> float | int:
     name = key if name is None else name
     if isinstance(value, bool) or not isinstance(value, (int, float)) or (lim.integer and not isinstance(value, int)):
         kind = "an integer" if lim.integer else "a number"
-        raise InputError(f"{name} must be {kind} {lim.describe().removeprefix('an integer ')}, got {value!r}")
+        expected = f"{kind} {lim.describe().removeprefix('an integer ')}"
+        not_text(name, value, expected)  # a string is never converted here: the caller converts a flag's text
+        raise InputError(f"{name} must be {expected}, got {value!r}")
     v = value if lim.integer else float(value) if abs(value) < 1e300 else math.inf  # float(10**400) overflows
     if not math.isfinite(v) or v > lim.hi or v < lim.lo or (lim.open_lo and v == lim.lo):
         raise InputError(f"{name} must be {lim.describe()}, got {value!r}")

@@ -36,7 +36,7 @@ if TYPE_CHECKING:
 
 __all__ = ["main", "CliError", "InputError", "parse_float_list", "parse_one", "parse_number", "parse_int",
            "add_design_flags", "designs_from_args", "codegen_command_line", "Outputs", "warn", "warn_unstable",
-           "unstable_note", "slow_observer_note"]
+           "unstable_note", "slow_observer_note", "toml_number", "toml_int", "toml_design_text", "read_toml"]
 
 COMMANDS: dict[str, str] = {
     "derive": "symbolic observer matrices, char. polynomial and gains",
@@ -146,25 +146,69 @@ def parse_one(name: str, text: str, *, positive: bool = True, key: str | None = 
 
 
 def parse_number(name: str, value: object, key: str) -> float:
-    """One number (a flag's text or a TOML value) checked against ``LIMITS[key]``; errors name ``name``."""
+    """One number of a flag (its text, or a number) checked against ``LIMITS[key]``; errors name ``name``.
+
+    A flag's text is converted here; a TOML value is not text: read it with :func:`toml_number`, which refuses
+    a string.
+    """
     if isinstance(value, str):
         try:
             value = float(value.strip())
         except ValueError:
             raise CliError(f"{name} must be a number {LIMITS[key].describe()}, got {value!r}") from None
-    if isinstance(value, int) and not isinstance(value, bool) and not LIMITS[key].integer:
-        value = float(value) if abs(value) < 1e300 else math.inf
-    return check(key, value, name)
+    return toml_number(name, value, key)
 
 
 def parse_int(name: str, value: object, key: str) -> int:
-    """One integer (a flag's text or a TOML value) checked against ``LIMITS[key]``; errors name ``name``."""
+    """One integer of a flag (its text, or an integer) checked against ``LIMITS[key]``; errors name ``name``
+    (a TOML value: :func:`toml_int`)."""
     if isinstance(value, str):
         try:
             value = int(value.strip())
         except ValueError:
             raise CliError(f"{name} must be {LIMITS[key].describe()}, got {value!r}") from None
+    return toml_int(name, value, key)
+
+
+# -- TOML values: one rule for every file (design, tune, robust, codegen --config; plant files and
+# [uncertainty] follow the same rule in the design stage): a number is a TOML number, never a string. The
+# readers below check the type and the range (LIMITS) and name the key; nothing is converted from text.
+def toml_number(name: str, value: object, key: str) -> float:
+    """A TOML number checked against ``LIMITS[key]``; a string (``ts = "1e-3"``), a boolean or any other type is
+    refused in one line naming ``name``.
+
+    Examples
+    --------
+    >>> toml_number("tune.ts", 1e-3, "ts")
+    0.001
+    >>> toml_number("tune.ts", "1e-3", "ts")
+    Traceback (most recent call last):
+    ...
+    eadrc.design._validate.InputError: tune.ts must be a number in [1e-07, 10] s, got the string '1e-3' (write numbers without quotes)
+    """  # noqa: E501 - a doctest's output is one line
+    return float(check(key, value, name))
+
+
+def toml_int(name: str, value: object, key: str) -> int:
+    """A TOML integer checked against ``LIMITS[key]`` (a string, a boolean or a float is refused, naming ``name``)."""
     return int(check(key, value, name))
+
+
+def toml_design_text(name: str, value: object, key: str) -> str:
+    """A ``[design]`` value of a TOML file as the text of its flag (``wc``, ``wo``, ``b0``: one number; ``wr``:
+    a number or a list of numbers), each number checked against its limit (``b0``, else ``frequency``);
+    errors name ``name``. The text then goes the way of the flag's (:func:`designs_from_args`)."""
+    items = value if key == "wr" and isinstance(value, list) else [value]
+    form = "a number or a list of numbers [rad/s]" if key == "wr" else "a number"
+    if not items:
+        raise CliError(f"{name} must be {form}, got {value!r}")
+    limit = "b0" if key == "b0" else "frequency"
+    out = []
+    for x in items:
+        if isinstance(x, bool) or not isinstance(x, (int, float, str)):
+            raise CliError(f"{name} must be {form}, got {value!r}")
+        out.append(repr(toml_number(name, x, limit)))
+    return ",".join(out)
 
 
 def warn(message: str) -> None:
@@ -243,8 +287,11 @@ class Outputs:
         return p
 
     @staticmethod
-    def directory(flag: str, path: str, names: Sequence[str] = ()) -> Path:
-        """Check an output directory (created at the end if missing) and the ``names`` it will receive."""
+    def directory(flag: str, path: str, names: Sequence[str] = (), *, parents: bool = False) -> Path:
+        """Check an output directory and the ``names`` it will receive: created at the end if missing, but its
+        parent must exist and be writable (``--out a/b/c`` with no ``a/b`` is refused, as ``--csv`` and ``--plot``
+        refuse a file in a missing directory); ``parents=True`` creates missing parents too (a command's own
+        default, such as ``build/demo``)."""
         p = Path(path)
         if str(path) == "":
             raise CliError(f"{flag} must be a directory name, got {path!r}")
@@ -254,10 +301,13 @@ class Outputs:
             if (p / name).is_dir():
                 raise CliError(f"{flag}: {str(p / name)!r} is a directory, not a file")
         q = p
-        while not q.exists():
-            if q.parent == q:
-                break
+        if not q.exists():
             q = q.parent
+            if parents:
+                while not q.exists() and q.parent != q:
+                    q = q.parent
+            elif not q.exists():
+                raise CliError(f"{flag}: cannot create {path!r}: its parent directory {str(q)!r} does not exist")
         if not q.is_dir():
             raise CliError(f"{flag}: cannot create {path!r}: {str(q)!r} is not a directory")
         _probe_dir(flag, q, path)

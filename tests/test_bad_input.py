@@ -21,7 +21,9 @@ BIG_FIELD = "x" * 200_000
 ROWS: list[tuple[list[str], str, str, dict[str, str]]] = []
 
 
-def row(argv: str | list[str], needle: str, kind: str = E, files: dict[str, str] | None = None) -> None:
+def row(argv: str | list[str], needle: str | tuple[str, ...], kind: str = E,
+        files: dict[str, str] | None = None) -> None:
+    """One row; ``needle`` is the text the message must contain (a tuple: every one of them)."""
     ROWS.append((argv.split() if isinstance(argv, str) else argv, kind, needle, files or {}))
 
 
@@ -544,6 +546,63 @@ row(RB + " --plant buck-dc-motor --wc 50 --wo 2000 --observer gpio", "unknown pa
     files={"u.toml": RU})
 
 
+# --- one rule for every TOML file: a string where a number is expected is refused, naming the key -------------
+STR = "got the string"
+for body, needle in (('[tune]\nn_starts = "4"', "tune.n_starts"), ('[tune]\nts = "1e-3"', "tune.ts"),
+                     ('[tune]\nn_grid = "300"', "tune.n_grid"), ('[tune]\nw_ref = "10"', "tune.w_ref"),
+                     ('[tune]\nwo_range = ["50", "500"]', "tune.wo_range[0]"), ('[design]\nwc = "8"', "design.wc"),
+                     ('[design]\nwr = [15.0, "16"]', "design.wr"), ('[constraints]\nmin_pm_deg = "30"',
+                                                                   "constraints.min_pm_deg")):
+    row("tune {d}/s.toml", (needle, STR), files={"s.toml": body + "\n"})
+for body, needle in (('[tune]\nts = "1e-3"', "tune.ts"), ('[design]\nwo = "150"', "design.wo"),
+                     ('[design]\nb0 = "270"', "design.b0")):
+    row(RB, (needle, STR), files={"u.toml": RU + body + "\n"})
+for entry, needle in (('"inertias[1]" = { relative = "0.2" }', "'inertias[1]' relative"),
+                      ('"inertias[1]" = { uniform = ["0.003", 0.004] }', "'inertias[1]' uniform[1]"),
+                      ('"inertias[1]" = { normal = [0.0037, "0.0003"] }', "'inertias[1]' normal[2]")):
+    row(RB, (needle, STR), files={"u.toml": "[uncertainty]\n" + entry + "\n"})
+for body, needle in (('ts = "1e-3"', "--config: ts"), ('umax = "2"', "--config: umax"), ('e_max = "10"', "e_max"),
+                     ('[codegen]\numin = "-2"', "codegen.umin"), ('[design]\nwo = "150"', "design.wo"),
+                     ('[design]\nwr = ["15"]', "design.wr"), ('b0 = "270"', "b0"),
+                     ('[codegen]\nadaptive = true\n[adaptive]\nrate = "20"', "adaptive.rate"),
+                     ('[codegen]\nadaptive = true\n[adaptive]\nupdate_period = "10"', "adaptive.update_period")):
+    row("codegen --config {d}/c.toml --out {d}/c", (needle, STR), files={"c.toml": body + "\n"})
+PCH2 = PCHAIN + "inertias = [0.0037, 0.0011]\nstiffness = [1.3]\n"
+for text, needle in ((PCHAIN + 'inertias = ["0.0037", 0.0011]\nstiffness = [1.3]\n', "[plant] inertias[1]"),
+                     (PCHAIN + 'inertias = [0.0037, 0.0011]\nstiffness = ["1.3"]\n', "[plant] stiffness[1]"),
+                     (PCH2 + 'input_limit = "2"\n', "[plant] input_limit"),
+                     (PCH2 + 'damping = ["0.002", 0.001]\n', "[plant] damping[1]"),
+                     (PCH2 + 'coulomb = ["0.01", 0.0]\n', "[plant] coulomb[1]"),
+                     (PCH2 + 'measuring_range = "10"\n', "[plant] measuring_range"),
+                     (PTF + 'num = ["2500"]\nden = [1.0, 50.0, 0.0]\n', "[plant] num[1]"),
+                     (PTF + 'num = [2500.0]\nden = [1.0, "50", 0.0]\n', "[plant] den[2]"),
+                     (PCH2 + '[defaults]\nwc = "8"\n', "[defaults] wc"),
+                     (PCH2 + '[defaults]\nwr = ["15"]\n', "[defaults] wr[1]"),
+                     (PCH2 + '[defaults]\nreference_amplitude = "0.5"\n', "[defaults] reference_amplitude"),
+                     (PCH2 + '[defaults]\nreference_hz = "2"\n', "[defaults] reference_hz"),
+                     (PCH2 + '[defaults]\nload = "0.2"\n', "[defaults] load"),
+                     (PCH2 + '[defaults.tune]\nwo_range = ["50", 500]\n', "[defaults].tune wo_range[1]"),
+                     (PCH2 + '[defaults.tune]\nw_ref = "10"\n', "[defaults].tune w_ref")):
+    row("margins --plant {d}/p.toml --wc 8 --wo 150 --wr 15", (needle, STR), files={"p.toml": text})
+
+
+# --- an error comes alone: every design of a command is checked before any warning is printed ------------------
+row("simulate --experiment exp2 --wr 3000 --duration 1", "wr = 3300 rad/s must be below the Nyquist")  # 110 % wr
+row("simulate --experiment exp4 --wo 16000 --wc 300 --duration 1", "wo*ts must be <= 20")  # 133 % wo; 100 % warns
+row("margins --plant {d}/p.toml --b0 270 --wc 10 --wo 5,150" + MFLAGS.replace(" --wc 8 --wo 150", ""),
+    "top of the measured band", files={"p.toml": MFRD, "s.csv": _ecp_sweep(0.05, 100.0)})  # wo 5 <= wc 10 warns
+row(f"{CG} --wc 200 --wo 150 --allow-unstable --wr-min 5", "--wr-min needs --adaptive")      # written: it warns
+
+
+# --- an output directory may be created, but not its missing parents (as --csv and --plot refuse them) ----------
+PARENT = "parent directory"
+row("codegen --out {d}/missing/dir/x", ("--out", PARENT))
+row("codegen --out {d}/missing/x --config {d}/c.toml", ("--out", PARENT), files={"c.toml": "wo = 150.0\n"})
+row("tune --emit-c {d}/missing/x --no-simulate", ("--emit-c", PARENT))
+row("demo --out {d}/missing/x", ("--out", PARENT))
+row("codegen --out {d}/f.txt/x", ("--out", "is not a directory"), files={"f.txt": "x"})
+
+
 @pytest.mark.parametrize("argv, kind, needle, files", ROWS, ids=[f"{i}:{' '.join(r[0])[:60]}" for i, r in
                                                                  enumerate(ROWS)])
 def test_bad_input(tmp_path, capsys, argv, kind, needle, files):
@@ -555,7 +614,7 @@ def test_bad_input(tmp_path, capsys, argv, kind, needle, files):
     lines = err.splitlines()
     assert "Traceback" not in err
     assert len(lines) == 1, err
-    assert needle in lines[0], err
+    assert all(n in lines[0] for n in ((needle,) if isinstance(needle, str) else needle)), err
     if kind == E:
         assert rc == 2 and lines[0].startswith("eadrc: error: "), err
         assert _listing(tmp_path) == before  # no file left behind

@@ -52,3 +52,25 @@ def test_simulate_slow_sampling_reports_undefined_noise_metric(capsys):
     assert row["metrics"]["control_noise_rms"] is None and row["metrics"]["rms_error"] > 0
     assert main(["simulate", "--experiment", "exp1", "--ts", "0.01", "--duration", "1"]) == 0
     assert capsys.readouterr().out.rstrip().endswith("-")
+
+
+def test_an_output_directory_is_created_but_not_its_missing_parents(tmp_path, monkeypatch):
+    from eadrc.cli import CliError, Outputs
+
+    assert Outputs.directory("--out", str(tmp_path / "new")) == tmp_path / "new"  # created when written
+    with pytest.raises(CliError, match="--out: cannot create .*: its parent directory .* does not exist"):
+        Outputs.directory("--out", str(tmp_path / "a" / "b"))
+    assert Outputs.directory("--out", str(tmp_path / "a" / "b"), parents=True) == tmp_path / "a" / "b"
+    assert not (tmp_path / "a").exists()  # checked only: nothing is created before the command writes
+    # the demo's own default (build/demo) may create build/; a directory the user names may not
+    import eadrc.commands.demo as demo
+
+    seen = []
+
+    def directory(flag, path, names=(), *, parents=False):
+        seen.append((path, parents))
+        raise CliError("stop")
+
+    monkeypatch.setattr(demo.Outputs, "directory", staticmethod(directory))
+    assert main(["demo"]) == 2 and main(["demo", "--out", str(tmp_path / "d")]) == 2
+    assert seen == [("build/demo", True), (str(tmp_path / "d"), False)]

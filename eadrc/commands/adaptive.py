@@ -183,15 +183,18 @@ def split_table(data: dict) -> dict:
 def codegen_files(design, dd, s: dict, names: dict, table_values: dict, args, command):
     """The files of ``eadrc codegen --adaptive``: the settings from flags over the ``[adaptive]`` table."""
     from eadrc.codegen.adaptive import emit_adaptive
-    from eadrc.design.adaptive import AdaptiveDesign
+    from eadrc.design._validate import not_text
+    from eadrc.design.adaptive import SETTING_RANGES, AdaptiveDesign
 
     values, where = {}, {}
     for key in KEYS:
         f = getattr(args, key, None)
         if f is not None:
             values[key], where[key] = f, flag(key)
-        elif key in table_values:
+        elif key in table_values:  # a TOML number, never a string (a flag's text is converted by settings)
             values[key], where[key] = table_values[key], f"--config: adaptive.{key}"
+            rng = SETTING_RANGES[key]
+            not_text(where[key], values[key], f"{'an integer' if rng.integer else 'a number'} {rng.text()}")
     st = settings(values, where | {k: flag(k) for k in KEYS if k not in where})
     try:
         ad = AdaptiveDesign.from_design(design, ts=dd.ts, settings=st, u_min=dd.u_min if math.isfinite(dd.u_min)

@@ -30,12 +30,13 @@ from eadrc.cli import (
     parse_number,
     plant_from_args,
     slow_observer_note,
+    toml_design_text,
+    toml_number,
     unstable_note,
     warn,
 )
 from eadrc.commands import adaptive
 from eadrc.design import DiscreteDesign
-from eadrc.design.limits import check
 
 DEFAULTS = {"plant": None, "observer": "reso", "wc": None, "wo": None, "wr": None, "b0": None, "ts": 1e-3,
             "method": "zoh", "law": None, "umax": None, "umin": None, "precision": "double", "name": "eadrc_ctrl",
@@ -113,13 +114,9 @@ def _config(path: str) -> tuple[dict, dict]:
         if key == "adaptive" and not isinstance(v, bool):
             raise CliError(f"{name} must be true or false, got {v!r}")
         if key in ("wc", "wo", "b0", "wr"):
-            items = v if key == "wr" and isinstance(v, list) else [v]
-            if not items:
-                raise CliError(f"{name} must be a number or a list of numbers [rad/s], got {v!r}")
-            v = ",".join(repr(check("b0" if key == "b0" else "frequency", x, name)) for x in items)
+            v = toml_design_text(name, v, key)
         elif key in ("ts", "umax", "umin", "e_max"):
-            parse_number(name, v, key if key in ("ts", "e_max") else "command")
-            v = float(v)
+            v = toml_number(name, v, key if key in ("ts", "e_max") else "command")
         elif key in CHOICES or key in ("name", "out", "plant"):
             if not isinstance(v, str):
                 raise CliError(f"{name} must be a string, got {v!r}")
@@ -177,9 +174,7 @@ def run(args) -> int:
         beyond = (f"the command limits [{dd.u_min:g}, {dd.u_max:g}] {design.plant.input_unit} exceed the plant's "
                   f"input_limit {lim:g} {design.plant.input_unit}")
     notes = [n for n in (slow_observer_note(design), unstable and f"{unstable}; written because of --allow-unstable",
-                         beyond) if n]  # one warning line, every reason
-    if notes:
-        warn("; ".join(notes))
+                         beyond) if n]  # one warning line, every reason, once nothing can fail any more
     command = codegen_command_line(dd, s["name"], s["precision"], out_dir=s["out"])
     if s["adaptive"]:
         if s["method"] != "zoh" or s["law"] not in (None, "francis"):
@@ -195,6 +190,8 @@ def run(args) -> int:
     with Outputs() as staged:
         for fname, text in files.items():
             staged.stage(out_dir / fname).write_text(text, encoding="utf-8", newline="\n")
+    if notes:
+        warn("; ".join(notes))
     for fname in files:
         print(Path(s["out"]) / fname)
     return 0

@@ -14,11 +14,16 @@ import json
 from eadrc.cli import Outputs, warn_unstable
 from eadrc.design import Design
 
+DEFAULT_OUT = "build/demo"
+"""The demo's output directory (created with ``build/`` when missing; a ``--out`` given must be in an existing
+directory)."""
+
 
 def register(sub) -> None:
     """Add the ``demo`` subcommand to ``sub``."""
     p = sub.add_parser("demo", help="tune the default plant (ECP 205a) at Ts = 1 ms and write build/demo/")
-    p.add_argument("--out", default="build/demo", help="output directory (default build/demo)")
+    p.add_argument("--out", default=DEFAULT_OUT, help=f"output directory, in an existing directory (default "
+                   f"{DEFAULT_OUT}, created with its parent)")
     p.add_argument("--no-simulate", action="store_true", help="skip the simulated Exp1 comparison")
     p.set_defaults(func=run)
 
@@ -34,7 +39,7 @@ def run(args) -> int:
     from eadrc.reports import observer_comparison_lines, tune_report_lines
 
     names = ("tune.json", "tuning.png", "lmi.json", *(f"eadrc_tuned{x}" for x in (".h", ".c", "_example.c", ".mk")))
-    out = Outputs.directory("--out", args.out, names=names)
+    out = Outputs.directory("--out", args.out, names=names, parents=args.out == DEFAULT_OUT)
     d = Design()
     modes = d.plant.modes()
     p = d.plant

@@ -66,12 +66,12 @@ def run(args) -> int:
     if ts is not None:
         for d in designs:  # Nyquist, wo*ts and the Euler stability check, before any work
             d.discretize(ts, method=method)
-    for note in filter(None, map(slow_observer_note, designs)):
-        warn(note)
-    results = [margins(d, ts=ts, method=method) for d in designs]
+    results = [margins(d, ts=ts, method=method) for d in designs]  # an frd plant's band is checked here
     if plot is not None:
         with Outputs() as out:
             _plot(designs, results, ts, method, out.stage(plot), kind)
+    for note in filter(None, map(slow_observer_note, designs)):  # after every error, which then comes alone
+        warn(note)
     if args.json:
         from eadrc.export import margins_document, with_plant
 

@@ -30,7 +30,17 @@ import sys
 import time
 from pathlib import Path
 
-from eadrc.cli import CliError, InputError, Outputs, add_design_flags, designs_from_args, parse_number, read_toml
+from eadrc.cli import (
+    CliError,
+    InputError,
+    Outputs,
+    add_design_flags,
+    designs_from_args,
+    parse_number,
+    read_toml,
+    toml_design_text,
+    toml_number,
+)
 
 __all__ = ["register", "run", "robust_units", "SECTIONS", "PROGRESS_AFTER_S"]
 
@@ -130,12 +140,7 @@ def _design(args, data: dict, plant):
     for key in ("wc", "wo", "wr", "b0"):
         if getattr(args, key) is not None or key not in des:
             continue
-        v = des[key]
-        items = v if key == "wr" and isinstance(v, list) else [v]
-        if not items or any(isinstance(x, bool) or not isinstance(x, (int, float)) for x in items):
-            form = "a number or a list of numbers [rad/s]" if key == "wr" else "a number"
-            raise CliError(f"design.{key} must be {form}, got {v!r}")
-        setattr(ns, key, ",".join(repr(float(x)) for x in items))
+        setattr(ns, key, toml_design_text(f"design.{key}", des[key], key))
         names[key] = f"design.{key}"
     return designs_from_args(ns, plant=plant, names=names)
 
@@ -255,7 +260,7 @@ def run(args) -> int:
     if args.ts is not None:
         ts = parse_number("--ts", args.ts, "ts")
     elif "ts" in data.get("tune", {}):
-        ts = parse_number("tune.ts", data["tune"]["ts"], "ts")
+        ts = toml_number("tune.ts", data["tune"]["ts"], "ts")
     else:
         ts = None
     if args.duration is not None and not args.simulate:

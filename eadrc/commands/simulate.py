@@ -111,16 +111,17 @@ def run(args) -> int:
         raise CliError("--reference-hz is required for this plant (its plant file gives no reference_hz and gpio "
                        "has no w_r to follow)")
     dd = design.discretize(ts, method=args.method, law=args.law)  # Nyquist, wo*ts: before the long run
+    b0 = None if args.b0 is None else design.b0
+    from eadrc.analysis.experiments import plan_experiment
+
+    # every run's design (exp2's 110 % wr, exp4's 133 % wo) is checked before any warning: an error comes alone
+    plan = plan_experiment(args.experiment, observer=args.observer, wc=design.wc, wo=design.wo, wr=wr,
+                           duration=duration, b0=b0, plant=plant, ts=ts, method=args.method, law=args.law,
+                           amplitude=amplitude, reference_hz=reference_hz, load=load, load_discs=load_discs)
     notes = [n for n in (slow_observer_note(design), unstable_note(dd)) if n]  # one warning line, every reason
     if notes:
         warn("; ".join(notes))
-    b0 = None if args.b0 is None else design.b0
-    from eadrc.analysis.experiments import run_experiment
-
-    out = run_experiment(args.experiment, observer=args.observer, wc=design.wc, wo=design.wo, wr=wr,
-                         duration=duration, seed=seed, b0=b0, plant=plant, ts=ts, method=args.method, law=args.law,
-                         amplitude=amplitude, reference_hz=reference_hz, load=load, load_discs=load_discs,
-                         progress=_progress(duration) if _stderr_is_terminal() else None)
+    out = plan.run(seed, progress=_progress(duration) if _stderr_is_terminal() else None)
     if csv_path is not None or plot is not None:
         with Outputs() as files:
             if csv_path is not None:

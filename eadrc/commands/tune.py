@@ -48,6 +48,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from eadrc.cli import CliError, InputError, Outputs, read_toml, warn_unstable
+from eadrc.design._validate import not_text
 
 if TYPE_CHECKING:
     from eadrc.analysis.tuning import TuneResult, TuneSpec
@@ -172,26 +173,23 @@ FLAG_KEYS = {"min_disk_margin": "--min-disk-margin", "min_gm_db": "--min-gm-db",
 
 
 def _number(name: str, v: object) -> float:
+    not_text(name, v, "a finite number")
     if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
         raise CliError(f"{name} must be a finite number, got {v!r}")
     return float(v)
 
 
 def _tune_value(key: str, v: object, name: str) -> object:
-    """A [tune] value of the right type and, where the limits table has one, within its range."""
-    from eadrc.cli import parse_int, parse_number
+    """A [tune] value of the right type (a number is a TOML number, never a string) and, where the limits table
+    has one, within its range."""
+    from eadrc.cli import toml_int, toml_number
 
     if key == "ts":
-        return parse_number(name, v, "ts")
-    if key in ("n_grid", "n_starts"):
-        return parse_int(name, v, key)
-    if key in COUNT_LIMITS:
-        if isinstance(v, str):  # a TOML value is a number, not text
-            lo, hi, _ = COUNT_LIMITS[key]
-            raise CliError(f"{name} must be an integer in [{lo}, {hi}], got {v!r}")
-        return parse_count(name, v, key)
+        return toml_number(name, v, "ts")
+    if key in ("n_grid", "n_starts", *COUNT_LIMITS):
+        return toml_int(name, v, key)
     if key in ("w_ref", "w_d", "w_lf"):
-        return parse_number(name, v, "frequency")
+        return toml_number(name, v, "frequency")
     if key == "objective":
         if not isinstance(v, str):
             raise CliError(f"{name} must be a string, got {v!r}")
@@ -205,7 +203,7 @@ def _tune_value(key: str, v: object, name: str) -> object:
             raise CliError(f"{name} must be two numbers [lo, hi] with 0 < lo < hi, got {v!r}")
         lo, hi = (_number(f"{name}[{i}]", x) for i, x in enumerate(v))
         if key != "b0_range":  # b0_range is factors of the plant's b0
-            lo, hi = (parse_number(f"{name}[{i}]", x, "frequency") for i, x in enumerate((lo, hi)))
+            lo, hi = (toml_number(f"{name}[{i}]", x, "frequency") for i, x in enumerate((lo, hi)))
         if not 0 < lo < hi:
             raise CliError(f"{name} must be two numbers [lo, hi] with 0 < lo < hi, got {v!r}")
         return (lo, hi)
@@ -213,23 +211,11 @@ def _tune_value(key: str, v: object, name: str) -> object:
 
 
 def parse_count(name: str, value: object, key: str) -> int:
-    """``scenarios`` or ``check_samples`` (a flag's text or a TOML value): an integer in its range
-    (:data:`COUNT_LIMITS`, or the limits table once it has the key); errors name ``name``."""
+    """``scenarios`` or ``check_samples`` of a flag (its text): an integer in its range (the limits table);
+    errors name ``name``."""
     from eadrc.cli import parse_int
-    from eadrc.design.limits import LIMITS
 
-    if key in LIMITS:
-        return parse_int(name, value, key)
-    lo, hi, _ = COUNT_LIMITS[key]
-    form = f"an integer in [{lo}, {hi}]"
-    if isinstance(value, str):
-        try:
-            value = int(value.strip())
-        except ValueError:
-            raise CliError(f"{name} must be {form}, got {value!r}") from None
-    if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
-        raise CliError(f"{name} must be {form}, got {value!r}")
-    return int(value)
+    return parse_int(name, value, key)
 
 
 def constraints_from_table(table: dict) -> tuple[dict, dict[str, str]]:
@@ -262,6 +248,7 @@ def constraints_from_table(table: dict) -> tuple[dict, dict[str, str]]:
         if val is False:  # false switches the constraint off
             kw[key] = None
         elif isinstance(val, bool) or not isinstance(val, (int, float)) or not math.isfinite(val):
+            not_text(f"constraints.{key}", val, "a finite number, or false to switch it off")
             raise CliError(f"constraints.{key} must be a finite number, or false to switch it off, got {val!r}")
         else:
             kw[key] = float(val)
@@ -331,7 +318,7 @@ def _start_design(des: dict, kw: dict, names: dict[str, str], plant, args=None) 
     """The [design] section, overridden by the design flags of ``args`` (``--observer --wc --wo --wr --b0``), as
     the start design on ``plant`` (GPIO: the default free parameters are wo alone); a value the plant has no
     default for is required. Errors name the flag or the key the value came from."""
-    from eadrc.cli import designs_from_args
+    from eadrc.cli import designs_from_args, toml_design_text
 
     flag = {k: getattr(args, k, None) for k in DESIGN_KEYS}
     observer = flag["observer"] if flag["observer"] is not None else des.get("observer", "reso")
@@ -353,11 +340,7 @@ def _start_design(des: dict, kw: dict, names: dict[str, str], plant, args=None) 
         if v is None:
             where_key[key] = f"design.{key} (or --{key})" if des else f"--{key} (or [design] {key})"
             continue
-        items = v if key == "wr" and isinstance(v, list) else [v]
-        if not items or any(isinstance(x, bool) or not isinstance(x, (int, float)) for x in items):
-            form = "a number or a list of numbers [rad/s]" if key == "wr" else "a number"
-            raise CliError(f"design.{key} must be {form}, got {v!r}")
-        text[key] = ",".join(repr(float(x)) if isinstance(x, float) or abs(x) < 1e300 else str(x) for x in items)
+        text[key] = toml_design_text(f"design.{key}", v, key)
     ns = argparse.Namespace(observer=observer, wc=text.get("wc"), wo=text.get("wo"), wr=text.get("wr"),
                             b0=text.get("b0"))
     return designs_from_args(ns, prefix="design.", plant=plant, names=where_key)
