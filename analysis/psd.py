@@ -307,7 +307,7 @@ def read_csv_table(path: str | Path, columns: Sequence[str], *, optional: Sequen
     holds several runs, ``run`` selects one (an error lists the runs otherwise; ``run_flag`` is how the
     messages call the selector). At most ``max_rows`` data rows (default ``LIMITS["csv_rows"]``); a malformed
     file (a field longer than the csv module's limit, bytes that are not UTF-8 text) is an :class:`InputError`
-    naming the file and the line.
+    naming the file and the line, and so is a NaN or Inf in a column read (of the run chosen).
     """
     from ..design.limits import LIMITS
 
@@ -335,6 +335,7 @@ def read_csv_table(path: str | Path, columns: Sequence[str], *, optional: Sequen
             values = [array.array("d") for _ in names]
             codes = array.array("l")
             runs: dict[str, int] = {}
+            nonfinite: dict[int, tuple[int, str, str]] = {}
             reader = csv.reader(fh, delimiter=delim, skipinitialspace=True)
             nrows = 0
             for r in reader:
@@ -349,10 +350,13 @@ def read_csv_table(path: str | Path, columns: Sequence[str], *, optional: Sequen
                     codes.append(runs.setdefault(label, len(runs)))
                 for c, j, out in zip(names, idx, values, strict=True):
                     try:
-                        out.append(float(r[j]))
+                        v = float(r[j])
                     except (ValueError, IndexError) as exc:
                         raise InputError(f"column {c!r} of {path} is not numeric at line {line}: "
                                          f"{str(exc)[:80]}") from None
+                    if not math.isfinite(v):  # the first NaN or Inf of each run, named once its run is chosen
+                        nonfinite.setdefault(codes[-1] if jr is not None else 0, (line, c, r[j].strip()[:20]))
+                    out.append(v)
         except csv.Error as exc:
             raise InputError(f"{path}: not a valid CSV file at line {line}: {exc}") from None
         except UnicodeDecodeError:
@@ -373,6 +377,9 @@ def read_csv_table(path: str | Path, columns: Sequence[str], *, optional: Sequen
         if len(labels) > 1:
             mask = np.frombuffer(codes, dtype=np.dtype("l")) == runs[chosen]
             cols = {c: v[mask] for c, v in cols.items()}
+    bad = nonfinite.get(runs[chosen] if chosen is not None else 0)
+    if bad is not None:
+        raise InputError(f"{path} line {bad[0]}: column {bad[1]!r} holds {bad[2]!r}, not a finite number")
     return CsvTable(columns=cols, header=header, delimiter=delim, runs=labels, run=chosen, rows=nrows)
 
 

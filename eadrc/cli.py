@@ -382,20 +382,10 @@ def add_design_flags(p: argparse.ArgumentParser, *, lists: bool = False) -> None
 
 def read_toml(path: str) -> dict:
     """The TOML document of the command's FILE argument; a missing, unreadable or invalid file is a one-line
-    :class:`CliError` (``tune`` and ``robust`` read their FILE through it)."""
-    import tomllib
-    from pathlib import Path
+    error naming ``FILE`` (``tune`` and ``robust`` read their FILE through it; :func:`eadrc.inputs.read_toml`)."""
+    from eadrc.inputs import read_toml as read
 
-    try:
-        return tomllib.loads(Path(path).read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise CliError(f"FILE not found: {path}") from None
-    except IsADirectoryError:
-        raise CliError(f"FILE {path!r} is a directory, not a TOML file") from None
-    except UnicodeDecodeError:
-        raise CliError(f"FILE {path!r} is not a UTF-8 text file") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise CliError(f"FILE is not valid TOML: {str(exc).splitlines()[0]}") from None
+    return read("FILE", path)
 
 
 def add_plant_flag(p: argparse.ArgumentParser) -> None:

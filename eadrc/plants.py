@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import csv
 import math
-import tomllib
 from collections.abc import Mapping
 from functools import cache
 from importlib import resources
@@ -25,6 +24,7 @@ from pathlib import Path
 from .design import InputError
 from .design.limits import LIMITS
 from .design.plant import PlantBase, defaults_from_table, from_table
+from .inputs import open_input, read_toml
 
 __all__ = ["DEFAULT_PLANT", "builtin_names", "builtin_description", "load_plant", "plant_from_document",
            "read_frd_csv", "builtin_name_of"]
@@ -81,20 +81,8 @@ def load_plant(spec: str | Path, name: str = "--plant") -> PlantBase:
     return _load_file(path, name)
 
 
-def _open(path: Path, name: str, mode: str = "rb", **kwargs):
-    """``open(path)``, an OSError becoming a one-line InputError that names ``name`` and the file."""
-    try:
-        return open(path, mode, **kwargs)
-    except OSError as exc:
-        raise InputError(f"{name}: cannot read {str(path)!r}: {exc.strerror or exc}") from None
-
-
 def _load_file(path: Path, name: str) -> PlantBase:
-    with _open(path, name) as f:
-        try:
-            doc = tomllib.load(f)
-        except tomllib.TOMLDecodeError as exc:
-            raise InputError(f"{name}: {path.name} is not valid TOML: {exc}") from None
+    doc = read_toml(name, path)
     extra = [k for k in doc if k not in ("plant", "defaults")]
     if extra:
         raise InputError(f"{name}: {path.name}: unknown table {extra[0]!r} (a plant file has [plant] and "
@@ -129,7 +117,7 @@ def read_frd_csv(path: Path, name: str = "file") -> tuple[list[float], list[floa
     hi = int(LIMITS["frd_points"].hi)
     cols: tuple[list[float], list[float], list[float]] = ([], [], [])
     csv.field_size_limit(1 << 16)
-    with _open(path, name, "r", newline="", encoding="utf-8") as f:
+    with open_input(name, path, "r", newline="", encoding="utf-8") as f:
         rows = csv.reader(f)
         try:
             header = next(rows, None)
@@ -143,13 +131,14 @@ def read_frd_csv(path: Path, name: str = "file") -> tuple[list[float], list[floa
                     raise InputError(f"{name}: {path.name} has more than {hi} rows")
                 if len(row) != 3:
                     raise InputError(f"{name}: {path.name} line {i}: expected 3 values, got {len(row)}")
-                for col, text in zip(cols, row, strict=True):
+                for col, head, text in zip(cols, ("w", "mag", "phase_deg"), row, strict=True):
                     try:
                         v = float(text)
                     except ValueError:
-                        raise InputError(f"{name}: {path.name} line {i}: {text!r} is not a number") from None
+                        raise InputError(f"{name}: {path.name} line {i}, column {head!r}: {text!r} is not a "
+                                         "number") from None
                     if not math.isfinite(v):
-                        raise InputError(f"{name}: {path.name} line {i}: {text!r} is not finite")
+                        raise InputError(f"{name}: {path.name} line {i}, column {head!r}: {text!r} is not finite")
                     col.append(v)
         except csv.Error as exc:
             raise InputError(f"{name}: {path.name}: {exc}") from None

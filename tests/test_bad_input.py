@@ -290,7 +290,7 @@ row("identify {d}/j.csv --column a", "within 1 % of the median",
     files={"j.csv": "t,a\n" + "".join(f"{k / 1000 + 5e-4 * (k >= 30):.6f},{np.sin(k)}\n" for k in range(64))})
 row("identify {d}/b.csv --column a", "--time-column",                   # time goes back at sample 40
     files={"b.csv": "time,a\n" + "".join(f"{(k - 20 * (k >= 40)) / 1000},{np.sin(k)}\n" for k in range(64))})
-row("identify {d}/n.csv --column a", "--time-column",
+row("identify {d}/n.csv --column a", ("n.csv line 11: column 't' holds 'nan'", "not a finite number"),
     files={"n.csv": "t,a\n" + "".join(f"{'nan' if k == 9 else k / 1000},{np.sin(k)}\n" for k in range(64))})
 row("identify {d}/f.csv --column a", "--time-column",                   # fs = 1e12 Hz: above the fs limit
     files={"f.csv": "t,a\n" + "".join(f"{k * 1e-12!r},{np.sin(k)}\n" for k in range(64))})
@@ -483,8 +483,8 @@ row("codegen --config {d}/a.toml --out {d}/c", "adaptive.wr_min", files={"a.toml
 RU = '[uncertainty]\nseed = 1\n"inertias[1]" = { relative = 0.2 }\n'
 RB = "robust {d}/u.toml"
 row("robust", "FILE.toml")
-row("robust {d}/missing.toml", "FILE not found")
-row(RB, "FILE is not valid TOML", files={"u.toml": "[uncertainty\n"})
+row("robust {d}/missing.toml", ("FILE: cannot read '", "missing.toml': No such file or directory"))
+row(RB, ("FILE: '", "u.toml' is not valid TOML"), files={"u.toml": "[uncertainty\n"})
 row(RB, "has no [uncertainty] table", files={"u.toml": "[design]\nwo = 150\n"})
 row(RB, "unknown section [bogus]", files={"u.toml": RU + "[bogus]\nx = 1\n"})
 row(RB, "design.bogus", files={"u.toml": RU + "[design]\nbogus = 1\n"})
@@ -601,6 +601,29 @@ row("codegen --out {d}/missing/x --config {d}/c.toml", ("--out", PARENT), files=
 row("tune --emit-c {d}/missing/x --no-simulate", ("--emit-c", PARENT))
 row("demo --out {d}/missing/x", ("--out", PARENT))
 row("codegen --out {d}/f.txt/x", ("--out", "is not a directory"), files={"f.txt": "x"})
+
+
+# --- a message names its place: the file (and the column and line of a CSV); a missing file reads the same ------
+NOFILE = "cannot read '"
+for argv, name in (("tune {d}/x.toml", "FILE"), ("robust {d}/x.toml", "FILE"), ("codegen --config {d}/x.toml",
+                   "--config"), ("margins --plant {d}/x.toml", "--plant"), ("derive --plant {d}/x.toml", "--plant"),
+                   ("simulate --experiment exp1 --plant {d}/x.toml", "--plant"),
+                   ("identify {d}/x.toml --column a --fs 1", "FILE")):
+    row(argv, (f"{name}: {NOFILE}", "x.toml': No such file or directory"))
+    row(argv.replace("x.toml", "dir.toml"), (f"{name}: {NOFILE}", "dir.toml': Is a directory"),
+        files={"dir.toml/keep": ""})
+row("margins --plant {d}/p.toml --b0 270" + MFLAGS, ("[plant] file: cannot read '", "none.csv': No such file"),
+    files={"p.toml": MFRD.replace("s.csv", "none.csv")})
+row("tune {d}/p.toml", ("[plant] file: cannot read '", "none.csv': No such file"),
+    files={"p.toml": MFRD.replace("s.csv", "none.csv")})
+SIG_NAN = "t,a\n" + "".join(f"{k / 1000},{'nan' if k == 7 else np.sin(k)}\n" for k in range(64))
+row("identify {d}/s.csv --column a", ("s.csv line 9: column 'a' holds 'nan'", "finite"), files={"s.csv": SIG_NAN})
+row("identify {d}/s.csv --column a --fs 1000", "s.csv line 9: column 'a'", files={"s.csv": SIG_NAN})
+row("identify {d}/m.csv --column a --run B", "m.csv line 69: column 'a' holds 'inf'",
+    files={"m.csv": "run,t,a\n" + "".join(f"{r},{k / 1000},{'inf' if (r, k) == ('B', 3) else np.sin(k)}\n"
+                                           for r in "AB" for k in range(64))})
+row("margins --plant {d}/p.toml --b0 270" + MFLAGS, "s.csv line 4, column 'mag': 'nan' is not finite",
+    files={"p.toml": MFRD, "s.csv": "w,mag,phase_deg\n1,1,0\n2,1,0\n3,nan,0\n"})
 
 
 @pytest.mark.parametrize("argv, kind, needle, files", ROWS, ids=[f"{i}:{' '.join(r[0])[:60]}" for i, r in

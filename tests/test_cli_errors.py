@@ -74,3 +74,15 @@ def test_an_output_directory_is_created_but_not_its_missing_parents(tmp_path, mo
     monkeypatch.setattr(demo.Outputs, "directory", staticmethod(directory))
     assert main(["demo"]) == 2 and main(["demo", "--out", str(tmp_path / "d")]) == 2
     assert seen == [("build/demo", True), (str(tmp_path / "d"), False)]
+
+
+def test_a_nan_in_another_run_of_the_csv_does_not_stop_the_run_chosen(tmp_path, capsys):
+    import numpy as np
+
+    f = tmp_path / "m.csv"
+    f.write_text("run,t,a\n" + "".join(f"{r},{k / 1000},{'nan' if (r, k) == ('B', 5) else np.sin(0.3 * k)}\n"
+                                       for r in "AB" for k in range(64)))
+    assert main(["identify", str(f), "--column", "a", "--run", "A"]) == 0
+    capsys.readouterr()
+    assert main(["identify", str(f), "--column", "a", "--run", "B"]) == 2
+    assert capsys.readouterr().err == f"eadrc: error: {f} line 71: column 'a' holds 'nan', not a finite number\n"

@@ -17,7 +17,6 @@ Nyquist criterion.
 from __future__ import annotations
 
 import argparse
-import tomllib
 from pathlib import Path
 
 from eadrc.cli import (
@@ -80,15 +79,9 @@ CHOICES = {"observer": ("reso", "gpio"), "method": ("zoh", "euler"), "law": ("fr
 
 def _config(path: str) -> tuple[dict, dict]:
     """The values of a TOML file, checked for type (numbers within the limits); and each key's name there."""
-    try:
-        with open(path, "rb") as fh:
-            data = tomllib.load(fh)
-    except OSError as exc:
-        raise CliError(f"--config: cannot read {path!r}: {exc.strerror}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise CliError(f"--config: {path!r} is not valid TOML: {str(exc).splitlines()[0]}") from None
-    except UnicodeDecodeError:
-        raise CliError(f"--config: {path!r} is not a UTF-8 text file") from None
+    from eadrc.inputs import read_toml
+
+    data = read_toml("--config", path)
     data["__adaptive__"] = adaptive.split_table(data)
     flat = {k: v for k, v in data.items() if k not in ("design", "codegen", "__adaptive__")}
     where = {k: k for k in flat}

@@ -117,8 +117,10 @@ def _read(args):
     optional = () if fs is not None else (args.time_column,) if args.time_column is not None else TIME_COLUMNS
     try:
         table = read_csv_table(args.file, [args.column], optional=optional, run=args.run, run_flag="--run")
-    except OSError as exc:
-        raise CliError(f"cannot read {args.file}: {exc.strerror}") from None
+    except OSError as exc:  # the words of every command's input file (eadrc.inputs)
+        from eadrc.inputs import cannot_read
+
+        raise cannot_read("FILE", args.file, exc) from None
     x = table.columns[args.column]
     source = f"{args.file}:{args.column}" + (f" (run {table.run!r})" if table.run is not None else "")
     if x.size < LIMITS["csv_rows"].lo:

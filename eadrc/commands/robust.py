@@ -121,7 +121,7 @@ def _plant(args, data: dict):
     from eadrc.plants import plant_from_document
 
     try:
-        return plant_from_document(data, Path(args.file).resolve().parent)
+        return plant_from_document(data, Path(args.file).parent)
     except OSError as exc:
         raise CliError(f"[plant] file: {exc.strerror or exc}: {exc.filename}") from None
 

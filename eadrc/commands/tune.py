@@ -309,7 +309,7 @@ def _plant(args, data: dict):
     from eadrc.plants import plant_from_document
 
     try:
-        return plant_from_document(data, Path(args.file).resolve().parent)
+        return plant_from_document(data, Path(args.file).parent)
     except OSError as exc:
         raise CliError(f"[plant] file: {exc.strerror or exc}: {exc.filename}") from None
 
@@ -480,7 +480,7 @@ def run(args) -> int:
         exp1 = exp1_comparison(res)
     elif not args.no_simulate:
         print(f"eadrc: tune: no Exp1 comparison: {skip}", file=sys.stderr)
-    from eadrc.export import tune_document, write_mat
+    from eadrc.export import discrete_units, tune_document, write_mat
 
     doc = with_plant(tune_document(res.to_dict(exp1), emitted_controller(res)), design.plant, design.observer.n)
     if job.uncertainty is not None:
@@ -511,7 +511,7 @@ def run(args) -> int:
 
             plot_tuning(res, staged.stage(plot))
         if mat is not None:
-            write_mat(staged.stage(mat), doc["discrete"])
+            write_mat(staged.stage(mat), doc["discrete"], discrete_units(design.plant, design.observer.n))
     if args.json:
         print(json.dumps(doc, indent=2))
     else:
