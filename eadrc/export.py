@@ -14,7 +14,8 @@ The discrete controller (:func:`discrete_document`) is exported with the arrays 
     xbar = Ad*xhat + Bd*u + Lp*nu         prediction with the applied command
 
 :func:`write_mat` writes the same arrays with :func:`scipy.io.savemat` (column vectors ``Bd``, ``Lc``, ``Lp``,
-``L``; row vectors ``Kw``, ``k``; ``Inf`` for an unlimited command; the units as the struct ``units``).
+``L``; row vectors ``Kw``, ``k``; ``Inf`` for an unlimited command; the units as the struct ``units``, in the
+plant's units as in the JSON: :func:`discrete_units`).
 """
 
 from __future__ import annotations
@@ -34,7 +35,7 @@ __all__ = ["MARGINS_UNITS", "METRIC_UNITS", "EXP1_METRICS", "SIMULATE_UNITS", "D
            "TUNE_UNITS", "LMI_UNITS", "DERIVE_UNITS", "crossing_unit", "margins_document", "simulate_document",
            "discrete_document", "tune_document", "lmi_document", "derive_document", "mat_arrays", "write_mat",
            "MAT_KEYS", "units_for", "with_plant", "ADAPTIVE_UNITS", "EXP5_UNITS", "FROZEN_MARGINS_UNITS",
-           "exp5_document", "frozen_margins_document"]
+           "exp5_document", "frozen_margins_document", "discrete_units"]
 
 B0_UNIT = "rad/(s^2 N m)"
 """Unit of the input gain b0 (1/J1: the error model is e'' + k2 e' = -b0 tau + F with e in rad, tau in N m)."""
@@ -327,10 +328,27 @@ def derive_document(doc: Mapping, dd: DiscreteDesign | None, which: str) -> dict
             "units": dict(DERIVE_UNITS)}
 
 
-def mat_arrays(discrete: Mapping) -> dict:
+def discrete_units(plant, n: int = 2) -> dict[str, str]:
+    """The units of a :func:`discrete_document` on ``plant`` with an observer of plant order ``n``: the JSON
+    ``discrete.*`` units (:func:`with_plant`) and the ``.mat`` file's ``units`` (:func:`write_mat`) both come from
+    here, through :func:`units_for`.
+
+    Examples
+    --------
+    >>> from eadrc.design.plant import TfPlant
+    >>> p = TfPlant(num=(1.0,), den=(1.0, 2.0, 0.0, 0.0, 0.0), input_unit="V", output_unit="rad/s")
+    >>> u = discrete_units(p, 4)
+    >>> u["b0"], u["u_max"], u["kx"]
+    ('(rad/s)/(s^4 V)', 'V (null: unlimited)', 'V/(rad/s)')
+    """
+    return units_for(DISCRETE_UNITS, plant, n)
+
+
+def mat_arrays(discrete: Mapping, units: Mapping[str, str]) -> dict:
     """The ``.mat`` variables of a :func:`discrete_document`: float arrays, column vectors ``Bd``, ``Lc``, ``Lp``,
-    ``L``, ``wr``, row vectors ``Kw``, ``k``; ``u_min``/``u_max`` -Inf/Inf when unlimited; ``units`` a struct;
-    ``states``, ``observer``, ``method``, ``law`` strings."""
+    ``L``, ``wr``, row vectors ``Kw``, ``k``; ``u_min``/``u_max`` -Inf/Inf when unlimited; ``states``,
+    ``observer``, ``method``, ``law`` strings; ``units`` a struct: ``units`` (the plant's, :func:`discrete_units`)
+    with the limits' "null: unlimited" said as the ``-Inf``/``Inf`` the file stores."""
     col = ("Bd", "Lc", "Lp", "L", "wr")
     row = ("Kw", "k")
     out: dict = {}
@@ -351,11 +369,12 @@ def mat_arrays(discrete: Mapping) -> dict:
     out["states"] = np.array(list(discrete["states"]), dtype=object)
     for key in ("observer", "method", "law"):
         out[key] = str(discrete[key])
-    out["units"] = {k: v for k, v in DISCRETE_UNITS.items()}
+    out["units"] = {k: v.replace("(null: unlimited)", f"({'-' if k == 'u_min' else ''}Inf: unlimited)")
+                    for k, v in units.items()}
     return out
 
 
-def write_mat(path: str | Path, discrete: Mapping) -> None:
+def write_mat(path: str | Path, discrete: Mapping, units: Mapping[str, str]) -> None:
     """Write :func:`mat_arrays` of ``discrete`` to ``path`` (:func:`scipy.io.savemat`, MATLAB 5 format).
 
     Parameters
@@ -364,8 +383,10 @@ def write_mat(path: str | Path, discrete: Mapping) -> None:
         The file (written as given: the command passes the temporary name of :class:`eadrc.cli.Outputs`).
     discrete : mapping
         A :func:`discrete_document`.
+    units : mapping
+        Its units in the plant's words (:func:`discrete_units`: the same as the JSON document's).
     """
     import scipy.io
 
     with open(path, "wb") as fh:
-        scipy.io.savemat(fh, mat_arrays(discrete), do_compression=False, oned_as="column")
+        scipy.io.savemat(fh, mat_arrays(discrete, units), do_compression=False, oned_as="column")

@@ -17,6 +17,9 @@ MODULES = [
     "eadrc.codegen.printer",
     "eadrc.codegen.source",
     "eadrc.cli",
+    "eadrc.inputs",
+    "eadrc.export",
+    "eadrc.design._validate",
     "eadrc.analysis.frequency",
     "eadrc.analysis.references",
 ]

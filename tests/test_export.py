@@ -12,6 +12,7 @@ from eadrc.design import Design, initial_state, step
 
 from eadrc.cli import main
 from eadrc.export import (
+    DISCRETE_UNITS,
     MARGINS_UNITS,
     MAT_KEYS,
     METRIC_UNITS,
@@ -70,7 +71,7 @@ def test_mat_round_trip_equals_the_json_arrays_exactly(tmp_path):
     dd = Design().discretize(1e-3)  # unlimited command: -Inf/Inf in the .mat, null in JSON
     doc = json.loads(json.dumps(discrete_document(dd)))
     f = tmp_path / "c.mat"
-    write_mat(f, doc)
+    write_mat(f, doc, DISCRETE_UNITS)
     m = scipy.io.loadmat(f)
     for key in MAT_KEYS:
         want = doc[key]
@@ -81,13 +82,30 @@ def test_mat_round_trip_equals_the_json_arrays_exactly(tmp_path):
     assert m["Ad"].shape == (5, 5) and m["Bd"].shape == (5, 1) and m["Kw"].shape == (1, 5)
     assert [str(s[0]) for s in m["states"].ravel()] == ["e", "e_d1", "F", "Fw1_d1", "Fw1_d2"]
     assert str(m["units"]["kx"][0, 0][0]) == "N m/rad"
+    # the units say what the file stores for an unlimited command: -Inf/Inf (JSON: null)
+    assert str(m["units"]["u_min"][0, 0][0]) == "N m (-Inf: unlimited)" and m["u_min"][0, 0] == -math.inf
+    assert str(m["units"]["u_max"][0, 0][0]) == "N m (Inf: unlimited)" and m["u_max"][0, 0] == math.inf
     assert doc["k"] == [64.0, 16.0] and doc["L"][0] == pytest.approx(734.0)
     assert doc["kx"] == pytest.approx(64.0 / doc["b0"], rel=1e-15)
 
 
+def test_mat_units_are_the_json_units_of_the_plant(tmp_path, capsys):
+    # the buck-fed motor: input V, output rad/s, plant order 4; the .mat once had the ECP 205a's N m and rad
+    f = tmp_path / "buck.mat"
+    doc = _json(capsys, "derive", "--plant", "buck-dc-motor", "--format", "json", "--wc", "100", "--wo", "2000",
+                "--wr", "6.28", "--ts", "5e-5", "--mat", str(f))
+    m = scipy.io.loadmat(f)
+    mat_units = {k: str(m["units"][k][0, 0][0]) for k in m["units"].dtype.names}
+    json_units = {k.removeprefix("discrete."): v for k, v in doc["units"].items() if k.startswith("discrete.")}
+    assert mat_units == {k: v.replace("(null:", "(-Inf:" if k == "u_min" else "(Inf:") for k, v in json_units.items()}
+    assert mat_units["b0"] == "(rad/s)/(s^4 V)" and mat_units["kx"] == "V/(rad/s)" and mat_units["e_max"] == "rad/s"
+    assert mat_units["u_max"] == "V (Inf: unlimited)" and m["u_max"][0, 0] == doc["discrete"]["u_max"] == 32.0
+    assert not [u for u in mat_units.values() if "N m" in u or u.split(" ")[0] == "rad"]
+
+
 def test_mat_arrays_shapes():
     doc = discrete_document(Design(observer=Design().observer, wo=120.0).discretize(2e-3, u_max=2.0))
-    a = mat_arrays(doc)
+    a = mat_arrays(doc, DISCRETE_UNITS)
     assert a["u_max"][0, 0] == 2.0 and a["u_min"][0, 0] == -2.0 and a["ts"][0, 0] == 2e-3
     assert a["L"].shape == (5, 1) and a["k"].shape == (1, 2)
 

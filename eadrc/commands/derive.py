@@ -217,10 +217,10 @@ def run(args) -> int:
     pd = None if plant is None else plant_derivation(plant)
     if mat is not None:
         from eadrc.cli import Outputs
-        from eadrc.export import discrete_document, write_mat
+        from eadrc.export import discrete_document, discrete_units, write_mat
 
-        with Outputs() as staged:
-            write_mat(staged.stage(mat), discrete_document(dd))
+        with Outputs() as staged:  # the units of the JSON document's discrete.* (the plant's)
+            write_mat(staged.stage(mat), discrete_document(dd), discrete_units(dd.design.plant, dd.design.observer.n))
     if args.format == "json":
         from eadrc.export import derive_document, with_plant
 
