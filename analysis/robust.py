@@ -44,7 +44,7 @@ from .tuning.verify import constraint_values
 
 __all__ = ["RobustJob", "RobustSample", "RobustSummary", "RobustResult", "Percentiles", "run_batch", "robust",
            "MARGIN_KEYS", "PERCENTILES", "DEFAULT_BATCH", "MAX_SAMPLES", "simulate_samples", "sample_seed",
-           "SensitivityEnvelope", "sensitivity_envelope"]
+           "SensitivityEnvelope", "sensitivity_envelope", "worker_lost_note"]
 
 MARGIN_KEYS = ("gm_upper_db", "gm_lower_db", "pm_deg", "disk_margin", "delay_margin_s")
 """The margins of every sample (fields of :class:`~eadrc.analysis.frequency.MarginResult`)."""
@@ -371,7 +371,8 @@ def robust(design: Design, uncertainty: Uncertainty, n_samples: int, *, ts: floa
            duration: float = 20.0, batch: int = DEFAULT_BATCH, workers: int | None = None,
            scheduler: str | None = None, keep: int | None = None,
            progress: Callable[[int, int], None] | None = None,
-           on_samples: Callable[[list[RobustSample]], None] | None = None) -> RobustResult:
+           on_samples: Callable[[list[RobustSample]], None] | None = None,
+           on_warning: Callable[[str], None] | None = None) -> RobustResult:
     """Monte Carlo over ``uncertainty``: ``n_samples`` perturbed plants under the controller ``design``.
 
     Parameters
@@ -405,6 +406,10 @@ def robust(design: Design, uncertainty: Uncertainty, n_samples: int, *, ts: floa
         Called as ``progress(done, total)`` after each batch, in index order.
     on_samples : callable or None
         Called with each batch's samples in index order as soon as they are known (streaming output).
+    on_warning : callable or None
+        Called with one line (:func:`worker_lost_note`) for every worker of a cluster that is lost during the
+        run (Dask re-runs its tasks on the others; the result is the same), at most a second after the next batch
+        is in; the count is ``timings["workers_lost"]``.
 
     Returns
     -------
@@ -474,13 +479,54 @@ def robust(design: Design, uncertainty: Uncertainty, n_samples: int, *, ts: floa
             take(dask.compute(dask.delayed(run_batch, pure=False)(job, a, b), scheduler="synchronous")[0])
         timings["compute_s"] = time.perf_counter() - t0
     else:
-        timings.update(_distributed(job, spans, workers, scheduler, take))
+        timings.update(_distributed(job, spans, workers, scheduler, take, on_warning))
     return RobustResult(job, acc.summary(), tuple(kept), timings)
 
 
+def worker_lost_note(address: str) -> str:
+    """The words for a worker of the cluster that left during the run (Dask re-runs its tasks elsewhere).
+
+    Examples
+    --------
+    >>> worker_lost_note("tcp://127.0.0.1:4242").split(" during ")[0]
+    'Dask worker tcp://127.0.0.1:4242 was lost'
+    """
+    return (f"Dask worker {address} was lost during the run: its tasks are re-run on the other workers (the result "
+            "does not change)")
+
+
+class _WorkerWatch:
+    """The workers of a cluster, looked at every ``every`` seconds and at the end: one that has left is reported
+    through ``on_warning`` (a crash, a killed process, a lost connection; Dask re-runs its tasks).
+
+    The scheduler's own event log is not used: a subscriber of its "all" topic gets a replication event it cannot
+    serialise (distributed 2026.11), which breaks the client's connection. Asking for the workers
+    (``Client.nthreads``, one call) is cheap; a worker that joins later (a restarted one) is watched as well.
+    """
+
+    def __init__(self, client, on_warning: Callable[[str], None] | None, every: float = 1.0) -> None:
+        self.client, self.on_warning, self.every = client, on_warning, every
+        self.known = set(client.nthreads())
+        self.lost: list[str] = []
+        self.last = time.perf_counter()
+
+    def look(self, force: bool = False) -> None:
+        if not force and time.perf_counter() - self.last < self.every:
+            return
+        self.last = time.perf_counter()
+        now = set(self.client.nthreads())
+        for address in sorted(self.known - now):
+            self.lost.append(address)
+            if self.on_warning is not None:
+                self.on_warning(worker_lost_note(address))
+        self.known = now
+
+
 def _distributed(job: RobustJob, spans: list[tuple[int, int]], workers: int | None, scheduler: str | None,
-                 take: Callable[[list[RobustSample]], None]) -> dict:
-    """Run the batches on a local cluster (``workers``) or an existing scheduler; hand them to ``take`` in order."""
+                 take: Callable[[list[RobustSample]], None],
+                 on_warning: Callable[[str], None] | None = None) -> dict:
+    """Run the batches on a local cluster (``workers``) or an existing scheduler; hand them to ``take`` in order;
+    a worker lost meanwhile is said through ``on_warning`` (Dask re-runs its tasks)."""
     from distributed import Client, LocalCluster, as_completed
 
     t0 = time.perf_counter()
@@ -498,6 +544,7 @@ def _distributed(job: RobustJob, spans: list[tuple[int, int]], workers: int | No
                 raise InputError(f"scheduler {scheduler!r}: cannot connect ({exc})") from None
             where = scheduler
         try:
+            watch = _WorkerWatch(client, on_warning)
             startup = time.perf_counter() - t0
             t1 = time.perf_counter()
             job_f = client.scatter(job, broadcast=True)
@@ -509,18 +556,21 @@ def _distributed(job: RobustJob, spans: list[tuple[int, int]], workers: int | No
             ready: dict[int, list] = {}
             nxt = 0
             for fut in as_completed(futures):
+                watch.look()
                 ready[order[fut.key]] = fut.result()
                 fut.release()
                 while nxt in ready:
                     take(ready.pop(nxt))
                     nxt += 1
             compute = time.perf_counter() - t1
+            watch.look(force=True)
         finally:
             client.close()
     finally:
         if cluster is not None:
             cluster.close()
-    return {"scheduler": where, "startup_s": startup, "warmup_s": warm, "compute_s": compute}
+    return {"scheduler": where, "startup_s": startup, "warmup_s": warm, "compute_s": compute,
+            "workers_lost": len(watch.lost)}
 
 
 def _warm(job: RobustJob) -> None:

@@ -213,24 +213,59 @@ def test_cli_design_table_and_flags(tmp_path, capsys):
     assert json.loads(capsys.readouterr().out)["design"]["wo"] == 140.0
 
 
+def _screen(text: str) -> list[str]:
+    """The lines a terminal shows for ``text``: ``\\r`` returns to the start of the line, characters overwrite."""
+    lines, cur, col = [], [], 0
+    for ch in text:
+        if ch == "\r":
+            col = 0
+        elif ch == "\n":
+            lines.append("".join(cur).rstrip())
+            cur, col = [], 0
+        else:
+            cur[col:col + 1] = [ch]
+            col += 1
+    return lines + (["".join(cur).rstrip()] if cur else [])
+
+
 def test_progress_bar_only_after_a_couple_of_seconds():
     import io
 
-    from eadrc.commands.robust import PROGRESS_AFTER_S, _progress
+    from eadrc.commands.robust import PROGRESS_AFTER_S, ProgressLine
 
-    buf = io.StringIO()
-    show = _progress(0.0 - 0.0, buf)  # started at t = 0 of perf_counter: long ago
-    show(5, 10)
-    show(10, 10)
-    text = buf.getvalue()
-    assert "5/10 samples" in text and "10/10 samples" in text and text.endswith("\n")
-    import time
-
+    now = [0.5 * PROGRESS_AFTER_S]
     quiet = io.StringIO()
-    show = _progress(time.perf_counter(), quiet)
+    show = ProgressLine(0.0, quiet, clock=lambda: now[0])
     show(1, 10)
-    show(10, 10)
+    show(10, 10)  # a short run: no bar at all
     assert quiet.getvalue() == "" and PROGRESS_AFTER_S >= 1.0
+    buf = io.StringIO()
+    show = ProgressLine(0.0, buf, clock=lambda: now[0])
+    for t, done in ((3.0, 4), (30.0, 100), (34.0, 399), (34.2, 400)):  # the text shrinks from line to line
+        now[0] = t
+        show(done, 400)
+    text = buf.getvalue()
+    assert text.endswith("\n") and text.count("\n") == 1 and "~90 s left" in text
+    # on the terminal: one line, the last text and nothing of the longer ones before it; the total time, no estimate
+    assert _screen(text) == ["robust: [" + "#" * 30 + "] 400/400 samples in 34.2 s"]
+
+
+def test_progress_bar_makes_room_for_a_warning_line():
+    import io
+
+    from eadrc.commands.robust import ProgressLine
+
+    now = [10.0]
+    buf = io.StringIO()
+    show = ProgressLine(0.0, buf, clock=lambda: now[0])
+    show(100, 400)
+    show.clear()
+    print("eadrc: warning: Dask worker tcp://127.0.0.1:1 was lost during the run", file=buf)
+    show.redraw()
+    now[0] = 40.0
+    show(400, 400)
+    assert _screen(buf.getvalue()) == ["eadrc: warning: Dask worker tcp://127.0.0.1:1 was lost during the run",
+                                       "robust: [" + "#" * 30 + "] 400/400 samples in 40.0 s"]
 
 
 @pytest.mark.slow
@@ -286,3 +321,48 @@ def test_cli_simulate_json_has_metric_units(tmp_path, capsys):
     m = doc["samples"][0]["metrics"]
     assert m["rms_error"] > 0 and doc["units"]["samples[].metrics.rms_error"] == "rad"
     assert doc["units"]["summary.percentiles.metric.control_rms.p50"] == "N m"
+
+
+@pytest.mark.slow
+def test_a_lost_worker_is_said_once_and_the_result_is_the_in_process_one(run12, tmp_path, capsys, monkeypatch):
+    import os
+    import signal
+
+    from distributed import Client, LocalCluster
+
+    import eadrc.commands.robust as robust_cmd
+
+    cluster = LocalCluster(n_workers=2, processes=True, threads_per_worker=1, host="127.0.0.1",
+                           dashboard_address=None)
+    try:
+        with Client(cluster) as c:
+            pids = c.run(os.getpid)
+        victim = [sorted(pids.values())[0]]
+
+        class KillOnce:  # the progress bar of a terminal run: when the first batch is in, one worker is killed
+            def __init__(self, *args, **kwargs) -> None:
+                pass
+
+            def __call__(self, done: int, total: int) -> None:
+                if victim:
+                    os.kill(victim.pop(), signal.SIGKILL)
+
+            def clear(self) -> None: ...
+
+            def redraw(self) -> None: ...
+
+        monkeypatch.setattr(robust_cmd, "ProgressLine", KillOnce)
+        monkeypatch.setattr(robust_cmd, "_terminal", lambda: True)
+        f = _toml(tmp_path, UNC_TOML)
+        assert main(["robust", str(f), "--samples", "12", "--batch", "2", "--json", "--scheduler",
+                     cluster.scheduler_address]) == 0
+    finally:
+        cluster.close()
+    captured = capsys.readouterr()
+    doc = json.loads(captured.out)
+    lines = captured.err.splitlines()
+    assert not victim and len(lines) == 1, captured.err
+    assert lines[0].startswith("eadrc: warning: Dask worker tcp://127.0.0.1:") and "re-run" in lines[0]
+    assert doc["timings"]["workers_lost"] == 1
+    want = json.loads(json.dumps(run12.to_dict()))  # the in-process run (batches of 5)
+    assert doc["samples"] == want["samples"] and doc["summary"] == want["summary"]

@@ -17,7 +17,10 @@ batches finish (the first line is a header with the units, the plant and the des
 sample row); ``--plot FILE`` histograms of the margins and the envelope of |S|.
 
 Execution on Dask: in this process by default; ``--workers K`` a local cluster of K processes; ``--scheduler
-ADDRESS`` (or the ``DASK_SCHEDULER_ADDRESS`` environment variable) an existing cluster.
+ADDRESS`` (or the ``DASK_SCHEDULER_ADDRESS`` environment variable) an existing cluster. A worker of the cluster that
+is lost during the run is said in one warning line (Dask re-runs its tasks on the others; the result does not
+change). On a terminal a progress line on stderr shows the samples done and the time left, and ends with the total
+time.
 """
 
 from __future__ import annotations
@@ -40,9 +43,10 @@ from eadrc.cli import (
     read_toml,
     toml_design_text,
     toml_number,
+    warn,
 )
 
-__all__ = ["register", "run", "robust_units", "SECTIONS", "PROGRESS_AFTER_S"]
+__all__ = ["register", "run", "robust_units", "SECTIONS", "PROGRESS_AFTER_S", "ProgressLine"]
 
 SECTIONS = ("plant", "defaults", "uncertainty", "design", "constraints", "tune")
 DESIGN_KEYS = ("observer", "wc", "wo", "wr", "b0")
@@ -193,7 +197,8 @@ def robust_units(job) -> dict[str, str]:
 
         out.update({f"spec.{k}": u for k, u in spec_units(plant).items()})
         out["spec.noise_corner"] = "rad/s"
-    out["timings"] = "s (startup_s, compute_s); batches, batch, workers: counts"
+    out["timings"] = ("s (startup_s, warmup_s, compute_s); batches, batch, workers, workers_lost (workers of the "
+                      "cluster lost during the run, their tasks re-run): counts")
     return out
 
 
@@ -206,28 +211,60 @@ def _param_unit(plant, key: str) -> str:
             else "coefficient of s^k in the denominator (unit: s^k)")
 
 
-def _progress(start: float, stream=None):
-    """``progress(done, total)``: one updated stderr line once the run has taken :data:`PROGRESS_AFTER_S`, ended
-    when the last sample is in."""
-    stream = sys.stderr if stream is None else stream
-    shown = [False]
+class ProgressLine:
+    """The progress bar of a run on a terminal: one stderr line redrawn in place (``\\r``), shown once the run has
+    taken :data:`PROGRESS_AFTER_S`; the bar, the samples done, the time taken and the estimate of the time left.
 
-    def show(done: int, total: int) -> None:
-        elapsed = time.perf_counter() - start
-        if not shown[0] and elapsed < PROGRESS_AFTER_S and done < total:
-            return
-        if not shown[0] and done >= total and elapsed < PROGRESS_AFTER_S:
-            return
-        shown[0] = True
-        width = 30
-        k = int(width * done / total)
-        eta = elapsed * (total - done) / done if done else math.nan
-        print(f"\rrobust: [{'#' * k}{'.' * (width - k)}] {done}/{total} samples, {elapsed:.0f} s"
-              + (f", ~{eta:.0f} s left" if done < total else ""), end="", file=stream, flush=True)
-        if done >= total:
-            print(file=stream, flush=True)
+    Every redraw covers the previous text in full (a shorter line leaves no stale characters), and the last one,
+    when every sample is in, gives the total time instead of an estimate and ends the line. :meth:`clear` and
+    :meth:`redraw` let a warning take a line of its own while the bar is shown.
 
-    return show
+    Parameters
+    ----------
+    start : float
+        When the run started, on ``clock``.
+    stream : file, optional
+        Where the line goes (default ``sys.stderr``).
+    clock : callable
+        Seconds (default :func:`time.perf_counter`).
+    """
+
+    WIDTH = 30
+    """Characters of the bar."""
+
+    def __init__(self, start: float, stream=None, clock=time.perf_counter) -> None:
+        self.start, self.clock = start, clock
+        self.stream = sys.stderr if stream is None else stream
+        self.text = ""  # the line on the screen now ("" while not shown, and once ended)
+        self.last = ""
+
+    def __call__(self, done: int, total: int) -> None:
+        elapsed = self.clock() - self.start
+        if not self.last and elapsed < PROGRESS_AFTER_S:
+            return  # a short run shows no bar, not even its end
+        bar = "#" * int(self.WIDTH * done / total)
+        head = f"robust: [{bar:.<{self.WIDTH}}] {done}/{total} samples"
+        if done < total:
+            eta = elapsed * (total - done) / done if done else math.nan
+            self._draw(f"{head}, {elapsed:.0f} s, ~{eta:.0f} s left")
+        else:
+            self._draw(f"{head} in {elapsed:.1f} s")
+            print(file=self.stream, flush=True)
+            self.text = ""
+
+    def _draw(self, text: str) -> None:
+        print("\r" + text.ljust(len(self.text)), end="", file=self.stream, flush=True)
+        self.text = self.last = text
+
+    def clear(self) -> None:
+        """Blank the line (before another line is printed)."""
+        if self.text:
+            print("\r" + " " * len(self.text) + "\r", end="", file=self.stream, flush=True)
+
+    def redraw(self) -> None:
+        """Draw the line again (after another line was printed)."""
+        if self.text:
+            print("\r" + self.text, end="", file=self.stream, flush=True)
 
 
 def _terminal() -> bool:
@@ -307,10 +344,19 @@ def _execute(args, design, unc, n, ts, spec, duration, batch, workers, scheduler
             if stream is not None:
                 stream.write("".join(json.dumps(s.to_dict()) + "\n" for s in samples))
 
+        bar = ProgressLine(time.perf_counter()) if _terminal() else None
+
+        def lost_worker(note: str) -> None:  # a line of its own, the bar drawn again below it
+            if bar is not None:
+                bar.clear()
+            warn(note)
+            if bar is not None:
+                bar.redraw()
+
         try:
             res = robust(design, unc, n, ts=ts, spec=job.spec, simulate=args.simulate, duration=duration,
-                         batch=batch, workers=workers, scheduler=scheduler, keep=keep,
-                         progress=_progress(time.perf_counter()) if _terminal() else None, on_samples=write)
+                         batch=batch, workers=workers, scheduler=scheduler, keep=keep, progress=bar,
+                         on_samples=write, on_warning=lost_worker)
         finally:
             if stream is not None:
                 stream.close()
