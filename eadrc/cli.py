@@ -28,7 +28,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from eadrc import __version__
-from eadrc.design._validate import InputError
+from eadrc.design._validate import InputError, not_text
 from eadrc.design.limits import LIMITS, check
 
 if TYPE_CHECKING:
@@ -205,7 +205,8 @@ def toml_design_text(name: str, value: object, key: str) -> str:
     limit = "b0" if key == "b0" else "frequency"
     out = []
     for x in items:
-        if isinstance(x, bool) or not isinstance(x, (int, float, str)):
+        not_text(name, x, form if key == "wr" else f"a number {LIMITS[limit].describe()}")
+        if isinstance(x, bool) or not isinstance(x, (int, float)):
             raise CliError(f"{name} must be {form}, got {value!r}")
         out.append(repr(toml_number(name, x, limit)))
     return ",".join(out)
