@@ -44,7 +44,7 @@ from .tuning.verify import constraint_values
 
 __all__ = ["RobustJob", "RobustSample", "RobustSummary", "RobustResult", "Percentiles", "run_batch", "robust",
            "MARGIN_KEYS", "PERCENTILES", "DEFAULT_BATCH", "MAX_SAMPLES", "simulate_samples", "sample_seed",
-           "SensitivityEnvelope", "sensitivity_envelope", "worker_lost_note"]
+           "SensitivityEnvelope", "sensitivity_envelope", "WORKER_LOST"]
 
 MARGIN_KEYS = ("gm_upper_db", "gm_lower_db", "pm_deg", "disk_margin", "delay_margin_s")
 """The margins of every sample (fields of :class:`~eadrc.analysis.frequency.MarginResult`)."""
@@ -407,9 +407,8 @@ def robust(design: Design, uncertainty: Uncertainty, n_samples: int, *, ts: floa
     on_samples : callable or None
         Called with each batch's samples in index order as soon as they are known (streaming output).
     on_warning : callable or None
-        Called with one line (:func:`worker_lost_note`) for every worker of a cluster that is lost during the
-        run (Dask re-runs its tasks on the others; the result is the same), at most a second after the next batch
-        is in; the count is ``timings["workers_lost"]``.
+        Called with one line (:data:`WORKER_LOST`) for every worker of a cluster lost during the run (Dask
+        re-runs its tasks; the result is the same); their count is ``timings["workers_lost"]``.
 
     Returns
     -------
@@ -483,26 +482,15 @@ def robust(design: Design, uncertainty: Uncertainty, n_samples: int, *, ts: floa
     return RobustResult(job, acc.summary(), tuple(kept), timings)
 
 
-def worker_lost_note(address: str) -> str:
-    """The words for a worker of the cluster that left during the run (Dask re-runs its tasks elsewhere).
-
-    Examples
-    --------
-    >>> worker_lost_note("tcp://127.0.0.1:4242").split(" during ")[0]
-    'Dask worker tcp://127.0.0.1:4242 was lost'
-    """
-    return (f"Dask worker {address} was lost during the run: its tasks are re-run on the other workers (the result "
-            "does not change)")
+WORKER_LOST = ("Dask worker {address} was lost during the run: its tasks are re-run on the other workers (the "
+               "result does not change)")
+"""The ``on_warning`` line of :func:`robust` for a worker of the cluster that left during the run."""
 
 
 class _WorkerWatch:
-    """The workers of a cluster, looked at every ``every`` seconds and at the end: one that has left is reported
-    through ``on_warning`` (a crash, a killed process, a lost connection; Dask re-runs its tasks).
-
-    The scheduler's own event log is not used: a subscriber of its "all" topic gets a replication event it cannot
-    serialise (distributed 2026.11), which breaks the client's connection. Asking for the workers
-    (``Client.nthreads``, one call) is cheap; a worker that joins later (a restarted one) is watched as well.
-    """
+    """The cluster's workers (``Client.nthreads``, one cheap call) every ``every`` seconds and at the end: one that
+    has left is said through ``on_warning``; one that joins (a restarted one) is watched too. (The scheduler's event
+    topic "all" is not used: its replication event cannot be serialised to a subscriber, distributed 2026.11.)"""
 
     def __init__(self, client, on_warning: Callable[[str], None] | None, every: float = 1.0) -> None:
         self.client, self.on_warning, self.every = client, on_warning, every
@@ -518,7 +506,7 @@ class _WorkerWatch:
         for address in sorted(self.known - now):
             self.lost.append(address)
             if self.on_warning is not None:
-                self.on_warning(worker_lost_note(address))
+                self.on_warning(WORKER_LOST.format(address=address))
         self.known = now
 
 
