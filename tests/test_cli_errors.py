@@ -52,3 +52,37 @@ def test_simulate_slow_sampling_reports_undefined_noise_metric(capsys):
     assert row["metrics"]["control_noise_rms"] is None and row["metrics"]["rms_error"] > 0
     assert main(["simulate", "--experiment", "exp1", "--ts", "0.01", "--duration", "1"]) == 0
     assert capsys.readouterr().out.rstrip().endswith("-")
+
+
+def test_an_output_directory_is_created_but_not_its_missing_parents(tmp_path, monkeypatch):
+    from eadrc.cli import CliError, Outputs
+
+    assert Outputs.directory("--out", str(tmp_path / "new")) == tmp_path / "new"  # created when written
+    with pytest.raises(CliError, match="--out: cannot create .*: its parent directory .* does not exist"):
+        Outputs.directory("--out", str(tmp_path / "a" / "b"))
+    assert Outputs.directory("--out", str(tmp_path / "a" / "b"), parents=True) == tmp_path / "a" / "b"
+    assert not (tmp_path / "a").exists()  # checked only: nothing is created before the command writes
+    # the demo's own default (build/demo) may create build/; a directory the user names may not
+    import eadrc.commands.demo as demo
+
+    seen = []
+
+    def directory(flag, path, names=(), *, parents=False):
+        seen.append((path, parents))
+        raise CliError("stop")
+
+    monkeypatch.setattr(demo.Outputs, "directory", staticmethod(directory))
+    assert main(["demo"]) == 2 and main(["demo", "--out", str(tmp_path / "d")]) == 2
+    assert seen == [("build/demo", True), (str(tmp_path / "d"), False)]
+
+
+def test_a_nan_in_another_run_of_the_csv_does_not_stop_the_run_chosen(tmp_path, capsys):
+    import numpy as np
+
+    f = tmp_path / "m.csv"
+    f.write_text("run,t,a\n" + "".join(f"{r},{k / 1000},{'nan' if (r, k) == ('B', 5) else np.sin(0.3 * k)}\n"
+                                       for r in "AB" for k in range(64)))
+    assert main(["identify", str(f), "--column", "a", "--run", "A"]) == 0
+    capsys.readouterr()
+    assert main(["identify", str(f), "--column", "a", "--run", "B"]) == 2
+    assert capsys.readouterr().err == f"eadrc: error: {f} line 71: column 'a' holds 'nan', not a finite number\n"

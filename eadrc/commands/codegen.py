@@ -17,7 +17,6 @@ Nyquist criterion.
 from __future__ import annotations
 
 import argparse
-import tomllib
 from pathlib import Path
 
 from eadrc.cli import (
@@ -30,12 +29,13 @@ from eadrc.cli import (
     parse_number,
     plant_from_args,
     slow_observer_note,
+    toml_design_text,
+    toml_number,
     unstable_note,
     warn,
 )
 from eadrc.commands import adaptive
 from eadrc.design import DiscreteDesign
-from eadrc.design.limits import check
 
 DEFAULTS = {"plant": None, "observer": "reso", "wc": None, "wo": None, "wr": None, "b0": None, "ts": 1e-3,
             "method": "zoh", "law": None, "umax": None, "umin": None, "precision": "double", "name": "eadrc_ctrl",
@@ -79,15 +79,9 @@ CHOICES = {"observer": ("reso", "gpio"), "method": ("zoh", "euler"), "law": ("fr
 
 def _config(path: str) -> tuple[dict, dict]:
     """The values of a TOML file, checked for type (numbers within the limits); and each key's name there."""
-    try:
-        with open(path, "rb") as fh:
-            data = tomllib.load(fh)
-    except OSError as exc:
-        raise CliError(f"--config: cannot read {path!r}: {exc.strerror}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise CliError(f"--config: {path!r} is not valid TOML: {str(exc).splitlines()[0]}") from None
-    except UnicodeDecodeError:
-        raise CliError(f"--config: {path!r} is not a UTF-8 text file") from None
+    from eadrc.inputs import read_toml
+
+    data = read_toml("--config", path)
     data["__adaptive__"] = adaptive.split_table(data)
     flat = {k: v for k, v in data.items() if k not in ("design", "codegen", "__adaptive__")}
     where = {k: k for k in flat}
@@ -113,13 +107,9 @@ def _config(path: str) -> tuple[dict, dict]:
         if key == "adaptive" and not isinstance(v, bool):
             raise CliError(f"{name} must be true or false, got {v!r}")
         if key in ("wc", "wo", "b0", "wr"):
-            items = v if key == "wr" and isinstance(v, list) else [v]
-            if not items:
-                raise CliError(f"{name} must be a number or a list of numbers [rad/s], got {v!r}")
-            v = ",".join(repr(check("b0" if key == "b0" else "frequency", x, name)) for x in items)
+            v = toml_design_text(name, v, key)
         elif key in ("ts", "umax", "umin", "e_max"):
-            parse_number(name, v, key if key in ("ts", "e_max") else "command")
-            v = float(v)
+            v = toml_number(name, v, key if key in ("ts", "e_max") else "command")
         elif key in CHOICES or key in ("name", "out", "plant"):
             if not isinstance(v, str):
                 raise CliError(f"{name} must be a string, got {v!r}")
@@ -177,9 +167,7 @@ def run(args) -> int:
         beyond = (f"the command limits [{dd.u_min:g}, {dd.u_max:g}] {design.plant.input_unit} exceed the plant's "
                   f"input_limit {lim:g} {design.plant.input_unit}")
     notes = [n for n in (slow_observer_note(design), unstable and f"{unstable}; written because of --allow-unstable",
-                         beyond) if n]  # one warning line, every reason
-    if notes:
-        warn("; ".join(notes))
+                         beyond) if n]  # one warning line, every reason, once nothing can fail any more
     command = codegen_command_line(dd, s["name"], s["precision"], out_dir=s["out"], plant_file=s["plant"])
     if s["adaptive"]:
         if s["method"] != "zoh" or s["law"] not in (None, "francis"):
@@ -195,6 +183,8 @@ def run(args) -> int:
     with Outputs() as staged:
         for fname, text in files.items():
             staged.stage(out_dir / fname).write_text(text, encoding="utf-8", newline="\n")
+    if notes:
+        warn("; ".join(notes))
     for fname in files:
         print(Path(s["out"]) / fname)
     return 0
