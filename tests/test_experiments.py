@@ -83,13 +83,42 @@ def test_unknown_experiment():
 
 
 # --- the general path ---------------------------------------------------------------------------------------------
-BASELINE = json.loads((Path(__file__).parent / "data" / "ecp205a_experiments_baseline.json").read_text())
+DATA = Path(__file__).parent / "data"
+BASELINE = json.loads((DATA / "ecp205a_experiments_baseline.json").read_text())
+SENSITIVITY = json.loads((DATA / "ecp205a_experiments_sensitivity.json").read_text())
+"""Measured by ``tests/bench/sensitivity_experiments.py --store``: the largest relative change of each metric of
+each experiment when one input (wo, J1, J2 or the Coulomb torque of disc 1) is perturbed by 1e-15 relative, over
+14 perturbations and every run. Measured (20 s, seed 0): exp1 and exp2 move by at most 1.0e-8 and 1.2e-8
+(``max_error_ss``; ``est_error_rms`` 1.1e-9 and 2.2e-9, the rest below 4e-10); exp3 and exp4 by up to 1.5e-2 and
+1.2e-2 (``control_noise_rms``, ``est_error_rms``, ``disturbance_error_rms``, exp3's ``max_error_ss``; ``iae``
+3e-4, ``control_rms`` and ``energy`` below 2e-5, ``max_error`` below 1e-9): in those runs one sample of the
+perturbed run lands on the other side of an encoder step, and the rest of the run is another realisation of the
+quantisation and the friction's stick-slip. (The design's arrays computed under the Prescott and Haswell kernels
+differ by 8e-20 of their largest entry: a 1e-15 perturbation of wo is larger than what a kernel changes.)"""
+
+SIM_FACTOR = 10.0
+"""Tolerance = SIM_FACTOR x the measured sensitivity of the metric in its experiment: the perturbations sample
+which encoder steps flip, and a flip elsewhere in the run may move a metric more than the 14 measured did (the
+recorded baseline differs from today's run by up to 3x the measured sensitivity: exp3 ``max_error_ss`` 4.4e-2)."""
+SIM_FLOOR = 1e-9
+"""Least tolerance (a metric the perturbations did not move): what the linear algebra promises."""
+
+NOT_RESOLVED = {"exp3": {"control_noise_rms", "disturbance_error_rms", "est_error_rms", "max_error_ss"}}
+"""Metrics whose runs differ by less than twice their tolerance: a last-bit difference moves them as much as
+the load's position does (exp3's noise metrics and the steady-state error peak, 0.5-15 % apart between load
+positions, move by up to 1.5 % under a 1e-15 perturbation). The comparison still bounds them."""
+
+
+def sim_rel(name: str, metric: str) -> float:
+    """Relative tolerance of ``metric`` of experiment ``name`` against the recorded baseline (see SIM_FACTOR)."""
+    return max(SIM_FACTOR * SENSITIVITY["relative_change"][name][metric], SIM_FLOOR)
 
 
 @pytest.mark.parametrize("name", ["exp1", "exp2", "exp3", "exp4"])
 def test_ecp205a_experiments_equal_the_baseline(name):
     """The ECP 205a through the general simulator: every Exp1–Exp4 metric equals the recorded ``eadrc simulate
-    --experiment expK --json`` (20 s, seed 0) to 1e-9 relative, run labels and designs included."""
+    --experiment expK --json`` (20 s, seed 0) to its tolerance (:func:`sim_rel`, from the measured sensitivity),
+    run labels and designs (1e-12 relative) included."""
     out = run_experiment(name).to_dict()
     base = BASELINE[name]["runs"]
     assert [r["label"] for r in out["runs"]] == [r["label"] for r in base]
@@ -103,7 +132,49 @@ def test_ecp205a_experiments_equal_the_baseline(name):
             if v is None:
                 assert mine["metrics"][key] is None
             else:
-                assert mine["metrics"][key] == pytest.approx(v, rel=1e-9, abs=0), (ref["label"], key)
+                rel = sim_rel(name, key)
+                assert mine["metrics"][key] == pytest.approx(v, rel=rel, abs=0), (ref["label"], key, rel)
+
+
+@pytest.mark.parametrize("name", ["exp1", "exp2", "exp3", "exp4"])
+def test_the_baseline_tolerances_tell_the_runs_apart(name):
+    """Each metric's tolerance is less than half the largest relative difference between two runs of the
+    experiment (exp1, a single run: between the runs of exp2, which holds its design), so the comparison can tell
+    them apart; metrics equal in every run (``saturated_fraction`` 0) are compared exactly (``abs=0``), and only
+    the metrics of :data:`NOT_RESOLVED` are not resolved."""
+    assert set(SENSITIVITY["relative_change"]) == {"exp1", "exp2", "exp3", "exp4"}
+    assert SENSITIVITY["eps"] == 1e-15 and len(SENSITIVITY["perturbations"]) == 14
+    runs = BASELINE["exp2" if name == "exp1" else name]["runs"]
+    unresolved = set()
+    for key in runs[0]["metrics"]:
+        vals = [r["metrics"][key] for r in runs]
+        assert SENSITIVITY["relative_change"][name][key] < 0.05, key  # a bound, not a sentence
+        if len(set(vals)) == 1:
+            assert vals[0] == 0.0, key  # compared exactly
+            continue
+        largest = max(abs(a - b) / max(abs(a), abs(b)) for a in vals for b in vals if a != b)
+        if sim_rel(name, key) >= 0.5 * largest:
+            unresolved.add(key)
+    assert unresolved == NOT_RESOLVED.get(name, set())
+
+
+def test_the_sensitivity_of_exp1_is_what_was_measured():
+    """Measured again (exp1, 15 runs of 20 s, ~8 s): the stored sensitivity is what the perturbations give to within
+    a factor 3 either way (the tolerance's basis is reproducible, not a number written once)."""
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).parent / "bench"))
+    from sensitivity_experiments import sensitivity
+
+    got, stored = sensitivity("exp1"), SENSITIVITY["relative_change"]["exp1"]
+    assert set(got) == set(stored)
+    for key, v in stored.items():
+        if v == 0.0:
+            assert got[key] == 0.0, key
+        elif v > 1e-11:  # below that, a metric's change is a few of its own ulp, noise of the noise
+            assert v / 3 <= got[key] <= 3 * v, (key, got[key], v)
+        else:
+            assert got[key] <= max(3 * v, 1e-11), (key, got[key], v)
 
 
 def test_a_plant_without_defaults_needs_the_values():
