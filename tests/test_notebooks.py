@@ -16,8 +16,16 @@ compared with the stored file code cell by code cell:
 
 * numbers: every number in the cell's text outputs (stdout, and the ``text/plain``, ``text/markdown``,
   ``text/html``, ``text/latex`` data of display/result outputs; memory addresses ``0x…`` dropped) must agree
-  with the stored one in count and pairwise within 1e-6 relative (``math.isclose(rel_tol=1e-6)``, exact at 0);
-* the text around the numbers (numbers replaced by a placeholder) must be the same;
+  with the stored one in count and pairwise (:func:`close`): within one unit of the last printed digit (a
+  rounding that flips on another CPU's last bit: stored ``0.01188``, fresh ``0.01189``; ``5.18e-12`` vs
+  ``5.183e-12``), or within 1e-6 relative (numbers printed in full); compared as decimals, exactly;
+* a cell may widen this with the tags ``rel-tol=X`` (relative) and ``abs-tol=X`` (absolute, in the printed
+  unit), each stated with its reason in a comment of the cell's source that repeats the tag
+  (``test_tolerance_tags_are_explained``): a simulation whose metrics move by percent when one sample crosses
+  an encoder step (``tests/bench/sensitivity_experiments.py``), a residual that is rounding noise;
+* the text around the numbers (numbers replaced by a placeholder) must be the same, up to alignment: the
+  horizontal white space beside a number and the length of a table's rules (``|---|``, ``====``) follow the
+  printed widths and are not compared, any other run of spaces counts as one;
 * images: a cell whose source calls a plotting function (:data:`PLOT_CALL`) must have an ``image/png`` output,
   in the stored file and in the fresh run; the number of images of every cell must agree;
 * no cell may raise.
@@ -37,6 +45,7 @@ import pathlib
 import re
 import sys
 import tempfile
+from decimal import Decimal
 
 import nbformat
 import pytest
@@ -92,11 +101,27 @@ def _texts(cell) -> list[str]:
     return [ADDRESS.sub("0x…", t if isinstance(t, str) else "".join(t)) for t in out]
 
 
-def numbers_and_text(cell) -> tuple[list[float], str]:
-    """The numbers of a cell's text outputs, and the text with every number replaced by ``#``."""
+def _number_strings(text: str) -> list[str]:
+    return [m.replace("−", "-") for m in NUMBER.findall(text)]
+
+
+RULE = re.compile(r"([-=─━])\1{2,}")
+SPACE_BY_NUMBER = re.compile(r"[ \t]*#[ \t]*")
+SPACES = re.compile(r"[ \t]+")
+
+
+def masked(text: str) -> str:
+    """``text`` with every number replaced by ``#`` and its alignment (see the module docstring) normalised."""
+    t = SPACE_BY_NUMBER.sub("#", NUMBER.sub("#", text))
+    t = RULE.sub(r"\1\1\1", t)
+    return "\n".join(SPACES.sub(" ", line).strip() for line in t.split("\n"))
+
+
+def numbers_and_text(cell) -> tuple[list[str], str]:
+    """The numbers of a cell's text outputs as printed, and the text with every number replaced by ``#``
+    (:func:`masked`)."""
     text = "\n".join(_texts(cell))
-    nums = [float(m.replace("−", "-")) for m in NUMBER.findall(text)]
-    return nums, NUMBER.sub("#", text)
+    return _number_strings(text), masked(text)
 
 
 def images(cell) -> int:
@@ -107,10 +132,48 @@ def calls_plot(cell) -> bool:
     return bool(PLOT_CALL.search(cell.source))
 
 
-def close(a: float, b: float) -> bool:
-    if math.isnan(a) or math.isnan(b):
-        return math.isnan(a) and math.isnan(b)
-    return math.isclose(a, b, rel_tol=REL_TOL, abs_tol=0.0)
+def _unit(s: str) -> Decimal | None:
+    """One unit of the last printed digit of the number ``s`` (``"0.01188"``: 1e-5; ``"5.18e-12"``: 1e-14),
+    None for a number of one significant digit (``"2"``, ``"0.5"``, ``"3e-05"``, ``"10000"``): a flip of its only
+    digit is a change of 10 % or more, a count or a coarse value, not a rounding of the last bit."""
+    mantissa = re.split("[eE]", s)[0].lstrip("+-")
+    significant = mantissa.replace(".", "").lstrip("0")
+    if "." not in mantissa:  # the trailing zeros of an integer may be padding ("10000")
+        significant = significant.rstrip("0")
+    if len(significant) < 2:
+        return None
+    return Decimal(1).scaleb(Decimal(s).as_tuple().exponent)
+
+
+TOL_TAGS = ("rel-tol=", "abs-tol=")
+
+
+def tolerances(cell) -> tuple[float, float]:
+    """The cell's relative and absolute tolerance: :data:`REL_TOL` and 0 unless its tags say otherwise."""
+    rel, abs_ = REL_TOL, 0.0
+    for t in _tags(cell):
+        if t.startswith("rel-tol="):
+            rel = float(t.partition("=")[2])
+        elif t.startswith("abs-tol="):
+            abs_ = float(t.partition("=")[2])
+    return rel, abs_
+
+
+def close(a: str | float, b: str | float, rel: float = REL_TOL, abs_: float = 0.0) -> bool:
+    """Whether the stored number ``a`` and the fresh ``b`` (as printed) agree: equal; or within one unit of the
+    last printed digit of either (the coarser of those with two or more significant digits, :func:`_unit`:
+    ``%g`` drops trailing zeros, so ``0.0119`` may be ``0.01190`` or a rounding to 3 digits); or within
+    ``rel`` relative or ``abs_`` absolute. NaN agrees with NaN only, an infinity with the same infinity."""
+    fa, fb = float(a), float(b)
+    if math.isnan(fa) or math.isnan(fb):
+        return math.isnan(fa) and math.isnan(fb)
+    if math.isinf(fa) or math.isinf(fb):
+        return fa == fb
+    if math.isclose(fa, fb, rel_tol=rel, abs_tol=abs_):
+        return True
+    da, db = Decimal(str(a)), Decimal(str(b))
+    units = [u for u in (_unit(str(a)), _unit(str(b))) if u is not None]
+    return bool(units) and abs(da - db) <= max(units)
 
 
 def compare(stored: nbformat.NotebookNode, fresh: nbformat.NotebookNode, *, reduced: bool) -> list[str]:
@@ -140,10 +203,12 @@ def compare(stored: nbformat.NotebookNode, fresh: nbformat.NotebookNode, *, redu
         elif len(ns) != len(nf):
             problems.append(f"{where}: {len(ns)} stored numbers, {len(nf)} fresh")
         else:
-            bad = [(a, b) for a, b in zip(ns, nf, strict=True) if not close(a, b)]
+            rel, abs_ = tolerances(s)
+            bad = [(a, b) for a, b in zip(ns, nf, strict=True) if not close(a, b, rel, abs_)]
             if bad:
-                problems.append(f"{where}: {len(bad)} numbers differ beyond {REL_TOL:g} relative, e.g. "
-                                f"stored {bad[0][0]!r} vs fresh {bad[0][1]!r}")
+                problems.append(f"{where}: {len(bad)} numbers differ beyond a unit of their last printed digit and "
+                                f"{rel:g} relative{f' and {abs_:g} absolute' if abs_ else ''}, e.g. stored "
+                                f"{bad[0][0]} vs fresh {bad[0][1]}")
     return problems
 
 
@@ -215,6 +280,17 @@ def test_no_machine_paths(path):
     assert not found, f"{path.name} holds {found}"
 
 
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.name for p in NOTEBOOKS])
+def test_tolerance_tags_are_explained(path):
+    """A cell compared more loosely than :data:`REL_TOL` says why: a comment in its source repeats the tag."""
+    for c in nbformat.read(path, as_version=4).cells:
+        for t in _tags(c):
+            if t.startswith(TOL_TAGS):
+                assert 0 < float(t.partition("=")[2]) < 1, f"{path.name}: {t}: a tolerance in (0, 1)"
+                assert any(line.lstrip().startswith("#") and t in line for line in c.source.splitlines()), \
+                    f"{path.name}: tag {t} without a comment that repeats it in the cell {c.source[:50]!r}"
+
+
 def test_png_figures_are_modest():
     """The figures are stored at a modest dpi: no notebook file above 1.5 MB."""
     sizes = {p.name: p.stat().st_size for p in NOTEBOOKS}
@@ -254,12 +330,73 @@ def _cell(src, text=None, png=False, tags=()):
 def test_compare_accepts_numbers_within_the_tolerance_and_refuses_beyond():
     a = _nb(_cell("x", "PM 26.37 deg, -GM −9.923 dB at 0x7f00aa"))
     assert compare(a, _nb(_cell("x", "PM 26.3700001 deg, -GM −9.923 dB at 0x7f11bb")), reduced=True) == []
-    bad = compare(a, _nb(_cell("x", "PM 26.38 deg, -GM −9.923 dB at 0x7f11bb")), reduced=True)
-    assert len(bad) == 1 and "differ beyond 1e-06" in bad[0] and "26.37" in bad[0]
+    assert compare(a, _nb(_cell("x", "PM 26.38 deg, -GM −9.922 dB at 0x1")), reduced=True) == []  # a rounding
+    bad = compare(a, _nb(_cell("x", "PM 26.39 deg, -GM −9.923 dB at 0x7f11bb")), reduced=True)  # two units
+    assert len(bad) == 1 and "beyond a unit of their last printed digit and 1e-06 relative" in bad[0]
+    assert "stored 26.37 vs fresh 26.39" in bad[0]
     assert compare(a, _nb(_cell("x", "PM 26.37 rad, -GM −9.923 dB")), reduced=True)[0].count("text differs") == 1
     assert "text differs" in compare(a, _nb(_cell("x", "PM 26.37 deg, -GM −9.923 dB 1")), reduced=True)[0]
     assert compare(_nb(_cell("x", "0.0 nan")), _nb(_cell("x", "0.0 nan")), reduced=True) == []
     assert compare(_nb(_cell("x", "0.0")), _nb(_cell("x", "1e-300")), reduced=True)  # no absolute floor
+
+
+@pytest.mark.parametrize(("stored", "fresh"), [
+    ("RMS e 0.01188 rad", "RMS e 0.01189 rad"),  # the last digit flips
+    ("disk 5.18e-12", "disk 5.183e-12"),  # %.4g drops a trailing zero on one side
+    ("x 0.09999", "x 0.1"),  # a carry into the next digit
+    ("x 0.5", "x 0.4999"),  # one side printed with one digit: the other side's unit
+    ("u 123456.789012", "u 123456.789"),  # printed in full: 1e-6 relative
+    ("a −1.5e-03 b", "a -0.0015 b"),  # another spelling of the same number
+    ("n 10000 samples", "n 10000 samples"),
+    ("x nan inf −inf", "x nan inf −inf"),
+    ("| run | e |\n|---|---|\n| reso | 0.01188 |", "| run  | e        |\n|------|----------|\n| reso | 0.011889 |"),
+    ("  PM    start  23.97  tuned  21.5  deg", "  PM    start  23.97  tuned   21.51 deg"),  # padding of a column
+])
+def test_compare_passes_a_rounding_or_an_alignment(stored, fresh):
+    assert compare(_nb(_cell("x", stored)), _nb(_cell("x", fresh)), reduced=True) == []
+
+
+@pytest.mark.parametrize(("stored", "fresh", "says"), [
+    ("RMS e 0.01188 rad", "RMS e 0.01188 deg", "text differs"),  # a changed word
+    ("RMS e 0.0119 rad", "RMS e 0.0117 rad", "beyond a unit"),  # 2 units of the last digit
+    ("RMS e 0.01188 rad", "RMS e 0.01186 rad", "beyond a unit"),
+    ("disk 5.18e-12", "disk 5.16e-12", "beyond a unit"),
+    ("n 2 discs", "n 3 discs", "beyond a unit"),  # one significant digit: a count, compared to 1e-6
+    ("x 0.5", "x 0.6", "beyond a unit"),
+    ("x nan", "x 1.5", "beyond a unit"),
+    ("x inf", "x 1e308", "beyond a unit"),
+    ("| a | 1.25 |\n| b | 2.5 |", "| a | 1.25 |", "text differs"),  # a missing row
+    ("| a | 1.25 | 3.5 |", "| a | 1.25 |  |", "text differs"),  # a missing cell
+    ("PM 23.97 deg", "PM23.97deg", None),  # white space beside a number is alignment: passes
+    ("start design tuned", "start  design\ttuned", None),  # a run of spaces counts as one
+    ("start design", "startdesign", "text differs"),  # but not none
+])
+def test_compare_refuses_a_change(stored, fresh, says):
+    got = compare(_nb(_cell("x", stored)), _nb(_cell("x", fresh)), reduced=True)
+    if says is None:
+        assert got == []
+    else:
+        assert len(got) == 1 and says in got[0], got
+
+
+def test_a_cell_s_tolerance_tags_widen_its_comparison_only():
+    tagged = _cell("x", "e 0.0003254 rad, r 1.309e-11 rad", tags=("rel-tol=0.15", "abs-tol=1e-9"))
+    assert tolerances(tagged) == (0.15, 1e-9) and tolerances(_cell("x", "1")) == (REL_TOL, 0.0)
+    fresh = _cell("x", "e 0.0003261 rad, r 1.613e-11 rad")
+    assert compare(_nb(tagged), _nb(fresh), reduced=True) == []
+    assert compare(_nb(_cell("x", "e 0.0003254 rad, r 1.309e-11 rad")), _nb(fresh), reduced=True)
+    far = compare(_nb(tagged), _nb(_cell("x", "e 0.0004 rad, r 1.613e-11 rad")), reduced=True)
+    assert len(far) == 1 and "0.15 relative and 1e-09 absolute" in far[0]
+
+
+def test_close_is_a_unit_of_the_last_printed_digit():
+    assert close("0.01188", "0.01189") and not close("0.01188", "0.01190")
+    assert close("1.0", "1.1") and not close("1.0", "1.2")  # a trailing zero after the point is printed: 2 digits
+    assert close("250", "251") and not close("250", "252")
+    assert close("10000", "10001") and close("10001", "10000")  # the finer print's unit, either side
+    assert close("0.01188", "0.0119")  # the shorter print may have dropped a trailing zero (%g): its unit
+    assert close("1.0e+03", "1.1e+03") and not close("1.0e+03", "1.2e+03")
+    assert not close("7", "8") and close("7", "7.000001")
 
 
 def test_compare_skips_size_dependent_cells_only_in_a_reduced_run():
@@ -286,7 +423,7 @@ def test_numbers_are_read_from_text_markdown_and_latex():
                  nbformat.v4.new_output("display_data", data={"text/markdown": "| −2 |", "text/latex": "$x^{3}$",
                                                               "text/plain": "<Markdown>"})]
     nums, text = numbers_and_text(c)
-    assert nums == [1.5e-3, -2.0, 3.0]
+    assert nums == ["1.5e-3", "-2", "3"]
     assert "#" in text and "1.5" not in text
 
 
