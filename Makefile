@@ -9,7 +9,7 @@ LOCK    := requirements.lock
 PIP     := pip==26.0.1
 PIPTOOLS := pip-tools==7.6.2
 
-.PHONY: demo test test-fast bench lint lock clean pil lab
+.PHONY: demo test test-fast test-kernels bench lint lock clean pil lab
 
 $(STAMP): pyproject.toml $(LOCK)
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
@@ -34,6 +34,28 @@ test: $(STAMP)
 
 test-fast: $(STAMP)
 	$(BIN)/python -m pytest -m 'not slow'
+
+# The numerics-sensitive tests, those that compare with a stored reference (Exp1-Exp4 baseline, the paper grid's
+# margins, the recorded tunings, the notebooks' outputs) and the margins against their independent paths, again
+# under OpenBLAS kernels other than the machine's own and with one thread: a reference must not depend on the CPU
+# that recorded it. Prescott runs on every x86-64, Haswell only where /proc/cpuinfo lists avx2 (a kernel the CPU
+# lacks, such as SkylakeX without AVX-512, dies on an illegal instruction, so none is forced); elsewhere (not
+# x86-64) only the one-thread run. .ci/run calls it after make test.
+KERNEL_TESTS := tests/test_experiments.py tests/test_numeric_design.py tests/test_margins.py tests/test_notebooks.py \
+    tests/test_tune.py::test_ecp205a_through_the_general_path_gives_the_recorded_tuning \
+    tests/test_tune.py::test_cli_tune_on_the_default_plant_gives_the_recorded_tuning
+test-kernels: $(STAMP)
+	@runs=""; \
+	if [ "$$(uname -m)" = x86_64 ]; then \
+	  runs="OPENBLAS_CORETYPE=Prescott"; \
+	  if grep -qw avx2 /proc/cpuinfo; then runs="$$runs OPENBLAS_CORETYPE=Haswell"; \
+	  else echo "test-kernels: the CPU has no AVX2, the Haswell kernel is not run"; fi; \
+	fi; \
+	for r in $$runs OMP_NUM_THREADS=1,OPENBLAS_NUM_THREADS=1; do \
+	  echo "== test-kernels: $$r"; t0=$$(date +%s); \
+	  env $$(echo $$r | tr , ' ') $(BIN)/python -m pytest -q -p no:cacheprovider $(KERNEL_TESTS) || exit 1; \
+	  echo "== test-kernels: $$r passed in $$(( $$(date +%s) - t0 )) s"; \
+	done
 
 bench: $(STAMP)
 	@for f in tests/bench/bench_*.py; do echo "== $$f"; $(BIN)/python $$f || exit 1; done

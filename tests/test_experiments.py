@@ -98,8 +98,10 @@ differ by 8e-20 of their largest entry: a 1e-15 perturbation of wo is larger tha
 
 SIM_FACTOR = 10.0
 """Tolerance = SIM_FACTOR x the measured sensitivity of the metric in its experiment: the perturbations sample
-which encoder steps flip, and a flip elsewhere in the run may move a metric more than the 14 measured did (the
-recorded baseline differs from today's run by up to 3x the measured sensitivity: exp3 ``max_error_ss`` 4.4e-2)."""
+which encoder steps flip, and a flip elsewhere in the run may move a metric more than the 14 measured did. The
+recorded baseline (made by an earlier version of the simulator, a larger change than a BLAS kernel's) differs
+from today's run by up to 5x the measured sensitivity (exp3 ``iae`` 1.5e-3 against 3.0e-4; ``max_error_ss``
+4.4e-2 against 1.5e-2; exp1 ``max_error_ss`` 1.8e-8 against 1.0e-8): the factor keeps 2x above that."""
 SIM_FLOOR = 1e-9
 """Least tolerance (a metric the perturbations did not move): what the linear algebra promises."""
 
@@ -148,7 +150,7 @@ def test_the_baseline_tolerances_tell_the_runs_apart(name):
     unresolved = set()
     for key in runs[0]["metrics"]:
         vals = [r["metrics"][key] for r in runs]
-        assert SENSITIVITY["relative_change"][name][key] < 0.05, key  # a bound, not a sentence
+        assert SENSITIVITY["relative_change"][name][key] < 0.05, key  # a last-bit change, not another loop
         if len(set(vals)) == 1:
             assert vals[0] == 0.0, key  # compared exactly
             continue
