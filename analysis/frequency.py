@@ -16,12 +16,15 @@ Definitions (Tables 1–2 of the paper):
 * the balanced disk margin ``α = 2 / max_ω |S − T|`` and the gain and phase variations it guarantees;
 * the delay margin: the smallest delay that brings a gain crossing to −180°.
 
-The margins path (:func:`margins`, :func:`closed_loop_poles`, :func:`loop_response`, :func:`closed_loop_maps` of
-the continuous loop) uses numpy and scipy only; python-control is imported by :func:`loop`, which returns its
-systems, and by the sampled loop (the plant's ZOH and the invariant zeros of the pencil). The zeros and poles of
-each part are checked against its state space over the whole band (for the sampled loop from ω·Ts = 1e-6·π, where
-roots clustered near z = 1 are badly conditioned); where double precision cannot resolve them (a high-order
-observer sampled fast) they are computed in 40-digit arithmetic (mpmath, which SymPy brings).
+Every value of a model's loop comes from the state spaces of its two parts, the plant (a chain's physical
+realisation, a TF's observable form; with ``ts`` its ZOH form) and the controller: each balanced and reduced to
+Hessenberg form once, then one solve per frequency (:class:`_Response`); W is their product. Expanded polynomial
+coefficients are never evaluated, nor the roots found from them: a chain of six or more discs has coefficients
+whose roots double precision cannot resolve, while its state space is well conditioned. The zeros and poles of
+each part (eigenvalues; QZ on the system pencil) only shape the frequency grid, give the poles on the stability
+boundary and a branch for the continuous phase of figures, corrected to the state-space phase. The margins path
+(:func:`margins`, :func:`closed_loop_poles`, :func:`loop_response`, :func:`closed_loop_maps`) uses numpy and scipy
+only; python-control is imported by :func:`loop`, which returns its systems.
 
 For a plant with a model, stability is decided from the closed-loop poles (eigenvalues of the closed-loop state
 matrix), never from the frequency grid. W has poles on the stability boundary (s = 0 and s = ±jω_r, or z = 1 and
@@ -74,6 +77,7 @@ __all__ = [
     "MarginResult",
     "loop",
     "loop_response",
+    "plant_response",
     "margins",
     "closed_loop_poles",
     "paper_grid",
@@ -153,19 +157,163 @@ def _checked(design: Design, plant: PlantBase | None, ts: float | None, method: 
 
 
 @dataclass(frozen=True, eq=False)
-class _PlantParts:
-    """y/u of one plant: a state-space realisation (A, B, C; D = 0) and its zeros, poles and gain."""
+class _Response:
+    """The frequency response ``C (xI − A)^-1 B + D`` of a SISO realisation at ``x = jω`` (``x = e^{jωTs}``).
+
+    The realisation is balanced once (scipy's ``matrix_balance`` without permutation, so that states of very
+    different scales, as in a high-order observer, do not spoil the solve). Continuous: reduced once to upper
+    Hessenberg form ``H = Qᵀ A Q`` (``scipy.linalg.hessenberg``), then one LU solve of ``(jωI − H) y = Qᵀ B`` per
+    frequency (numpy's batched solve; partial pivoting on a Hessenberg matrix meets only its subdiagonal).
+    python-control's ``frequency_response`` does the same with slycot's ``tb05ad``; without slycot (not a
+    dependency here) it solves the unbalanced matrix point by point, and importing it costs seconds at start-up:
+    hence these lines. Sampled: ``(x − 1) I − (A − I)`` with ``x − 1 = 2j·sin(ωTs/2)·e^{jωTs/2}``, on the balanced
+    matrix itself (exactly the stored one, scaled by powers of two) and one step of iterative refinement with the
+    residual in extended precision (``numpy.longdouble``): near z = 1 a fast-sampled observer's matrix is so badly
+    conditioned that the Householder rounding of a Hessenberg reduction, or the LU alone, moves W by up to 5e-7
+    (measured on the buck at 20 µs and GPIO at 240 µs against 50 digits; refined: 2e-10). No polynomial form
+    (expanded coefficients, or the zeros and poles found as their roots) is ever evaluated.
+    """
+
+    H: np.ndarray
+    b: np.ndarray
+    c: np.ndarray
+    d: float
+    ts: float | None
+
+    @classmethod
+    def of(cls, A, B, C, D, ts: float | None) -> _Response:
+        from scipy.linalg import hessenberg, matrix_balance
+
+        A = np.asarray(A, dtype=float)
+        n = A.shape[0]
+        B, C = np.asarray(B, dtype=float).reshape(n), np.asarray(C, dtype=float).reshape(n)
+        d = float(np.ravel(D)[0]) if np.size(D) else 0.0
+        if n == 0:
+            return cls(np.zeros((0, 0)), np.zeros(0), np.zeros(0), d, ts)
+        _, (s, _) = matrix_balance(A, permute=False, separate=True)
+        Ab, Bb, Cb = A / s[:, None] * s[None, :], B / s, C * s
+        if ts is not None:
+            return cls(Ab - np.eye(n), Bb, Cb, d, ts)
+        H, Q = hessenberg(Ab, calc_q=True)
+        return cls(H, Q.T @ Bb, Cb @ Q, d, ts)
+
+    def delta(self, w) -> np.ndarray:
+        """The solve's shift at ω: jω, or ``e^{jωTs} − 1``."""
+        w = np.asarray(w, dtype=float)
+        return 1j * w if self.ts is None else 2j * np.sin(w * self.ts / 2) * np.exp(0.5j * w * self.ts)
+
+    def __call__(self, w) -> np.ndarray:
+        return self.solve(self.delta(w))
+
+    def solve(self, x: np.ndarray, chunk: int = 256) -> np.ndarray:
+        """The response at shifts ``x`` (:meth:`delta`; any complex array); inf where ``xI − H`` is singular."""
+        x = np.asarray(x, dtype=complex)
+        n = self.H.shape[0]
+        out = np.full(x.size, self.d, dtype=complex)
+        if n == 0:
+            return out.reshape(x.shape)
+        xf, eye = x.ravel(), np.eye(n)
+        for i in range(0, xf.size, chunk):
+            xs = xf[i:i + chunk]
+            M = xs[:, None, None] * eye - self.H
+            y = _solve(M, self.b)
+            if self.ts is not None:  # one refinement step, the residual of the stored matrix in extended precision
+                Ml = xs.astype(np.clongdouble)[:, None, None] * eye - self.H.astype(np.longdouble)
+                r = self.b - (Ml @ y.astype(np.clongdouble)[..., None])[..., 0]
+                with np.errstate(invalid="ignore"):
+                    y = y + _solve(M, r.astype(complex))
+            out[i:i + chunk] += y @ self.c
+        return out.reshape(x.shape)
+
+
+def _solve(M: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``M[k] y[k] = b[k]`` for every k (``b``: one vector or one per k); inf where M[k] is singular. A single
+    system by LAPACK's zgesv directly (the root finders' points: numpy's per-call checks cost more than the
+    solve)."""
+    b = np.broadcast_to(b, M.shape[:2]).astype(complex)
+    if M.shape[0] == 1:
+        from scipy.linalg.lapack import zgesv
+
+        y, info = zgesv(M[0], b[0])[2:]
+        return y[None, :] if info == 0 else np.full(b.shape, np.inf, dtype=complex)
+    try:
+        return np.linalg.solve(M, b[..., None])[..., 0]
+    except np.linalg.LinAlgError:  # a point on a pole: each point alone
+        return np.array([_solve_or_inf(m, v) for m, v in zip(M, b, strict=True)])
+
+
+def _solve_or_inf(M: np.ndarray, b: np.ndarray) -> np.ndarray:
+    try:
+        return np.linalg.solve(M, b)
+    except np.linalg.LinAlgError:
+        return np.full(b.shape, np.inf, dtype=complex)
+
+
+@dataclass(frozen=True, eq=False)
+class _Part:
+    """One factor of the loop (plant or controller): its realisation (A, B, C, D), response, zeros, poles, gain.
+
+    The zeros, poles and gain shape the frequency grid, give the poles on the stability boundary and the branch of
+    the phase; the values come from :attr:`response` alone (see :func:`_zeros_poles`)."""
 
     A: np.ndarray
     B: np.ndarray
     C: np.ndarray
+    D: np.ndarray
+    response: _Response
     zeros: np.ndarray
     poles: np.ndarray
     gain: float
 
+    @classmethod
+    def of(cls, A, B, C, D, ts: float | None, integrators: int) -> _Part:
+        A = np.array(A, dtype=float)
+        n = A.shape[0]
+        B, C = np.array(B, dtype=float).reshape(n, 1), np.array(C, dtype=float).reshape(1, n)
+        D = np.array(D, dtype=float).reshape(1, 1)
+        resp = _Response.of(A, B, C, D, ts)
+        return cls(A, B, C, D, resp, *_zeros_poles(A, B, C, D, ts, integrators, resp))
 
-def _plant_parts(plant: PlantBase, ts: float | None, what: str = "the loop") -> _PlantParts:
-    """y/u in both forms (:func:`_plant_parts_cached`; a plant that cannot be hashed is computed each time)."""
+    def factored(self, ts: float | None) -> _Factored:
+        """This part alone as a :class:`_Factored` (no boundary cuts)."""
+        return _Factored(zeros=self.zeros, poles=_snap(self.poles, ts), gain=self.gain, ts=ts, boundary=(),
+                         parts=(self.response,))
+
+
+def _zeros_poles(A, B, C, D, ts: float | None, integrators: int,
+                 resp: _Response) -> tuple[np.ndarray, np.ndarray, float]:
+    """Zeros, poles and gain of a SISO realisation: for the grid, the boundary poles and the phase's branch only.
+
+    Poles: the eigenvalues of A, the ``integrators`` nearest s = 0 (z = 1) put there exactly (they are integrators
+    by construction; a multiple one comes out of the eigen-solver split by ε^(1/m)). Zeros: the finite generalised
+    eigenvalues of the system pencil ``([[A, B], [C, D]], diag(I, 0))`` (QZ, python-control's method without
+    slycot). Gain: the state-space response at one point off the axis divided by the factors there. Near a
+    cluster (the sampled observer's zeros near z = 1) the roots are only approximate; nothing but the grid's
+    density and the branch (corrected by the state-space phase, :meth:`_Factored.phase`) depends on them.
+    """
+    from scipy.linalg import eigvals
+
+    n = A.shape[0]
+    o = 0.0 if ts is None else 1.0
+    p = np.linalg.eigvals(A).astype(complex) if n else np.zeros(0, complex)
+    if integrators:
+        p[np.argsort(np.abs(p - o))[:integrators]] = o
+    if n == 0:
+        return np.zeros(0, complex), p, float(D[0, 0])
+    pencil = np.block([[A, B], [C, D]])
+    ab = eigvals(pencil, np.diag([1.0] * n + [0.0]), homogeneous_eigvals=True)
+    scale = 1.0 + float(np.max(np.abs(p), initial=0.0))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        z = ab[0] / ab[1]
+    z = z[np.isfinite(z) & (np.abs(z) < 1e10 * scale)]
+    x0 = (0.7 + 0.3j) if ts is not None else (0.61 + 1.3j) * scale
+    h0 = complex(resp.solve(np.array([x0 - (0.0 if ts is None else 1.0)]))[0])
+    return z, p, float((h0 * np.prod(x0 - p) / np.prod(x0 - z)).real)
+
+
+def _plant_parts(plant: PlantBase, ts: float | None, what: str = "the loop") -> _Part:
+    """The plant's :class:`_Part` (:func:`_plant_parts_cached`; a plant that cannot be hashed is computed each
+    time)."""
     plant.require_model(what)
     try:
         hash(plant)
@@ -175,204 +323,21 @@ def _plant_parts(plant: PlantBase, ts: float | None, what: str = "the loop") -> 
 
 
 @lru_cache(maxsize=32)
-def _plant_parts_cached(plant: LinearPlant, ts: float | None) -> _PlantParts:
-    """y/u in both forms; the continuous zpk from the plant's polynomials (a chain: eq. (38) for the ECP 205a).
-    Cached per plant."""
+def _plant_parts_cached(plant: LinearPlant, ts: float | None) -> _Part:
+    """y/u from the plant's state space (with ``ts`` its ZOH form, :func:`~eadrc.design.discrete.zoh`). Cached per
+    plant."""
+    from ..design.discrete import zoh
+
     A, B, C = plant.matrices()  # the measured output: C picks it, D = 0
-    if ts is None:
-        z, p, k = _tf2zpk(*plant.tf_coefficients())
-    else:
-        import control
-
-        ss = control.c2d(control.ss(A, B, C, 0.0), ts, "zoh")
-        z, p, k = _zpk(ss.A, ss.B, ss.C, ss.D, ts)
-        A, B, C = ss.A, ss.B, ss.C
-    A, B, C = (np.array(m, dtype=float) for m in (A, B, C))
-    return _PlantParts(A, B, C, np.asarray(z, complex), np.asarray(p, complex), float(np.real(k)))
-
-
-def _tf2zpk(num: np.ndarray, den: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
-    """Zeros, poles and gain of ``num/den`` (highest power first): ``scipy.signal.tf2zpk`` step by step.
-
-    Leading zeros of ``den`` dropped, both divided by its leading coefficient, leading numerator coefficients of
-    magnitude <= 1e-14 relative to the largest dropped (scipy warns there; relative, so that a plant in small units
-    keeps its numerator), then ``numpy.roots`` (as scipy does). Written out because
-    ``scipy.signal`` costs half a second at import (it imports scipy.stats).
-    """
-    den = np.atleast_1d(np.asarray(den, dtype=float))
-    num = np.atleast_1d(np.asarray(num, dtype=float))
-    nz = np.flatnonzero(den != 0.0)
-    den = den[nz[0]:] if nz.size else den[-1:]
-    num, den = num / den[0], den / den[0]
-    lead = 0
-    tiny = 1e-14 * max(float(np.max(np.abs(num))), 1e-300)
-    while lead < num.size - 1 and abs(num[lead]) <= tiny:
-        lead += 1
-    num = num[lead:]
-    k = num[0]
-    return np.roots(num / num[0]), np.roots(den), k
-
-
-def _ss2zpk(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
-    """``scipy.signal.ss2zpk`` of a SISO system: ``ss2tf`` (``poly(A − B C) + (D − 1)·poly(A)``), then
-    :func:`_tf2zpk`."""
-    den = np.poly(A) if A.size else np.ones(1)
-    num = np.poly(A - B @ C) + (D[0, 0] - 1.0) * den if A.size else np.ravel(D)
-    return _tf2zpk(num, den)
-
-
-# the zeros, poles and gain of a realisation must reproduce its resolvent to this (relative, at every test point)
-_ZPK_RTOL = 1e-9
-# test points: 2 per decade over ω·Ts in [1e-6, 1]·0.987π (sampled), over [1e-3·slowest, 1e3·fastest] natural
-# frequency of the eigenvalues (continuous): the whole band of the margin finder's grid (:func:`_segments`)
-_ZPK_DECADES = 6
-# digits of the extended-precision fallback (:func:`_zpk_extended`)
-_ZPK_DPS = 40
-
-
-def _zpk_test_points(p: np.ndarray, ts: float | None) -> np.ndarray:
-    """Points of the s- (z-) plane on the frequency axis where :func:`_zpk` checks its candidates."""
     if ts is not None:
-        return np.exp(1j * math.pi * 0.987 * np.geomspace(10.0 ** -_ZPK_DECADES, 1.0, 2 * _ZPK_DECADES + 1))
-    wn = np.abs(p[np.abs(p) > 0])
-    lo, hi = (float(np.min(wn)), float(np.max(wn))) if wn.size else (1.0, 1.0)
-    nd = max(int(math.ceil(math.log10(hi / lo))) + 6, 2)
-    return 1j * np.geomspace(1e-3 * lo, 1e3 * hi, 2 * nd + 1) * 0.987
+        A, b = zoh(np.asarray(A, float), np.asarray(B, float).reshape(-1), ts)
+        B = b.reshape(-1, 1)
+    return _Part.of(A, B, C, 0.0, ts, plant.integrators)
 
 
-def _resolvent(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray, xs: np.ndarray) -> np.ndarray:
-    """``C (xI − A)^-1 B + D`` at every point of ``xs`` (LU of the diagonally balanced realisation:
-    ``scipy.linalg.matrix_balance`` without permutation, so that states of very different scales, as in a
-    high-order observer, do not spoil the solve)."""
-    from scipy.linalg import matrix_balance
-
-    n = A.shape[0]
-    _, (s, _perm) = matrix_balance(A, permute=False, separate=True)
-    Ab, Bb, Cb = A / s[:, None] * s[None, :], B / s[:, None], C * s[None, :]
-    eye = np.eye(n)
-    return np.array([(Cb @ np.linalg.solve(x * eye - Ab, Bb))[0, 0] + D[0, 0] for x in xs])
-
-
-def _zpk(A, B, C, D, ts: float | None) -> tuple[np.ndarray, np.ndarray, float]:
-    """Zeros, poles and gain of a SISO state-space system (:func:`_zpk_uncached`; cached per realisation, copies
-    returned)."""
-    A, B, C, D = (np.ascontiguousarray(m, dtype=float) for m in (A, B, C, D))
-    n = A.shape[0]
-    z, p, k = _zpk_cached(n, A.tobytes(), B.reshape(n, -1).tobytes(), C.reshape(-1, n).tobytes(),
-                          float(D.reshape(-1)[0]), ts)
-    return z.copy(), p.copy(), k
-
-
-@lru_cache(maxsize=64)
-def _zpk_cached(n: int, a: bytes, b: bytes, c: bytes, d: float,
-                ts: float | None) -> tuple[np.ndarray, np.ndarray, float]:
-    return _zpk_uncached(np.frombuffer(a).reshape(n, n), np.frombuffer(b).reshape(n, 1),
-                         np.frombuffer(c).reshape(1, n), np.array([[d]]), ts)
-
-
-def _zpk_uncached(A, B, C, D, ts: float | None) -> tuple[np.ndarray, np.ndarray, float]:
-    """Zeros, poles and gain of a SISO state-space system, checked against the state-space resolvent over the
-    whole frequency band.
-
-    Three candidates, tried in this order until one reproduces ``C (xI − A)^-1 B + D`` (:func:`_resolvent`) to
-    ``_ZPK_RTOL`` relative at every test point (:func:`_zpk_test_points`; the sampled loop from ω·Ts = 1e-6·π
-    up to the Nyquist frequency, where roots clustered near z = 1 decide the response):
-
-    1. scipy's ``ss2zpk`` (roots of the ss2tf polynomials; accurate for the continuous controller, whose far
-       zero makes the pencil badly scaled);
-    2. python-control's invariant zeros (QZ on the system pencil) with the eigenvalues of A (better for the
-       sampled plant, whose polynomial coefficients are badly conditioned); its gain is matched at a test point
-       (no library call returns it);
-    3. :func:`_zpk_extended`: the same roots in 40-digit arithmetic, when double precision cannot resolve them
-       (a high-order observer sampled fast: its zeros cluster near z = 1 and split by ε^(1/m) in double).
-
-    The first two are kept for speed (the third costs ~0.1 s); when neither passes, the third is returned
-    without a further check (it is the realisation's own zeros and poles up to 1e-40).
-    """
-    A, B, C, D = (np.asarray(m, dtype=float) for m in (A, B, C, D))
-    n = A.shape[0]
-    if n == 0:
-        return np.zeros(0, complex), np.zeros(0, complex), float(D[0, 0])
-    p = np.linalg.eigvals(A)
-    xt = _zpk_test_points(p, ts)
-    href = _resolvent(A, B, C, D, xt)
-
-    def err(c) -> float:
-        z, pp, k = c
-        h = k * np.prod(xt[:, None] - z, axis=1) / np.prod(xt[:, None] - pp, axis=1)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            e = np.abs(h / href - 1.0)
-        return float(np.max(np.where(np.isfinite(e), e, np.inf)))
-
-    z1, p1, k1 = _ss2zpk(A, B, C, D)
-    c1 = (np.asarray(z1, complex), np.asarray(p1, complex), float(np.real(k1)))
-    if err(c1) < _ZPK_RTOL:
-        return c1
-    import control
-
-    scale = 1.0 + np.max(np.abs(p), initial=0.0)
-    sys = control.ss(A, B, C, D) if ts is None else control.ss(A, B, C, D, ts)
-    z2 = np.asarray(sys.zeros(), dtype=complex)
-    z2 = z2[np.abs(z2) < 1e10 * scale]
-    x0 = (1.7 + 0.3j) if ts is not None else (0.61 + 1.3j) * scale
-    h0 = complex(_resolvent(A, B, C, D, np.array([x0]))[0])
-    c2 = (z2, p, float((h0 * np.prod(x0 - p) / np.prod(x0 - z2)).real))
-    if err(c2) < _ZPK_RTOL:
-        return c2
-    return _zpk_extended(A, B, C, D)
-
-
-def _zpk_extended(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray,
-                  dps: int = _ZPK_DPS) -> tuple[np.ndarray, np.ndarray, float]:
-    """Zeros, poles and gain of a SISO realisation in ``dps``-digit arithmetic (mpmath, which SymPy brings).
-
-    Poles: the eigenvalues of A. With D ≠ 0 the zeros are the eigenvalues of ``A − B C / D`` and the gain is D.
-    With D = 0: the relative degree r is the first Markov parameter ``C A^(r−1) B`` that does not cancel (more
-    than 1e-12 of ``|C| |A|^(r−1) |B|``, the sum of the magnitudes of its terms); the gain is that parameter
-    and the zeros are the eigenvalues of ``A − B (C A^(r−1) B)^-1 C A^r`` without r of its eigenvalues at 0
-    (``C, C A, …, C A^(r−1)`` span a left-invariant subspace on which it is nilpotent). numpy, scipy and
-    python-control work in double precision only, hence mpmath here. The input matrices are exact binary
-    numbers, so the roots are those of the realisation as stored, rounded to double at the end.
-    """
-    import mpmath
-
-    n = A.shape[0]
-    with mpmath.workdps(dps):
-        M = mpmath.matrix(A.tolist())
-        Bm, Cm = mpmath.matrix(B.tolist()), mpmath.matrix(C.tolist())
-        ev = lambda X: _clean_roots([complex(e) for e in mpmath.eig(X, left=False, right=False)])  # noqa: E731
-        poles = ev(M)
-        d = float(D[0, 0])
-        if d != 0.0:
-            return ev(M - Bm * Cm / d), poles, d
-        absA, v, va = np.abs(A), Bm, np.abs(B)
-        for r in range(1, n + 1):
-            m = (Cm * v)[0, 0]
-            bound = float((np.abs(C) @ va)[0, 0])
-            if abs(m) > 1e-12 * bound:
-                z = ev(M - Bm * (Cm * M ** r) / m)
-                z = z[np.argsort(np.abs(z))[r:]]
-                return z, poles, float(mpmath.re(m))
-            v, va = M * v, absA @ va
-        return np.zeros(0, complex), poles, 0.0  # every Markov parameter cancels: W = 0
-
-
-def _clean_roots(roots: list[complex]) -> np.ndarray:
-    """Roots of a real polynomial from :func:`_zpk_extended` as double precision ever returns them: a root
-    within 1e-28 of the largest root's magnitude of 0 is 0, an imaginary part that small is 0 (mpmath's QR
-    iteration on a real matrix leaves ~1e-38 there), and a complex pair exactly conjugate."""
-    r = np.array(roots, dtype=complex)
-    if not r.size:
-        return r
-    tiny = 1e-28 * float(np.max(np.abs(r)))
-    r[np.abs(r) <= tiny] = 0.0
-    r[np.abs(r.imag) <= tiny] = r[np.abs(r.imag) <= tiny].real
-    up = np.flatnonzero(r.imag > 0)
-    for i in up:  # the partner of each root above the real axis: its conjugate, exactly
-        j = np.flatnonzero(r.imag < 0)
-        k = j[np.argmin(np.abs(r[j] - np.conj(r[i])))]
-        r[k] = np.conj(r[i])
-    return r
+def _controller_part(design: Design, ts: float | None, method: str = "zoh") -> _Part:
+    """The controller's :class:`_Part` (its m integrators: the observer's polynomial states)."""
+    return _Part.of(*_controller_matrices(design, ts, method), ts, design.observer.m)
 
 
 def _controller_ss(design: Design, ts: float | None, method: str = "zoh") -> control.StateSpace:
@@ -478,55 +443,59 @@ def _factor_angles1(x: complex, roots: list[complex], ts: float | None) -> float
 
 @dataclass(frozen=True, eq=False)
 class _Factored:
+    """A loop (or one part of it): its values from the state spaces of its parts (:class:`_Response`, the product
+    of their responses), its zeros and poles for the grid, the boundary poles and the branch of the phase."""
+
     zeros: np.ndarray
     poles: np.ndarray
     gain: float
     ts: float | None
     boundary: tuple[float, ...]  # frequencies [rad/s] > 0 of poles on the stability boundary
+    parts: tuple[_Response, ...] = ()
 
     def point(self, w):
         w = np.asarray(w, dtype=float)
         return np.exp(1j * w * self.ts) if self.ts is not None else 1j * w
 
-    def log_mag(self, w):
-        """ln |W| at ω (array)."""
-        x = self.point(w)[..., None]
-        return (math.log(abs(self.gain)) + np.sum(np.log(np.abs(x - self.zeros)), axis=-1)
-                - np.sum(np.log(np.abs(x - self.poles)), axis=-1))
+    def value(self, w):
+        """W at ω (array): the product of the parts' state-space responses."""
+        out = np.ones(np.shape(w), dtype=complex)
+        for r in self.parts:
+            out = out * r(w)
+        return out
 
-    def phase(self, w):
-        """arg W at ω [rad], a sum of factor angles (:func:`_factor_angles`): continuous except at boundary
-        poles."""
+    def log_mag(self, w):
+        """ln |W| at ω (array), a sum over the parts (no overflow of the product)."""
+        with np.errstate(divide="ignore"):
+            return sum((np.log(np.abs(r(w))) for r in self.parts), np.zeros(np.shape(w)))
+
+    def branch(self, w):
+        """A continuous branch of arg W at ω [rad] (array): the sum of the factor angles (:func:`_factor_angles`),
+        continuous except at boundary poles."""
         x = self.point(w)
         return ((0.0 if self.gain > 0 else math.pi) + np.sum(_factor_angles(x, self.zeros, self.ts), axis=-1)
                 - np.sum(_factor_angles(x, self.poles, self.ts), axis=-1))
 
-    def value(self, w):
-        return np.exp(self.log_mag(w) + 1j * self.phase(w))
-
-    def _point1(self, w: float) -> complex:
-        return cmath.exp(1j * w * self.ts) if self.ts is not None else 1j * w
-
-    def log_mag1(self, w: float) -> float:
-        """Scalar ln |W| (plain Python: the root finders call it thousands of times)."""
-        x = self._point1(w)
-        return (math.log(abs(self.gain)) + sum(math.log(abs(x - z)) for z in self.zeros.tolist())
-                - sum(math.log(abs(x - p)) for p in self.poles.tolist()))
-
-    def phase1(self, w: float) -> float:
-        """Scalar arg W [rad], the same sum of factor angles as :meth:`phase`."""
-        x = self._point1(w)
-        return ((0.0 if self.gain > 0 else math.pi) + _factor_angles1(x, self.zeros.tolist(), self.ts)
-                - _factor_angles1(x, self.poles.tolist(), self.ts))
+    def phase(self, w):
+        """arg W at ω [rad] (array): the state-space phase on the branch of :meth:`branch` (which the zeros and
+        poles give; the values never rest on them)."""
+        br = self.branch(w)
+        return br + np.angle(self.value(w) * np.exp(-1j * br))
 
     def value1(self, w: float) -> complex:
-        """Scalar W at ω from the product of the factors."""
-        x = self._point1(w)
-        return complex(self.gain * np.prod(x - self.zeros) / np.prod(x - self.poles))
+        """Scalar W at ω."""
+        return complex(self.value(np.array([w]))[0])
 
-    def at(self, x: complex) -> complex:
-        """W at any point x of the s- (or z-) plane."""
-        return complex(self.gain * np.prod(x - self.zeros) / np.prod(x - self.poles))
+    def log_mag1(self, w: float) -> float:
+        """Scalar ln |W|."""
+        return float(self.log_mag(np.array([w]))[0])
+
+    def phase1(self, w: float) -> float:
+        """Scalar arg W [rad] on the branch of :meth:`phase` (the factor angles summed in plain Python)."""
+        x = cmath.exp(1j * w * self.ts) if self.ts is not None else 1j * w
+        br = ((0.0 if self.gain > 0 else math.pi) + _factor_angles1(x, self.zeros.tolist(), self.ts)
+              - _factor_angles1(x, self.poles.tolist(), self.ts))
+        return br + cmath.phase(self.value1(w) * cmath.exp(-1j * br))
 
     def w_max(self) -> float:
         return math.pi / self.ts if self.ts is not None else 1e3 * max(_mode_freqs(self).fastest, 1.0)
@@ -537,7 +506,7 @@ class _Factored:
 
     def multiplicity(self, w: float) -> int:
         """Number of poles (minus zeros) on the boundary at frequency ``w`` > 0."""
-        x = self._point1(w)
+        x = complex(self.point(w))
         tol = 1e-7 * max(1.0, abs(x))
         return int(np.sum(np.abs(self.poles - x) <= tol) - np.sum(np.abs(self.zeros - x) <= tol))
 
@@ -588,17 +557,17 @@ def _factored(design: Design, plant: PlantBase, ts: float | None, method: str = 
               what: str = "the closed-loop poles") -> _FactoredLoop:
     """The loop W = Gc·Gp, factored and realised (the controller first: state ``x = [xc, xp]``)."""
     pp = _plant_parts(plant, ts, what)
-    Ac, Bc, Cc, Dc = _controller_matrices(design, ts, method)
-    zc, pc, kc = _zpk(Ac, Bc, Cc, Dc, ts)
-    zeros = np.concatenate([np.asarray(zc, complex), pp.zeros])
-    raw = np.concatenate([np.asarray(pc, complex), pp.poles])
+    pc = _controller_part(design, ts, method)
+    zeros = np.concatenate([pc.zeros, pp.zeros])
+    raw = np.concatenate([pc.poles, pp.poles])
     poles, on = _snap(raw, ts), _on_boundary(raw, ts)
     wb = np.abs(poles[on].imag) if ts is None else np.abs(np.angle(poles[on])) / ts
     bw = sorted({float(w) for w in wb if w > 0.0})
-    fac = _Factored(zeros=zeros, poles=poles, gain=float(np.real(kc)) * pp.gain, ts=ts, boundary=tuple(bw))
-    nc, npl = Ac.shape[0], pp.A.shape[0]
-    A = np.block([[Ac, np.zeros((nc, npl))], [pp.B @ Cc, pp.A]])
-    B = np.vstack([Bc, pp.B @ Dc])
+    fac = _Factored(zeros=zeros, poles=poles, gain=pc.gain * pp.gain, ts=ts, boundary=tuple(bw),
+                    parts=(pc.response, pp.response))
+    nc, npl = pc.A.shape[0], pp.A.shape[0]
+    A = np.block([[pc.A, np.zeros((nc, npl))], [pp.B @ pc.C, pp.A]])
+    B = np.vstack([pc.B, pp.B @ pc.D])
     C = np.hstack([np.zeros((1, nc)), pp.C])
     return _FactoredLoop(fac, A, B, C)
 
@@ -683,29 +652,49 @@ def _signed_roots(f, grid: np.ndarray, values: np.ndarray) -> list[tuple[float, 
     return out
 
 
-def _phase_crossings(fac, g: np.ndarray) -> list[tuple[float, int]]:
-    """The phase crossings ``arg W = −180° + 360°·m`` on the grid ``g`` with their direction (+1: phase rising)."""
-    ph = fac.phase(g)
-    q = (ph + math.pi) / (2 * math.pi)
+def _phase_crossings(fac, g: np.ndarray, v: np.ndarray | None = None) -> list[tuple[float, int]]:
+    """The phase crossings ``arg W = −180° (mod 360°)`` on the grid ``g`` with their direction (+1: phase rising):
+    the sign changes of Im W refined by Brent's method where W is negative real. Rising through −180° is Im W
+    going from + to −. Read off the values alone (no branch of the phase); ``v``: W on ``g`` when known."""
+    v = fac.value(g) if v is None else v
+    im = np.sign(v.imag)
     out = []
-    for m in range(int(math.floor(q.min())), int(math.ceil(q.max())) + 1):
-        vals = q - m
-        out += _signed_roots(lambda x, m=m: (fac.phase1(x) + math.pi) / (2 * math.pi) - m, g, vals)
+
+    def sin_arg(x: float) -> float:
+        u = fac.value1(x)
+        return u.imag / abs(u)
+
+    for i in np.flatnonzero(im[:-1] * im[1:] < 0):
+        w = float(optimize.brentq(sin_arg, g[i], g[i + 1], xtol=1e-12 * g[i], rtol=1e-15))
+        if fac.value1(w).real < 0.0:
+            out.append((w, 1 if im[i] > 0 else -1))
     return out
+
+
+def _segment_values(fac) -> list[tuple[np.ndarray, np.ndarray]]:
+    """``(grid, W on it)`` of every search piece (:meth:`segments`), evaluated once per loop (the crossings and the
+    disk margin share them); near-duplicate points dropped (a peak's bracket must be a real interval)."""
+    memo = fac.__dict__.setdefault("_memo", {})
+    if "segment_values" not in memo:
+        out = []
+        for g in fac.segments():
+            g = g[np.concatenate([[True], np.diff(g) > 1e-9 * g[1:]])]
+            out.append((g, fac.value(g)))
+        memo["segment_values"] = out
+    return memo["segment_values"]
 
 
 def _crossings(fac: _Factored) -> list[Crossing]:
     """Every gain crossing (value: phase margin there, deg) and phase crossing (value: gain margin there, dB)."""
     out = []
-    for g in fac.segments():
-        lm = fac.log_mag(g)
+    for g, v in _segment_values(fac):
+        with np.errstate(divide="ignore"):
+            lm = np.log(np.abs(v))
         for w in _roots(fac.log_mag1, g, lm):
-            ph = fac.phase1(w)
-            pm = math.degrees((ph + math.pi) % (2 * math.pi))
+            pm = math.degrees((cmath.phase(fac.value1(w)) + math.pi) % (2 * math.pi))
             pm = pm - 360.0 if pm > 180.0 else pm
             out.append(Crossing("gain", w, pm))
-        # crossings of −180° + 360°·m: count levels between consecutive grid phases
-        for w, _ in _phase_crossings(fac, g):
+        for w, _ in _phase_crossings(fac, g, v):
             out.append(Crossing("phase", w, -20.0 * fac.log_mag1(w) / math.log(10.0)))
     out.sort(key=lambda c: (c.omega, c.kind))
     return out
@@ -715,9 +704,7 @@ def _disk(fac: _Factored) -> tuple[float, float]:
     """(max_ω |S − T|, ω at the max): the largest local grid maxima refined by a bounded search in log ω."""
     cands = []
     edges = []
-    for g in fac.segments():
-        g = g[np.concatenate([[True], np.diff(g) > 1e-9 * g[1:]])]  # no near-duplicate points: a peak's bracket
-        W = fac.value(g)  # must be a real interval
+    for g, W in _segment_values(fac):
         v = np.abs((1.0 - W) / (1.0 + W))
         peaks = np.flatnonzero((v[1:-1] >= v[:-2]) & (v[1:-1] >= v[2:])) + 1
         cands += [(float(v[i]), g[i - 1], g[i], g[i + 1]) for i in peaks]
@@ -768,14 +755,12 @@ def loop_modes(design: Design, plant: PlantBase | None = None, ts: float | None 
                method: str = "zoh") -> LoopModes:
     """The :class:`LoopModes` of the loop W = Gc·Gp (``method``: the controller's discretisation with ``ts``)."""
     plant, ts = _checked(design, plant, ts, method)
-    zc, pc, _ = _zpk(*_controller_matrices(design, ts, method), ts)
-    ctrl = _Factored(zeros=np.asarray(zc, complex), poles=_snap(pc, ts), gain=1.0, ts=ts, boundary=())
+    ctrl = _controller_part(design, ts, method).factored(ts)
     if isinstance(plant, FrdPlant):
         lo = float(plant.w[0])
         hi = float(plant.w[-1]) if ts is None else min(float(plant.w[-1]), math.pi / ts * (1.0 - 1e-9))
         return LoopModes(plant=(), controller=tuple(_mode_freqs(ctrl).modes), band=(lo, hi))
-    pp = _plant_parts(plant, ts, "loop_modes")
-    fp = _Factored(zeros=pp.zeros, poles=_snap(pp.poles, ts), gain=1.0, ts=ts, boundary=())
+    fp = _plant_parts(plant, ts, "loop_modes").factored(ts)
     return LoopModes(plant=tuple(_mode_freqs(fp).modes), controller=tuple(_mode_freqs(ctrl).modes))
 
 
@@ -844,19 +829,12 @@ class _FrdLoop:
 
 def _frd_loop(design: Design, plant: FrdPlant, ts: float | None, method: str) -> tuple[_FrdLoop, np.ndarray]:
     """The :class:`_FrdLoop` and the controller's poles (snapped onto the boundary)."""
-    Ac, Bc, Cc, Dc = _controller_matrices(design, ts, method)
-    zc, pc, kc = _zpk(Ac, Bc, Cc, Dc, ts)
-    pc = np.asarray(pc, complex)
-    # the controller's integrators come out of the eigen-solver as a cluster ~1e-5 around z = 1 (a triple root
-    # splits as eps^(1/3)); they are integrators by construction, so they are put back there
-    o = 0.0 if ts is None else 1.0
-    scale = 1.0 if ts is not None else max(1.0, float(np.max(np.abs(pc), initial=1.0)))
-    pc[np.abs(pc - o) <= 1e-4 * scale] = o
-    pc = _snap(pc, ts)
+    part = _controller_part(design, ts, method)  # its integrators put exactly at s = 0 (z = 1)
+    pc = _snap(part.poles, ts)
     on = _on_boundary(pc, ts)
     wb = np.abs(pc[on].imag) if ts is None else np.abs(np.angle(pc[on])) / ts
     bw = tuple(sorted({float(w) for w in wb if w > 0.0}))
-    ctrl = _Factored(zeros=np.asarray(zc, complex), poles=pc, gain=float(np.real(kc)), ts=ts, boundary=bw)
+    ctrl = _Factored(zeros=part.zeros, poles=pc, gain=part.gain, ts=ts, boundary=bw, parts=(part.response,))
     w = np.array(plant.w)
     lo = float(w[0])
     hi = float(w[-1]) if ts is None else min(float(w[-1]), math.pi / ts * (1.0 - 1e-9))
@@ -1173,6 +1151,17 @@ def loop_response(design: Design, omega, plant: PlantBase | None = None, ts: flo
     return _factored(design, plant, ts, method, "loop_response").zpk.value(omega)
 
 
+def plant_response(plant: PlantBase, omega, ts: float | None = None) -> np.ndarray:
+    """Gp(jω) (with ``ts`` the ZOH plant's Gp(e^{jωTs})) on ``omega`` [rad/s] from the plant's state space (one
+    Hessenberg solve per frequency, never its polynomial coefficients); a measured plant: its interpolated
+    response (continuous only)."""
+    omega = np.asarray(omega, dtype=float)
+    if isinstance(plant, FrdPlant) and ts is None:
+        return plant.frequency_response(omega)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return _plant_parts(plant, None if ts is None else positive("ts", ts), "plant_response").response(omega)
+
+
 def margins(design: Design, plant: PlantBase | None = None, ts: float | None = None,
             method: str = "zoh") -> MarginResult:
     """Closed-loop stability and all margins of W = Gc·Gp (see the module docstring for the definitions).
@@ -1332,10 +1321,8 @@ def closed_loop_maps(design: Design, omega, plant: PlantBase | None = None, ts: 
             w = gp * gc
             s = 1.0 / (1.0 + w)
         return ClosedLoopMaps(omega=omega, W=w, W_phase=ph, S=s, T=w * s, Ge=s, Gd=gp * s, Gn=gc * s, Gc=gc, Gp=gp)
-    pp = _plant_parts(plant, ts, "closed_loop_maps")
-    zc, pc, kc = _zpk(*_controller_matrices(design, ts, method), ts)
-    fp = _Factored(zeros=pp.zeros, poles=_snap(pp.poles, ts), gain=pp.gain, ts=ts, boundary=())
-    fc = _Factored(zeros=np.asarray(zc, complex), poles=_snap(pc, ts), gain=float(np.real(kc)), ts=ts, boundary=())
+    fp = _plant_parts(plant, ts, "closed_loop_maps").factored(ts)
+    fc = _controller_part(design, ts, method).factored(ts)
     with np.errstate(divide="ignore", invalid="ignore"):
         gp, gc = fp.value(omega), fc.value(omega)
         w = gp * gc
@@ -1353,8 +1340,5 @@ def _frd_maps(design: Design, plant: FrdPlant, omega: np.ndarray, ts: float | No
             raise InputError(f"omega must be below the Nyquist frequency pi/ts = {math.pi / ts:g} rad/s")
         x = omega * ts / 2
         gp = gp * np.sinc(x / math.pi) * np.exp(-1j * x)
-    Ac, Bc, Cc, Dc = _controller_matrices(design, ts, method)
-    zc, pc, kc = _zpk(Ac, Bc, Cc, Dc, ts)
-    fc = _Factored(zeros=np.asarray(zc, complex), poles=_snap(pc, ts), gain=float(np.real(kc)), ts=ts, boundary=())
     with np.errstate(divide="ignore", invalid="ignore"):
-        return gp, fc.value(omega)
+        return gp, _controller_part(design, ts, method).response(omega)

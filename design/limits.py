@@ -81,7 +81,7 @@ LIMITS: dict[str, Limit] = {
                        why="states n + m of one `eadrc derive --observer eso` (output-based: slower, 10 s at 6)"),
     "grid": Limit(1, 1000, integer=True, why="designs of one `eadrc margins` grid (time)"),
     "discs": Limit(1, 12, integer=True, why="inertias of one chain plant (the model has 2N states)"),
-    "plant_states": Limit(1, 16, integer=True, why="order of a transfer-function plant (denominator degree)"),
+    "plant_states": Limit(1, 24, integer=True, why="order of a transfer-function plant (denominator degree)"),
     "plant_parameter": Limit(1e-12, 1e15, why="inertias, stiffnesses, input limit and reference/load amplitudes "
                              "(SI units); beyond the range the model's poles over- or underflow"),
     "plant_coefficient": Limit(-1e15, 1e15, why="plant parameters and TF coefficients; beyond it products overflow"),

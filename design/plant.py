@@ -661,7 +661,7 @@ class TfPlant(LinearPlant):
     Parameters
     ----------
     num, den : sequence of float
-        Coefficients in descending powers of s; ``den[0] != 0``; strictly proper (deg num < deg den <= 16).
+        Coefficients in descending powers of s; ``den[0] != 0``; strictly proper (deg num < deg den <= 24).
     input_limit, encoder_counts, noise_std, measuring_range : see :class:`Chain`
         (in the input's and the output's units; ``encoder_counts`` quantises the output in steps of 2π/counts).
     input_unit, output_unit : str

@@ -20,7 +20,6 @@ from eadrc.analysis import frequency as F
 from eadrc.design import Design, ObserverStructure, Plant, TfPlant
 from eadrc.design import plant as P
 from eadrc.design.observer import b_0, controller_gains, controller_gains_numeric, omega_c, omega_o
-from scipy import signal
 
 FAMILY = list(itertools.product((1, 2, 3), (1, 2, 3, 4), (0, 1, 2, 3)))
 # (ωc, ωo, ωr…): the paper's hand tuning, a Table 2 corner (ωr ≪ ωo) and resonances above ωo
@@ -110,21 +109,6 @@ def test_plant_matrices_and_polynomials_equal_the_symbolic_model(plant):
         assert len(num) == len(tn) == {1: 5, 2: 3, 3: 1}[output]  # numerator degree 4, 2, 0 for discs 1-3
         np.testing.assert_allclose(num / den[0], tn / td[0], rtol=1e-14)
         np.testing.assert_allclose(den / den[0], td / td[0], rtol=1e-14)
-
-
-def test_written_out_tf2zpk_and_ss2zpk_equal_scipy_signal():
-    num, den = Plant().tf_coefficients(1)
-    num = np.trim_zeros(num, "f")  # padded to len(den) - 1: scipy warns of the exact leading zero
-    for mine, theirs in zip(F._tf2zpk(num, den), signal.tf2zpk(num, den), strict=True):
-        np.testing.assert_array_equal(mine, theirs)
-    Ac, Bc, Cc, Dc = Design().controller_matrices()
-    for mine, theirs in zip(F._ss2zpk(Ac, Bc, Cc, Dc), signal.ss2zpk(Ac, Bc, Cc, Dc), strict=True):
-        np.testing.assert_array_equal(mine, theirs)
-    with pytest.warns(signal.BadCoefficients):  # a negligible leading numerator coefficient: both drop it
-        ref = signal.tf2zpk([1e-16, 1.0, 2.0], [1.0, 3.0, 2.0])
-    got = F._tf2zpk(np.array([1e-16, 1.0, 2.0]), np.array([1.0, 3.0, 2.0]))
-    np.testing.assert_array_equal(got[0], ref[0])
-    assert got[2] == ref[2] == 1.0
 
 
 def test_controller_matrices_are_those_of_controller_ss():

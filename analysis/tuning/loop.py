@@ -6,10 +6,13 @@ the NLP sees the same formulas as the numeric design. CasADi has no complex type
 real and imaginary parts, and the plant's Np(jω), Dp(jω) are constants on the grid. Every formula here takes an
 :class:`~.ops.ArrayOps` (numpy or CasADi); the NLP's variables are the natural logarithms of the free parameters.
 
-Any plant: a plant with a model (:class:`~eadrc.design.plant.LinearPlant`) gives Np, Dp from its transfer
-function's coefficients; a measured response (frd) gives Np = G(jω), interpolated between its points, and Dp = 1
-(the characteristic polynomial, and with it the Routh rows and the pole decay, then do not exist: the NLP imposes
-no stability rows, nominal stability is verified by the Nyquist count of the margin finder).
+Any plant: a plant with a model (:class:`~eadrc.design.plant.LinearPlant`) gives Np = G(jω) from its state space
+and Dp = 1 (the expanded polynomials lose the response of a chain of six or more discs near its modes); its
+transfer function's coefficients serve only the characteristic polynomial (the Routh rows and the pole decay),
+whose verdict the verification repeats from eigenvalues. A measured response (frd) gives Np = G(jω), interpolated
+between its points, and Dp = 1 (the characteristic polynomial, and with it the Routh rows and the pole decay, then
+do not exist: the NLP imposes no stability rows, nominal stability is verified by the Nyquist count of the margin
+finder).
 """
 
 from __future__ import annotations
@@ -69,13 +72,16 @@ def plant_ss(plant: PlantBase) -> control.StateSpace:
 
 
 def plant_response(plant: PlantBase, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``Np(jω), Dp(jω)`` on ``w`` (complex): the transfer function's numerator and denominator, or for a measured
-    response ``G(jω)`` (interpolated, :meth:`~eadrc.design.plant.FrdPlant.frequency_response`) and 1."""
+    """``Np(jω), Dp(jω)`` on ``w`` (complex) with ``Dp = 1``: a model's ``G(jω)`` from its state space
+    (:func:`~eadrc.analysis.frequency.plant_response`; the expanded polynomials of a chain of six or more discs
+    lose the response near its modes), a measured response's ``G(jω)`` interpolated
+    (:meth:`~eadrc.design.plant.FrdPlant.frequency_response`)."""
     w = np.asarray(w, float)
     if not plant.has_model:
         return plant.frequency_response(w), np.ones(len(w), complex)
-    num, den = _plant_polys(plant)
-    return np.polyval(num, 1j * w), np.polyval(den, 1j * w)
+    from ..frequency import plant_response as state_space_response
+
+    return state_space_response(plant, w), np.ones(len(w), complex)
 
 
 def routh_scale(base: Design) -> float:
