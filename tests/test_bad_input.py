@@ -68,6 +68,7 @@ for text, needle in (
     (PTF + "num = [1.0, 0.0]\nden = [1.0, 0.0]\n", "relative degree 0"),
     (PTF + "num = [1.0]\nden = [0.0, 1.0, 0.0]\n", "leading denominator coefficient"),
     (PTF + "num = [0.0]\nden = [1.0, 0.0, 0.0]\n", "num must have a nonzero coefficient"),
+    (PTF + "num = [1.0]\nden = [1.0" + ", 1.0" * 24 + ", 0.0]\n", "must be an integer in [1, 24]"),
     (PTF + "num = [1.0]\nden = [1.0, 0.0, 0.0]\ninertias = [1.0]\n", "unknown key 'inertias'"),
     (PTF + "num = [1.0]\nden = [1.0, 0.0, 0.0]\ninput_unit = \"\"\n", "input_unit"),
     (PTF + "num = [1.0]\nden = [1.0, 0.0, 0.0]\n[extra]\n", "unknown table 'extra'"),
