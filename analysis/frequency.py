@@ -465,9 +465,18 @@ class _Factored:
         return out
 
     def log_mag(self, w):
-        """ln |W| at ω (array), a sum over the parts (no overflow of the product)."""
-        with np.errstate(divide="ignore"):
-            return sum((np.log(np.abs(r(w))) for r in self.parts), np.zeros(np.shape(w)))
+        """ln |W| at ω (array), a sum over the parts (no under- or overflow of the product)."""
+        return self.polar(w)[0]
+
+    def polar(self, w):
+        """(ln |W|, arg W) at ω (arrays; the argument modulo 2π), sums over the parts."""
+        lm, ang = np.zeros(np.shape(w)), np.zeros(np.shape(w))
+        for r in self.parts:
+            v = r(w)
+            with np.errstate(divide="ignore"):
+                lm = lm + np.log(np.abs(v))
+            ang = ang + np.angle(v)
+        return lm, ang
 
     def branch(self, w):
         """A continuous branch of arg W at ω [rad] (array): the sum of the factor angles (:func:`_factor_angles`),
@@ -652,34 +661,34 @@ def _signed_roots(f, grid: np.ndarray, values: np.ndarray) -> list[tuple[float, 
     return out
 
 
-def _phase_crossings(fac, g: np.ndarray, v: np.ndarray | None = None) -> list[tuple[float, int]]:
+def _phase_crossings(fac, g: np.ndarray, ang: np.ndarray | None = None) -> list[tuple[float, int]]:
     """The phase crossings ``arg W = −180° (mod 360°)`` on the grid ``g`` with their direction (+1: phase rising):
-    the sign changes of Im W refined by Brent's method where W is negative real. Rising through −180° is Im W
-    going from + to −. Read off the values alone (no branch of the phase); ``v``: W on ``g`` when known."""
-    v = fac.value(g) if v is None else v
-    im = np.sign(v.imag)
+    the sign changes of sin(arg W) refined by Brent's method where cos(arg W) < 0 (W negative real; rising through
+    −180° is sin going from + to −). Read off the values' arguments alone (no branch of the phase, no product that
+    could underflow); ``ang``: arg W on ``g`` when known."""
+    ang = fac.polar(g)[1] if ang is None else ang
+    sn = np.sign(np.sin(ang))
     out = []
 
     def sin_arg(x: float) -> float:
-        u = fac.value1(x)
-        return u.imag / abs(u)
+        return math.sin(float(fac.polar(np.array([x]))[1][0]))
 
-    for i in np.flatnonzero(im[:-1] * im[1:] < 0):
+    for i in np.flatnonzero(sn[:-1] * sn[1:] < 0):
         w = float(optimize.brentq(sin_arg, g[i], g[i + 1], xtol=1e-12 * g[i], rtol=1e-15))
-        if fac.value1(w).real < 0.0:
-            out.append((w, 1 if im[i] > 0 else -1))
+        if math.cos(float(fac.polar(np.array([w]))[1][0])) < 0.0:
+            out.append((w, 1 if sn[i] > 0 else -1))
     return out
 
 
-def _segment_values(fac) -> list[tuple[np.ndarray, np.ndarray]]:
-    """``(grid, W on it)`` of every search piece (:meth:`segments`), evaluated once per loop (the crossings and the
-    disk margin share them); near-duplicate points dropped (a peak's bracket must be a real interval)."""
+def _segment_values(fac) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """``(grid, ln |W|, arg W)`` of every search piece (:meth:`segments`), evaluated once per loop (the crossings
+    and the disk margin share them); near-duplicate points dropped (a peak's bracket must be a real interval)."""
     memo = fac.__dict__.setdefault("_memo", {})
     if "segment_values" not in memo:
         out = []
         for g in fac.segments():
             g = g[np.concatenate([[True], np.diff(g) > 1e-9 * g[1:]])]
-            out.append((g, fac.value(g)))
+            out.append((g, *fac.polar(g)))
         memo["segment_values"] = out
     return memo["segment_values"]
 
@@ -687,14 +696,12 @@ def _segment_values(fac) -> list[tuple[np.ndarray, np.ndarray]]:
 def _crossings(fac: _Factored) -> list[Crossing]:
     """Every gain crossing (value: phase margin there, deg) and phase crossing (value: gain margin there, dB)."""
     out = []
-    for g, v in _segment_values(fac):
-        with np.errstate(divide="ignore"):
-            lm = np.log(np.abs(v))
+    for g, lm, ang in _segment_values(fac):
         for w in _roots(fac.log_mag1, g, lm):
             pm = math.degrees((cmath.phase(fac.value1(w)) + math.pi) % (2 * math.pi))
             pm = pm - 360.0 if pm > 180.0 else pm
             out.append(Crossing("gain", w, pm))
-        for w, _ in _phase_crossings(fac, g, v):
+        for w, _ in _phase_crossings(fac, g, ang):
             out.append(Crossing("phase", w, -20.0 * fac.log_mag1(w) / math.log(10.0)))
     out.sort(key=lambda c: (c.omega, c.kind))
     return out
@@ -704,7 +711,8 @@ def _disk(fac: _Factored) -> tuple[float, float]:
     """(max_ω |S − T|, ω at the max): the largest local grid maxima refined by a bounded search in log ω."""
     cands = []
     edges = []
-    for g, W in _segment_values(fac):
+    for g, lm, ang in _segment_values(fac):
+        W = np.exp(lm + 1j * ang)
         v = np.abs((1.0 - W) / (1.0 + W))
         peaks = np.flatnonzero((v[1:-1] >= v[:-2]) & (v[1:-1] >= v[2:])) + 1
         cands += [(float(v[i]), g[i - 1], g[i], g[i + 1]) for i in peaks]
@@ -804,6 +812,9 @@ class _FrdLoop:
 
     def value(self, w):
         return np.exp(self.log_mag(w) + 1j * self.phase(w))
+
+    def polar(self, w):
+        return self.log_mag(w), self.phase(w)
 
     def log_mag1(self, w: float) -> float:
         return self.ctrl.log_mag1(w) + float(np.interp(math.log(w), self.lw, self.lmag)) + float(self._hold(w)[0])

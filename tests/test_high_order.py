@@ -214,10 +214,13 @@ def chain_reference(plant: Chain, ts: float | None) -> Reference:
         M, Cd, K = _chain_matrices(plant)
 
         def gp(w):  # the second-order form: no first-order realisation at all
+            w = np.atleast_1d(np.asarray(w, float))
             out = []
-            for x in np.atleast_1d(w):
-                out.append(np.linalg.solve(K - x * x * M + 1j * x * Cd, np.eye(n)[:, 0])[0])
-            return np.array(out)
+            for i in range(0, w.size, 1000):
+                x = w[i:i + 1000, None, None]
+                rhs = np.broadcast_to(np.eye(n)[:, :1], (x.shape[0], n, 1))
+                out.append(np.linalg.solve(K - x * x * M + 1j * x * Cd, rhs)[:, 0, 0])
+            return np.concatenate(out)
         abc = (A, B, C)
     else:
         Ad, Bd = _zoh(A, B, ts)
