@@ -495,9 +495,18 @@ class _Factored:
         """Scalar W at ω."""
         return complex(self.value(np.array([w]))[0])
 
+    def polar1(self, w: float) -> tuple[float, float]:
+        """Scalar (ln |W|, arg W) (plain Python around the solves: the root finders call it often)."""
+        lm = ang = 0.0
+        x = np.array([w])
+        for r in self.parts:
+            v = complex(r(x)[0])
+            lm, ang = lm + (math.log(abs(v)) if v != 0 else -math.inf), ang + cmath.phase(v)
+        return lm, ang
+
     def log_mag1(self, w: float) -> float:
         """Scalar ln |W|."""
-        return float(self.log_mag(np.array([w]))[0])
+        return self.polar1(w)[0]
 
     def phase1(self, w: float) -> float:
         """Scalar arg W [rad] on the branch of :meth:`phase` (the factor angles summed in plain Python)."""
@@ -671,11 +680,11 @@ def _phase_crossings(fac, g: np.ndarray, ang: np.ndarray | None = None) -> list[
     out = []
 
     def sin_arg(x: float) -> float:
-        return math.sin(float(fac.polar(np.array([x]))[1][0]))
+        return math.sin(fac.polar1(x)[1])
 
     for i in np.flatnonzero(sn[:-1] * sn[1:] < 0):
         w = float(optimize.brentq(sin_arg, g[i], g[i + 1], xtol=1e-12 * g[i], rtol=1e-15))
-        if math.cos(float(fac.polar(np.array([w]))[1][0])) < 0.0:
+        if math.cos(fac.polar1(w)[1]) < 0.0:
             out.append((w, 1 if sn[i] > 0 else -1))
     return out
 
@@ -815,6 +824,9 @@ class _FrdLoop:
 
     def polar(self, w):
         return self.log_mag(w), self.phase(w)
+
+    def polar1(self, w: float) -> tuple[float, float]:
+        return self.log_mag1(w), self.phase1(w)
 
     def log_mag1(self, w: float) -> float:
         return self.ctrl.log_mag1(w) + float(np.interp(math.log(w), self.lw, self.lmag)) + float(self._hold(w)[0])
