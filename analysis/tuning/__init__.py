@@ -23,10 +23,13 @@ package, one topic per module:
 ``infeasibility``
     When no start ends feasible: each constraint dropped and pushed in turn; :class:`InfeasibleSpec` names the
     binding constraint and the best value reachable for it.
+``candidates``
+    :class:`Candidates`: every point one tuning verified, remembered across its solves.
 ``solve``, ``result``
     :func:`tune` (multi-start, grid refinement, target tightening on the sampled loop, refinement where the exact
     check disagrees with the grid), :func:`grid_search`; :class:`TuneResult` (``to_dict()``, the free parameters
-    that end at a range bound) and the Exp1 comparison (:func:`exp1_comparison`).
+    that end at a range bound, the :class:`Verdict` against the start design) and the Exp1 comparison
+    (:func:`exp1_comparison`).
 
 Every constraint field of :class:`TuneSpec` accepts ``None`` (off); nominal stability is always imposed. The
 ranges and frequencies that depend on the plant follow it (:meth:`TuneSpec.resolved`, :data:`RULES`): the tuner
@@ -41,6 +44,7 @@ Examples
 """
 
 from ...design import PAPER_WR
+from .candidates import Candidate, Candidates
 from .constraints import (
     CONSTRAINTS,
     RAY_KAPPA,
@@ -80,6 +84,7 @@ from .result import (
     GridSearchResult,
     ParameterAtBound,
     TuneResult,
+    Verdict,
     baseline_label,
     constraint_unit,
     exp1_comparison,
@@ -106,6 +111,9 @@ __all__ = [
     "TuneSpec",
     "ConstraintValue",
     "TuneResult",
+    "Verdict",
+    "Candidate",
+    "Candidates",
     "Evaluation",
     "InfeasibleSpec",
     "VerificationError",

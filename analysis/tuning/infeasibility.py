@@ -1,16 +1,17 @@
 """Infeasibility analysis: which constraint binds, and the best value reachable for it.
 
-When no start of the main NLP ends feasible, each constraint in turn is dropped and pushed as far as the others
-allow (:meth:`~.constraints.Constraint.push`). These solves start from points that meet the other constraints
-— the main solve's least-infeasible point, the optima of the earlier drop-one solves and a deterministic grid
-over the free parameters (the same whatever ``n_starts``) —, and only a solve that converged to a design meeting
-the others counts: a failed one is "unknown", never evidence of a conflict. The constraint furthest from its
-bound among the proven ones is named (``"unknown"`` when none is proven); a drop-one optimum that meets every
-constraint is handed back to the main NLP instead. The best reachable value reported is the best of the drop-one
-optimum and every point that meets the other constraints on the verification path (the start design, the other
-drop-one optima), so a known design is never better than the report. A GM/PM constraint is maximised on its grid
-restriction; the best design found is then rechecked by the exact margin finder and that value is the one
-reported.
+When no verified design is found (no start of the main NLP ends feasible, or the exact check keeps failing),
+each constraint in turn is dropped and pushed as far as the others allow (:meth:`~.constraints.Constraint.push`).
+The search for one constraint depends on nothing that its own bound changes: the others at their bounds, the
+spec's grid, a deterministic start set over the free parameters (the same whatever ``n_starts``), and the
+other constraints' targets tightened by their verified gaps. Every point it meets is verified
+(:class:`~.candidates.Candidates`, shared with the main solve), and its best reachable value is the verified value
+of a point that meets every other constraint on the verification path. Hence the verdicts are monotone in a
+bound: the same search runs for every bound, so asking for a bound at or below a reported best reachable value
+finds that very point, which then meets every constraint. A verified point that meets every constraint,
+wherever it was met, ends the analysis (the main solve polishes it). Only a search in which a solve converged
+can name its constraint: a failed one is "unknown", never evidence of a conflict; of the named ones the
+furthest (relatively) from its bound is reported.
 """
 
 from __future__ import annotations
@@ -23,14 +24,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...design import Design
+from .candidates import Candidate, Candidates
 from .constraints import Constraint
 from .loop import Problem
-from .nlp import Nlp, build_nlp, starts
+from .nlp import Nlp, build_nlp, nlp_constraints, starts
 from .spec import InfeasibleSpec
-from .verify import VerifiedLoop
 
 __all__ = ["analyse_infeasibility", "analysis_points", "drop_one", "slack_value", "DropOne", "CONVERGED",
-           "ANALYSIS_POINTS", "ANALYSIS_GRID_STARTS"]
+           "ANALYSIS_POINTS", "ANALYSIS_GRID_STARTS", "TIGHTEN_ROUNDS", "reach_text"]
 
 CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 """IPOPT return statuses that count as a converged solve (anything else is "unknown")."""
@@ -96,17 +97,32 @@ class DropOne:
 
     Attributes
     ----------
-    t : float or None
-        The best converged value of the pushed variable (None: no solve converged to a point meeting the others).
-    x : ndarray or None
-        Its parameters.
+    constraint : Constraint
+        The dropped and pushed constraint.
+    pool : tuple of Candidate
+        Every point of the search, verified: the start design, the starts taken from the deterministic set, each
+        solve's point (converged or not).
     statuses : tuple of str
         The IPOPT statuses of the solves.
     """
 
-    t: float | None
-    x: np.ndarray | None
+    constraint: Constraint
+    pool: tuple[Candidate, ...]
     statuses: tuple[str, ...]
+
+    @property
+    def converged(self) -> bool:
+        """Whether a solve converged (only then can the constraint be named binding)."""
+        return any(s in CONVERGED for s in self.statuses)
+
+    @property
+    def best(self) -> Candidate | None:
+        """The pool's candidate with the best verified value of the constraint among those that meet every
+        other one (None: none does); ties: the first seen."""
+        c = self.constraint
+        ok = [p for p in self.pool if p.meets(skip=c.name) and p.value(c.name) is not None
+              and not math.isnan(p.value(c.name))]
+        return min(ok, key=lambda p: _shortfall(c, p.value(c.name)), default=None)
 
 
 def _drop_one_starts(nlp: Nlp, seeds: list[np.ndarray], grid: list[np.ndarray]) -> list[tuple[np.ndarray, float]]:
@@ -143,75 +159,98 @@ def _drop_one_starts(nlp: Nlp, seeds: list[np.ndarray], grid: list[np.ndarray]) 
     return out
 
 
-def drop_one(prob: Problem, w: np.ndarray, norm: dict, targets: dict, c: Constraint, seeds: list[np.ndarray],
-             grid: list[np.ndarray]) -> DropOne:
+TIGHTEN_ROUNDS = 3
+"""Per start of a drop-one search: how often the other constraints' targets are tightened by the gap that
+verification measured at the solve's point, and the solve repeated from it."""
+
+
+def drop_one(prob: Problem, w: np.ndarray, norm: dict, c: Constraint, grid: list[np.ndarray],
+             candidates: Candidates) -> DropOne:
     """Drop ``c`` and push it as far as the other constraints allow.
 
-    Starts: the ``seeds`` (the main solve's least-infeasible point, the other drop-one optima) and the best
-    :data:`ANALYSIS_GRID_STARTS` points of ``grid`` for the dropped constraint, each only if it meets every other
-    constraint; when none does, the grid point nearest to meeting them. A solve counts only if IPOPT converged to
-    a point that meets the others.
+    Nothing here depends on ``c``'s own bound: the NLP (the others at their bounds), the starts and the target
+    tightening (the others' verified gaps, at most :data:`TIGHTEN_ROUNDS` per start). Every point of ``grid`` is
+    verified; the starts are its best :data:`ANALYSIS_GRID_STARTS` points for ``c`` among those verified to meet
+    the others, then its best ones on the NLP among those that meet the others there (when none does, the one
+    nearest to meeting them). Every point met is verified (``candidates``): the best value of ``c`` is that of a
+    point verified to meet every other constraint, so a bound at or below it is met by that point.
     """
+    by_name = {k.name: k for k in nlp_constraints(prob.spec, prob.plant)}
+    targets = {k: v.bound for k, v in by_name.items()}
     nlp = build_nlp(prob, w, norm, drop=c.name, maximise=c.name, targets=targets)
-    sign = nlp.push.sign
-    best: tuple[float, np.ndarray] | None = None
+    pool = [candidates.check(x) for x in grid]  # the deterministic set, verified (its first point: the start)
+    ranked = sorted((p for p in pool if p.meets(skip=c.name) and p.value(c.name) is not None
+                     and not math.isnan(p.value(c.name))), key=lambda p: _shortfall(c, p.value(c.name)))
+    seeds = [p.x for p in ranked[:ANALYSIS_GRID_STARTS]]
+    seeded = [(x, t) for x in seeds if (t := slack_value(nlp, x)[0]) is not None]
     statuses = []
-    for x0, t0 in _drop_one_starts(nlp, seeds, grid):
-        xs, _, stats = nlp.solve(np.append(x0, t0))
-        status = str(stats.get("return_status"))
-        statuses.append(status)
-        if status not in CONVERGED or not nlp.feasible(xs, 1e-5):
-            continue  # unknown: neither evidence of a conflict nor of the best value
-        if best is None or sign * xs[-1] < sign * best[0]:
-            best = (float(xs[-1]), xs[:-1])
-    return DropOne(None if best is None else best[0], None if best is None else best[1], tuple(statuses))
+    seeded += [(x, t) for x, t in _drop_one_starts(nlp, [], grid)
+               if not any(float(np.max(np.abs(x - y))) < 1e-6 for y in seeds)]
+    for x0, t0 in seeded:
+        pool.append(candidates.check(x0))
+        x = np.append(x0, t0)
+        for _ in range(TIGHTEN_ROUNDS + 1):
+            xs, _, stats = nlp.solve(x)
+            statuses.append(str(stats.get("return_status")))
+            if not np.all(np.isfinite(xs)):
+                break
+            cand = candidates.check(xs[:-1])
+            pool.append(cand)
+            if not cand.stable or cand.meets(skip=c.name):
+                break
+            changed = False
+            for v in cand.violated():
+                new = by_name[v.name].tighten(targets[v.name], v.value) if v.name != c.name else None
+                if new is not None and math.isfinite(new):
+                    targets[v.name], changed = new, True
+            if not changed:
+                break
+            nlp = build_nlp(prob, w, norm, drop=c.name, maximise=c.name, targets=targets)
+            t, _ = slack_value(nlp, xs[:-1])
+            x = np.append(xs[:-1], xs[-1] if t is None else t)
+    return DropOne(c, tuple(pool), tuple(statuses))
 
 
-def analyse_infeasibility(prob: Problem, w: np.ndarray, norm: dict, main_best: np.ndarray | None, targets: dict,
-                  main: Nlp, say: Callable[[str], None] | None = None) -> InfeasibleSpec | list[np.ndarray]:
+def analyse_infeasibility(prob: Problem, w: np.ndarray, norm: dict, candidates: Candidates,
+                          say: Callable[[str], None] | None = None) -> InfeasibleSpec | list[Candidate]:
     """Find the binding constraint: for each one, the best value reachable with the others imposed.
 
-    Each constraint in turn is dropped and pushed (:func:`drop_one`) from points that meet the others: the main
-    solve's least-infeasible point ``main_best``, the optima of the drop-one solves before it, and a deterministic
-    set (:func:`analysis_points`), so the result does not depend on ``n_starts``. A constraint is named only when
-    a converged solve shows it cannot reach its bound.
+    Each constraint in turn is dropped and pushed (:func:`drop_one`) on the grid ``w`` (the spec's own, not one
+    refined by a main solve) from the deterministic set (:func:`analysis_points`), so a constraint's best value
+    depends neither on ``n_starts`` nor on its own bound, and every value reported is a verified one: asking for a
+    bound at or below a reported best reachable value is met by the design that reached it. A constraint is named
+    only when a solve of its search converged; the one furthest (relatively) from its bound is named.
 
     Returns
     -------
-    InfeasibleSpec or list of ndarray
-        The report, or the drop-one optima that meet every constraint of ``main`` (the main solve missed them).
+    InfeasibleSpec or list of Candidate
+        The report, or the verified designs that meet every constraint, the lowest objective first (any point
+        of ``candidates``, wherever it was verified).
     """
     say = say or (lambda _msg: None)
     pushed = [c for c in prob.spec.constraints() if c.pushable]
     grid = analysis_points(prob)
-    optima: list[np.ndarray] = []
-    feasible: list[np.ndarray] = []
-    failing: list[tuple[float, InfeasibleSpec]] = []  # (relative shortfall, exception)
-    unknown: list[str] = []
-    checked: dict[bytes, tuple] = {}  # verified values of the candidate points (:func:`_verified_other`)
+    searches = []
     for c in pushed:
-        res = drop_one(prob, w, norm, targets, c, ([main_best] if main_best is not None else []) + optima, grid)
-        if res.x is None:
-            say(f"{c.name} dropped: no converged solve meets the others ({', '.join(res.statuses) or 'no start'})")
-            unknown.append(c.name)
-            continue
-        optima.append(res.x)
-        if main.feasible(res.x):
-            feasible.append(res.x)
-            continue
-        design = prob.design(res.x)
-        reach = _worst_reach(c, res.t, design, prob)
-        for x in [prob.start(), *optima[:-1]]:  # verified points that meet the others may do better
-            v = _verified_other(c, x, prob, checked)
-            if v is not None and _shortfall(c, v) < _shortfall(c, reach):
-                reach, design = v, prob.design(x)
-        if _shortfall(c, reach) <= 1e-6:
-            continue  # a verified point meets it with the others: not binding
-        say(f"{c.name} dropped: best reachable {reach:.4g}{_unit(c, prob)} (bound {c.bound:g})")
-        if c.shortfall(reach) > 1e-6:
-            failing.append((c.shortfall(reach), _infeasible(c, prob, reach, design)))
+        res = drop_one(prob, w, norm, c, grid, candidates)
+        searches.append(res)
+        best = res.best
+        if best is None:
+            say(f"{c.name} dropped: no verified point meets the others ({', '.join(res.statuses) or 'no start'})")
+        else:
+            say(f"{c.name} dropped: best reachable {best.value(c.name):.4g}{_unit(c, prob)} (bound {c.bound:g})")
+    feasible = candidates.feasible()
     if feasible:
         return feasible
+    failing: list[tuple[float, InfeasibleSpec]] = []  # (relative shortfall, exception)
+    unknown: list[str] = []
+    for res in searches:
+        c, best = res.constraint, res.best
+        if best is None or not res.converged:
+            unknown.append(c.name)
+            continue
+        reach = best.value(c.name)
+        failing.append((_shortfall(c, reach), _infeasible(c, prob, reach, prob.design(best.x))))
     if failing:
         return _binding(failing, unknown)
     return InfeasibleSpec("unknown", math.nan, math.nan,
@@ -225,33 +264,6 @@ def _shortfall(c: Constraint, reach: float) -> float:
     """:meth:`~.constraints.Constraint.shortfall`, inf for a nan reach (an unstable design)."""
     s = c.shortfall(reach)
     return math.inf if math.isnan(s) else s
-
-
-def _verified_other(c: Constraint, x: np.ndarray, prob: Problem, cache: dict) -> float | None:
-    """``c``'s verified value (the worst over the scenario plants) at the point ``x`` if the design there is stable
-    and meets every other constraint on the verification path (None otherwise)."""
-    from ..frequency import margins as exact_margins
-    from .scenarios import on_plant, scenario_values, worst_values
-
-    key = np.asarray(x, float).tobytes()
-    if key not in cache:
-        d = prob.design(x)
-        stable = all(exact_margins(on_plant(d, p), ts=prob.spec.ts).stable for p in prob.plants)
-        cache[key] = (stable, worst_values(scenario_values(d, prob.spec, prob.plants)) if stable else ())
-    stable, values = cache[key]
-    if not stable:
-        return None
-    others = [v for v in values if v.name != c.name]
-    mine = [v.value for v in values if v.name == c.name]
-    return mine[0] if mine and all(v.holds for v in others) else None
-
-
-def _worst_reach(c: Constraint, t: float, design: Design, prob: Problem) -> float:
-    """:meth:`~.constraints.Constraint.reach` of ``design``, the worst over the scenario plants (one plant: its
-    own); a nan reach (an unstable scenario) is the worst."""
-    reaches = [c.reach(t, VerifiedLoop(design if p == design.plant else design.replace(plant=p), prob.spec))
-               for p in prob.plants]
-    return max(reaches, key=lambda r: math.inf if math.isnan(r) else c.shortfall(r))
 
 
 def _binding(failing: list[tuple[float, InfeasibleSpec]], unknown: list[str]) -> InfeasibleSpec:
@@ -271,10 +283,26 @@ def _unit(c: Constraint, prob: Problem) -> str:
     return f" {unit}" if unit else ""
 
 
+def reach_text(value: float, sense: str, digits: int = 4) -> str:
+    """``value`` with ``digits`` significant digits, rounded toward the side that meets it: down for a ``"min"``
+    constraint, up for a ``"max"`` one (``0.251786`` → ``"0.2517"``), so that a bound typed as printed is met by
+    the design that reached ``value``; the nearest rounding where it already is on that side (Python's
+    ``format(value, ".4g")``)."""
+    from decimal import ROUND_CEILING, ROUND_FLOOR, Decimal
+
+    text = f"{value:.{digits}g}"
+    if not math.isfinite(value) or (float(text) <= value if sense == "min" else float(text) >= value):
+        return text
+    d = Decimal(repr(float(value)))
+    q = d.quantize(Decimal(1).scaleb(d.adjusted() - digits + 1),
+                   rounding=ROUND_FLOOR if sense == "min" else ROUND_CEILING)
+    return f"{float(q):.{digits}g}"
+
+
 def _infeasible(c: Constraint, prob: Problem, reach: float, design: Design) -> InfeasibleSpec:
     unit = _unit(c, prob)
     on = f" on every one of {len(prob.plants)} scenario plants" if len(prob.plants) > 1 else ""
     msg = (f"infeasible: constraint {c.name} (bound {c.bound:g}{unit}) cannot be met over free {','.join(prob.free)}"
-           f"{on} with the other constraints imposed; best reachable {reach:.4g}{unit}{c.note(prob.spec)}"
-           + (" on the worst scenario" if on else ""))
+           f"{on} with the other constraints imposed; best reachable {reach_text(reach, c.sense)}{unit}"
+           f"{c.note(prob.spec)}" + (" on the worst scenario" if on else ""))
     return InfeasibleSpec(c.name, c.bound, float(reach), msg, design)

@@ -16,7 +16,7 @@ if TYPE_CHECKING:
 
 __all__ = ["TuneResult", "GridSearchResult", "Exp1Comparison", "exp1_comparison", "EXP1_KEYS", "constraint_unit",
            "ParameterAtBound", "baseline_label", "is_ecp205a", "is_paper_hand_tuning", "PAPER_LABEL", "START_LABEL",
-           "exp1_plant", "ScenarioCheck"]
+           "exp1_plant", "ScenarioCheck", "Verdict"]
 
 PAPER_LABEL = "hand tuning (paper)"
 """The baseline's label when it is the paper's hand tuning of the ECP 205a."""
@@ -167,6 +167,72 @@ class ScenarioCheck:
                 "constraints": _constraint_docs(self.constraints), "margins": self.margins.to_dict()}
 
 
+def _violation_text(v: ConstraintValue) -> str:
+    """``disk_margin 0.08475 < 0.45 (short by 0.3653)``: a violated constraint, its bound and by how much."""
+    unit = "" if v.unit in ("", "1") else f" {v.unit}"
+    if math.isnan(v.value):
+        return f"{v.name} not evaluated (bound {v.bound:.4g}{unit})"
+    rel, gap = ("<", v.bound - v.value) if v.kind == "min" else (">", v.value - v.bound)
+    return f"{v.name} {v.value:.4g}{unit} {rel} {v.bound:.4g}{unit} (by {gap:.4g}{unit})"
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """The tuned design against the start design: does the start meet the spec, and what does the result cost.
+
+    Attributes
+    ----------
+    start_violations : tuple of ConstraintValue
+        The constraints the start design does not meet (the worst over the scenario plants), empty when it meets
+        every one (or is unstable: see ``start_stable``).
+    start_stable : bool
+        Whether the start design's loop is stable by the margin finder.
+    start_kept : bool
+        Whether the result is the start design itself (it meets every constraint and no verified design with a
+        lower objective was found).
+    objective, start_objective : float
+        The result's and the start design's objective (1 per term is the start design).
+    """
+
+    start_violations: tuple[ConstraintValue, ...]
+    start_stable: bool
+    start_kept: bool
+    objective: float
+    start_objective: float
+
+    @property
+    def start_meets(self) -> bool:
+        """Whether the start design is stable and meets every constraint."""
+        return self.start_stable and not self.start_violations
+
+    @property
+    def ratio(self) -> float:
+        """The result's objective over the start design's."""
+        return self.objective / self.start_objective
+
+    def sentence(self) -> str:
+        """The report's first line: the start design's standing and what the result costs against it."""
+        if self.start_kept:
+            return (f"the start design meets every constraint and no verified design with a lower objective was "
+                    f"found: the result is the start design itself (objective {self.start_objective:.4g})")
+        if self.start_meets:
+            return (f"the start design meets every constraint; the tuned design lowers the objective to "
+                    f"{self.objective:.4g} from {self.start_objective:.4g} ({self.ratio:.3g} times the start's)")
+        why = ("its closed loop is unstable" if not self.start_stable
+               else ", ".join(_violation_text(v) for v in self.start_violations))
+        cost = (f"costs {self.ratio:.3g} times the start's objective ({self.objective:.4g} against "
+                f"{self.start_objective:.4g})" if self.objective > self.start_objective else
+                f"also lowers the objective to {self.objective:.4g} from {self.start_objective:.4g}")
+        return f"the start design violates the spec ({why}); the tuned design meets every constraint and {cost}"
+
+    def to_dict(self) -> dict:
+        """Plain dict for JSON: start_meets, start_stable, start_kept, start_violations (names), objective,
+        start_objective, ratio (both objectives in units of one term of the start design) and the sentence."""
+        return {"start_meets": self.start_meets, "start_stable": self.start_stable, "start_kept": self.start_kept,
+                "start_violations": [v.name for v in self.start_violations], "objective": self.objective,
+                "start_objective": self.start_objective, "ratio": self.ratio, "sentence": self.sentence()}
+
+
 @dataclass(frozen=True)
 class TuneResult:
     """The tuned design and its evidence.
@@ -200,6 +266,8 @@ class TuneResult:
     scenarios : tuple of ScenarioCheck
         Scenario tuning: every scenario plant's verified constraint values (the nominal first; empty for plain
         tuning). ``constraints`` and ``margins`` above are the nominal plant's.
+    verdict : Verdict or None
+        The result against the start design (None without verification).
     """
 
     design: Design
@@ -219,6 +287,7 @@ class TuneResult:
     at_bounds: tuple[ParameterAtBound, ...] = ()
     baseline_label: str = START_LABEL
     scenarios: tuple[ScenarioCheck, ...] = ()
+    verdict: Verdict | None = None
 
     def to_dict(self, exp1: Exp1Comparison | None = None) -> dict:
         """The result document for JSON (``eadrc tune --json``, ``build/demo/tune.json``).
@@ -230,7 +299,8 @@ class TuneResult:
         ``refinements``, ``grid_points``, ``at_bounds`` (list of :meth:`ParameterAtBound.to_dict`), the spec's
         resolved ``tune_settings`` (ranges, frequencies), ``baseline.label``, each constraint's ``holds`` and
         ``baseline.violates`` (the names of the constraints the baseline does not meet); with scenario tuning
-        ``scenarios`` (list of :meth:`ScenarioCheck.to_dict`) and ``objective_plant`` (``"nominal"``)."""
+        ``scenarios`` (list of :meth:`ScenarioCheck.to_dict`) and ``objective_plant`` (``"nominal"``); with
+        verification ``verdict`` (:meth:`Verdict.to_dict`)."""
         from .objectives import evaluate
 
         ev_t, ev_b = evaluate(self.design, self.spec), evaluate(self.baseline, self.spec)
@@ -255,6 +325,8 @@ class TuneResult:
                 "violates": [c.name for c in self.baseline_constraints if not c.holds],
             },
         }
+        if self.verdict is not None:
+            out["verdict"] = self.verdict.to_dict()
         if self.scenarios:
             out["objective_plant"] = "nominal"
             out["scenarios"] = [c.to_dict() for c in self.scenarios]

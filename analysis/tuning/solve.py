@@ -30,11 +30,12 @@ import numpy as np
 from ...design import Design
 from ...design._validate import integer_at_least
 from ...design.limits import check
+from .candidates import Candidates
 from .infeasibility import analyse_infeasibility
 from .loop import Problem, quantities
 from .nlp import Nlp, build_nlp, nlp_constraints, starts
 from .objectives import dense_grid, evaluate
-from .result import GridSearchResult, ParameterAtBound, ScenarioCheck, TuneResult, baseline_label
+from .result import GridSearchResult, ParameterAtBound, ScenarioCheck, TuneResult, Verdict, baseline_label
 from .scenarios import scenario_checks, scenario_values, worst_values
 from .spec import InfeasibleSpec, TuneSpec, VerificationError, python_scalar
 from .verify import constraint_values, verify
@@ -81,22 +82,38 @@ def _solve_starts(nlp: Nlp, x0s: list[np.ndarray], history: list[dict], say: Cal
     return _Best(best_x, best_f, None if least is None else least[1])
 
 
-def _from_analysis(prob: Problem, w: np.ndarray, norm: dict, best: _Best, targets: dict, nlp: Nlp,
-                   say: Callable[[str], None]) -> _Best:
-    """No feasible start: the infeasibility analysis raises the report, or its designs seed the NLP again."""
-    say("no feasible start: looking for the binding constraint")
-    found = analyse_infeasibility(prob, w, norm, best.least, targets, nlp, say)
+class _NotFound(Exception):
+    """No verified design on the main path: the infeasibility analysis decides (``report``: the main path's own
+    report, used when the analysis names no constraint)."""
+
+    def __init__(self, report: InfeasibleSpec | None = None):
+        super().__init__("no verified design")
+        self.report = report
+
+
+POLISH_STARTS = 3
+"""The analysis's verified designs that the main NLP is solved from (the lowest objectives first)."""
+
+
+def _from_analysis(prob: Problem, w0: np.ndarray, w: np.ndarray, norm: dict, targets: dict, candidates: Candidates,
+                   say: Callable[[str], None], fallback: InfeasibleSpec | None) -> tuple[np.ndarray, float]:
+    """No verified design on the main path: the infeasibility analysis (on the spec's grid ``w0``) raises the
+    report, or its verified designs seed the main NLP (grid ``w``) once more; the best verified point and its
+    objective."""
+    say("no verified design: looking for the binding constraint")
+    found = analyse_infeasibility(prob, w0, norm, candidates, say)
     if isinstance(found, InfeasibleSpec):
-        raise found
-    say(f"the analysis found {len(found)} design(s) meeting every constraint: solving from them")
-    best_x, best_f = None, math.inf
-    for x0 in found:  # each meets every constraint itself: the solve from it can only improve
-        xs, _, _ = nlp.solve(x0)
-        for cand in (xs, x0):
-            f = float(nlp.ffun(cand))
-            if nlp.feasible(cand) and f < best_f:
-                best_x, best_f = cand, f
-    return _Best(best_x, best_f, best.least)
+        raise fallback if fallback is not None and found.constraint == "unknown" else found
+    say(f"the analysis found {len(found)} verified design(s) meeting every constraint: solving from them")
+    nlp = build_nlp(prob, w, norm, targets=targets)
+    best = found[0]
+    for cand in found[:POLISH_STARTS]:
+        xs, _, _ = nlp.solve(cand.x)
+        if np.all(np.isfinite(xs)) and nlp.feasible(xs):
+            polished = candidates.check(xs)
+            if polished.meets() and polished.objective < best.objective:
+                best = polished
+    return best.x, best.objective
 
 
 def _tighten(d: Design, spec: TuneSpec, targets: dict, plants: Sequence[PlantBase] = ()) -> list[str]:
@@ -170,27 +187,42 @@ def tune(spec: TuneSpec | None = None, design: Design | None = None, *, n_starts
     targets = {c.name: c.bound for c in nlp_constraints(spec, base.plant)}
     history: list[dict] = []
     failures: list[tuple[Design, tuple]] = []  # (design, its verified constraint values) of each failed round
-    for refinement in range(VERIFY_REFINEMENTS + 1):
-        best, w = _rounds(prob, w, norm, x0s, targets, history, max_refine, say)
-        tuned = prob.design(best.x)
-        if not verify_result:
-            break
-        checked = _verified(tuned, spec, prob.plants)
-        if checked is None:
-            break
-        failures.append((tuned, checked[1]))
-        name = checked[0]
-        if refinement == VERIFY_REFINEMENTS:
-            raise _verification_failure(name, spec, failures, prob)
-        extra = verification_frequencies(tuned.replace(plant=prob.plants[checked[2]]), spec)
-        w = np.union1d(w, extra)
-        x0s = [best.x]
-        say(f"verification: {name} fails on the exact check; grid refined around "
-            f"{len(np.unique(np.round(extra, 6))) // REFINE_POINTS or 1} frequency(ies): {len(w)} points "
-            f"(refinement {refinement + 1}/{VERIFY_REFINEMENTS})")
-    return _result(spec, base, tuned, best.f, norm, n_starts, time.perf_counter() - t0, history, verify_result,
+    w0, targets0 = w, dict(targets)
+    main0 = build_nlp(prob, w0, norm, targets=targets0)
+    candidates = Candidates(prob, lambda x: float(main0.ffun(x)))  # every verified point of this tuning
+    try:
+        for refinement in range(VERIFY_REFINEMENTS + 1):
+            best, w = _rounds(prob, w, norm, x0s, targets, history, max_refine, say)
+            x, objective = best.x, best.f
+            if not verify_result:
+                break
+            checked = _verified(prob.design(x), spec, prob.plants)
+            if checked is None:
+                break
+            failures.append((prob.design(x), checked[1]))
+            name = checked[0]
+            if refinement == VERIFY_REFINEMENTS:
+                raise _NotFound(_verification_failure(name, spec, failures, prob))
+            extra = verification_frequencies(prob.design(x).replace(plant=prob.plants[checked[2]]), spec)
+            w = np.union1d(w, extra)
+            x0s = [best.x]
+            say(f"verification: {name} fails on the exact check; grid refined around "
+                f"{len(np.unique(np.round(extra, 6))) // REFINE_POINTS or 1} frequency(ies): {len(w)} points "
+                f"(refinement {refinement + 1}/{VERIFY_REFINEMENTS})")
+    except _NotFound as exc:
+        x, objective = _from_analysis(prob, w0, w, norm, targets, candidates, say, exc.report)
+    tuned = prob.design(x)
+    verdict = None
+    if verify_result:
+        start = candidates.check(prob.start())
+        if start.meets() and not objective < start.objective:
+            say("no verified design beats the start design, which meets every constraint: the result is the start")
+            tuned, objective = base, start.objective
+        verdict = Verdict(start_violations=start.violated() if start.stable else (), start_stable=start.stable,
+                          start_kept=tuned is base, objective=objective, start_objective=start.objective)
+    return _result(spec, base, tuned, objective, norm, n_starts, time.perf_counter() - t0, history, verify_result,
                    refinements=len(failures), grid_points=len(w), prob=prob,
-                   label=baseline_label(base, user_start))
+                   label=baseline_label(base, user_start), verdict=verdict)
 
 
 def _rounds(prob: Problem, w: np.ndarray, norm: dict, x0s: list[np.ndarray], targets: dict, history: list[dict],
@@ -202,7 +234,8 @@ def _rounds(prob: Problem, w: np.ndarray, norm: dict, x0s: list[np.ndarray], tar
         nlp = build_nlp(prob, w, norm, targets=targets)
         best = _solve_starts(nlp, x0s, history, say)
         if best.x is None:
-            best = _from_analysis(prob, w, norm, best, targets, nlp, say)
+            say("no feasible start")
+            raise _NotFound()
         x0s = [best.x]  # later rounds start from the best point only
         d = prob.design(best.x)
         # 1. the NLP grid may miss a peak (on any scenario): add the dense-grid worst frequencies
@@ -272,7 +305,8 @@ def _verification_failure(name: str, spec: TuneSpec, failures: list[tuple[Design
 
 def _result(spec: TuneSpec, base: Design, tuned: Design, objective: float, norm: dict, n_starts: int,
             solve_time: float, history: list[dict], verify_result: bool, *, refinements: int = 0,
-            grid_points: int = 0, prob: Problem | None = None, label: str = "start design") -> TuneResult:
+            grid_points: int = 0, prob: Problem | None = None, label: str = "start design",
+            verdict: Verdict | None = None) -> TuneResult:
     """The result (verified by :func:`tune` before)."""
     from ..frequency import margins as exact_margins
 
@@ -287,7 +321,7 @@ def _result(spec: TuneSpec, base: Design, tuned: Design, objective: float, norm:
                       baseline_objective=float(len(norm)), baseline_constraints=constraint_values(base, spec, m_b),
                       baseline_margins=m_b, starts=n_starts, solve_time=solve_time, history=tuple(history),
                       refinements=refinements, grid_points=grid_points, at_bounds=at, baseline_label=label,
-                      scenarios=checks)
+                      scenarios=checks, verdict=verdict)
 
 
 def parameters_at_bounds(prob: Problem, d: Design, rtol: float = 1e-6) -> tuple[ParameterAtBound, ...]:
