@@ -348,7 +348,7 @@ def test_infeasible_decay_reports_the_best_decay_reached():
     spec = T.TuneSpec(min_decay=3.0)
     e = _infeasible(2, min_decay=3.0)
     assert e.constraint == "decay" and e.bound == 3.0
-    assert "best reachable" in str(e) and f"{e.best:.4g} 1/s" in str(e)
+    assert "best reachable" in str(e) and f"{infeasibility.reach_text(e.best, 'min')} 1/s" in str(e)
     # independently: the slowest pole of the reported design by python-control, the others constraints met
     cl = control.feedback(e.design.controller_ss() * e.design.plant.state_space(1), 1)
     assert e.best == pytest.approx(-np.max(cl.poles().real), rel=1e-6)
@@ -489,7 +489,7 @@ def test_infeasibility_report_does_not_depend_on_the_start_count(kw, name, lo, h
         assert e.constraint == name, (n, str(e))
         assert lo < e.best < hi, (n, e.best)
         assert e.best == pytest.approx(reports[1].best, rel=0.01), n
-        assert f"{e.best:.4g}" in str(e) and e.design is not None
+        assert f"best reachable {infeasibility.reach_text(e.best, 'min')}" in str(e) and e.design is not None
 
 
 def test_failed_drop_one_solves_count_as_unknown(monkeypatch):
@@ -762,6 +762,9 @@ def test_verification_failure_is_reported_as_infeasible_spec(two_mass, monkeypat
     spec, d, _ = two_mass
     monkeypatch.setattr(solve, "verification_frequencies", lambda *a: np.zeros(0))  # refinement cannot help
     monkeypatch.setattr(solve, "_tighten", lambda *a: [])  # nor can the targets
+    # nor the infeasibility analysis, which runs next (it finds designs that meet the spec here)
+    unknown = T.InfeasibleSpec("unknown", math.nan, math.nan, "no single one is shown to be binding")
+    monkeypatch.setattr(solve, "analyse_infeasibility", lambda *a, **k: unknown)
     with pytest.raises(T.InfeasibleSpec) as ei:
         T.tune(spec, d, n_starts=2)
     e = ei.value
@@ -963,7 +966,7 @@ def test_infeasibility_best_reachable_is_not_below_the_start_design():
     assert e.constraint == "disk_margin" and e.bound == 0.3
     # never below a design known to meet the others (the start design; its wo through exp(log wo): 1e-5 slack)
     assert start["disk_margin"].value * (1 - 1e-5) <= e.best < 0.3
-    assert f"best reachable {e.best:.4g}" in str(e)
+    assert f"best reachable {infeasibility.reach_text(e.best, 'min')}" in str(e)
     # the reported design meets the others and reaches the reported value on the verification path
     got = {c.name: c for c in T.constraint_values(e.design, spec)}
     assert got["disk_margin"].value == pytest.approx(e.best, rel=1e-9)

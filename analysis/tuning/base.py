@@ -127,10 +127,6 @@ class Constraint:
         """The infeasibility analysis's rows in the variable ``t``."""
         return None
 
-    def reach(self, t: float, vl: VerifiedLoop) -> float:
-        """The value reached by the drop-one optimum ``t`` (its design's loop ``vl``), in the constraint's units."""
-        return t
-
     def shortfall(self, reach: float) -> float:
         """How far (relatively) ``reach`` falls short of the bound (<= 0: met)."""
         return (self.bound - reach) / self.bound

@@ -4,7 +4,7 @@ A constraint knows its name, unit, sense (``"min"``: value >= bound, ``"max"``: 
 NLP rows (:meth:`Constraint.nlp`, at an internal *target* that starts at the bound); its verified value by a
 path independent of the NLP (:meth:`Constraint.verified`); how to tighten the target when the verified value
 misses the bound (:meth:`Constraint.tighten`); and how the infeasibility analysis pushes it as far as the others
-allow (:meth:`Constraint.push`, :meth:`Constraint.reach`, :meth:`Constraint.shortfall`). :data:`CONSTRAINTS`
+allow (:meth:`Constraint.push`, :meth:`Constraint.shortfall`; the value it reports is the verified one). :data:`CONSTRAINTS`
 lists the classes in report order; adding a constraint means adding one class there.
 
 ``disk_margin``
@@ -76,9 +76,6 @@ class DiskMargin(Constraint):
     def tighten(self, target, value):
         return target * (self.bound / max(value, 1e-6) * 1.002)
 
-    def reach(self, t, vl):
-        return 2 / 10**t
-
 
 @dataclass(frozen=True)
 class NoiseGain(Constraint):
@@ -147,9 +144,6 @@ class NoiseRms(Constraint):
     def tighten(self, target, value):
         return target * (self.bound / value * 0.998)
 
-    def reach(self, t, vl):
-        return 10**t
-
     def shortfall(self, reach):
         return reach / self.bound - 1
 
@@ -172,9 +166,6 @@ class Decay(Constraint):
 
     def tighten(self, target, value):
         return target + (self.bound - value + 0.01)
-
-    def reach(self, t, vl):  # the slowest closed-loop pole of the best design, by the verification path
-        return vl.decay
 
     def note(self, spec):
         return " (slowest closed-loop pole of the best design" + (", sampled loop)" if spec.ts else ")")

@@ -100,10 +100,6 @@ class _Ray(Constraint):
     def tighten(self, target, value):
         return target + ((self.bound - value if math.isfinite(value) else 1.0) + 0.02)
 
-    def reach(self, t, vl):  # the exact value of the best design found (at least the restriction's)
-        r = self.of_margins(vl.margins)
-        return r if math.isfinite(r) else self.value_of(t)
-
     def note(self, spec):
         return f" ({self.what}, by the margin finder)"
 
