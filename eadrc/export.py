@@ -131,6 +131,8 @@ def _tune_units() -> dict[str, str]:
     out = dict(part)
     out.update(_prefixed("baseline", {k: v for k, v in part.items() if k != "objective_terms"}))
     out.update({"solve_time_s": "s", "starts": "1 (count)"})
+    out.update(_prefixed("verdict", {"objective": out["objective"], "start_objective": out["objective"],
+                                     "ratio": "1 (objective over the start design's)"}))
     out.update(_prefixed("discrete", DISCRETE_UNITS))
     return out
 

@@ -33,8 +33,9 @@ def _design_line(d: dict, b0_unit: str = "rad/(s^2 N m)") -> str:
 def tune_report_lines(doc: dict) -> list[str]:
     """A short text report of a tuning result document (:meth:`eadrc.analysis.tuning.TuneResult.to_dict`).
 
-    The first line is the verdict against the start design (when the document has one: whether the start meets
-    every constraint, which it violates and by how much, what the result costs against it). The baseline's line
+    When the start design violates the spec, or is itself the result, the first line says so (the document's
+    verdict: which constraints the start violates and by how much, what the result costs against it; a start
+    that meets every constraint and is improved on needs no such line). The baseline's line
     names its label (``the hand tuning (paper)``, ``the start design``); a baseline value that
     violates its bound is marked ``*``; after the table: the grid and its refinements, the scenarios and the free
     parameters that end at a range bound. Every row of the table names its unit (``[1]``: dimensionless), from
@@ -56,7 +57,8 @@ def tune_report_lines(doc: dict) -> list[str]:
     b0_unit = units.get("design.b0", "rad/(s^2 N m)")
     ts = "continuous" if d["ts"] is None else f"ts={d['ts']:g} s"
     label = doc["baseline"].get("label")
-    lines = [doc["verdict"]["sentence"]] if "verdict" in doc else []
+    verdict = doc.get("verdict")
+    lines = [verdict["sentence"]] if verdict and (verdict["start_kept"] or not verdict["start_meets"]) else []
     lines += [f"tuned:    {_design_line(d, b0_unit)} {ts}",
              f"baseline: {_design_line(b, b0_unit)}" + (f" (the {label})" if label else ""),
              f"objective {doc['objective']:.4g} (baseline {doc['baseline']['objective']:.4g}; "

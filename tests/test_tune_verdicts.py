@@ -1,6 +1,7 @@
 """The tuner's verdicts are consistent: monotone in a bound, a reported best reachable value is reachable, and a
 result is never presented as a plain success against a start design that is better or violates the spec."""
 
+import json
 import math
 from pathlib import Path
 
@@ -151,3 +152,7 @@ def test_cli_report_starts_with_the_verdict(capsys):
     assert main(["tune", "--min-disk-margin", "0.5", "--starts", "1", "--no-simulate"]) == 0
     out = capsys.readouterr().out.splitlines()
     assert out[0].startswith("the start design violates the spec (disk_margin ") and out[1].startswith("tuned:")
+    assert main(["tune", "--min-disk-margin", "0.5", "--starts", "1", "--no-simulate", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["verdict"]["start_violations"] == ["disk_margin"] and doc["verdict"]["sentence"] == out[0]
+    assert {"verdict.objective", "verdict.start_objective", "verdict.ratio"} <= set(doc["units"])

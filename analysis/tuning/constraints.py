@@ -4,8 +4,8 @@ A constraint knows its name, unit, sense (``"min"``: value >= bound, ``"max"``: 
 NLP rows (:meth:`Constraint.nlp`, at an internal *target* that starts at the bound); its verified value by a
 path independent of the NLP (:meth:`Constraint.verified`); how to tighten the target when the verified value
 misses the bound (:meth:`Constraint.tighten`); and how the infeasibility analysis pushes it as far as the others
-allow (:meth:`Constraint.push`, :meth:`Constraint.shortfall`; the value it reports is the verified one). :data:`CONSTRAINTS`
-lists the classes in report order; adding a constraint means adding one class there.
+allow (:meth:`Constraint.push`, :meth:`Constraint.shortfall`; the value it reports is the verified one).
+:data:`CONSTRAINTS` lists the classes in report order; adding a constraint means adding one class there.
 
 ``disk_margin``
     Balanced disk margin α >= α_min, sampled as ``|S(jω) − T(jω)| <= 2/α`` on the frequency grid
