@@ -12,9 +12,15 @@ recovers most of the ZOH's half-sample delay.
 Plants the tuner has never seen: when the exact check (:func:`~.verify.constraint_values`, the margin finder's
 stability) still disagrees with the grid after the rounds above, the grid is refined where the exact check
 found the trouble (:func:`verification_frequencies`: the disk-margin peak, every crossing, the noise-gain peak, the
-plant's characteristic frequencies) and the NLP solved again, at most :data:`VERIFY_REFINEMENTS` times; only then
-is :class:`~.spec.InfeasibleSpec` raised, naming the constraint that failed verification and its best verified
-value. A bare :class:`~.spec.VerificationError` never reaches the caller.
+plant's characteristic frequencies) and the NLP solved again, at most :data:`VERIFY_REFINEMENTS` times. Then, as
+when no start ends feasible, the infeasibility analysis decides (:mod:`.infeasibility`): a design it verified to
+meet every constraint is the result (polished by the main NLP), else :class:`~.spec.InfeasibleSpec` names the
+binding constraint (or, when the analysis names none, the constraint that failed verification and its best
+verified value). A bare :class:`~.spec.VerificationError` never reaches the caller.
+
+The start design against the result (:class:`~.result.Verdict`): a start design that meets every constraint is
+returned itself when no verified design has a lower objective; one that violates the spec is named, with the
+constraints it violates and what the result costs against it.
 """
 
 from __future__ import annotations
