@@ -963,14 +963,19 @@ def test_infeasibility_best_reachable_is_not_below_the_start_design():
     with pytest.raises(T.InfeasibleSpec) as ei:
         T.tune(spec, d, n_starts=2)
     e = ei.value
-    assert e.constraint == "disk_margin" and e.bound == 0.3
-    # never below a design known to meet the others (the start design; its wo through exp(log wo): 1e-5 slack)
-    assert start["disk_margin"].value * (1 - 1e-5) <= e.best < 0.3
-    assert f"best reachable {infeasibility.reach_text(e.best, 'min')}" in str(e)
+    # both the disk margin and the noise gain are shown unreachable with the others imposed; the one furthest
+    # (relatively) from its bound is named, the other listed
+    assert e.constraint in ("disk_margin", "noise_gain")
+    if e.constraint == "noise_gain":
+        assert "also not reachable with the others imposed: disk_margin" in str(e)
+    else:  # never below a design known to meet the others (the start design; its wo through exp(log wo))
+        assert e.bound == 0.3 and start["disk_margin"].value * (1 - 1e-5) <= e.best < 0.3
+    sense = {c.name: c.sense for c in T.CONSTRAINTS}[e.constraint]
+    assert f"best reachable {infeasibility.reach_text(e.best, sense)}" in str(e)
     # the reported design meets the others and reaches the reported value on the verification path
     got = {c.name: c for c in T.constraint_values(e.design, spec)}
-    assert got["disk_margin"].value == pytest.approx(e.best, rel=1e-9)
-    assert all(c.holds for n, c in got.items() if n != "disk_margin")
+    assert got[e.constraint].value == pytest.approx(e.best, rel=1e-9) and not got[e.constraint].holds
+    assert all(c.holds for n, c in got.items() if n != e.constraint)
 
 
 def test_constraints_from_table_is_public_and_robust_uses_it():
