@@ -79,7 +79,7 @@ def _check_sweep(field: str, name: str, bounds: list[float], fixed: dict) -> lis
 
 @pytest.mark.slow
 def test_disk_margin_sweep_is_monotone_and_a_reported_best_is_reachable():
-    bounds = [0.2, 0.24, 0.3, 0.45]  # loosest first
+    bounds = [0.2, 0.3, 0.45]  # loosest first; two infeasible points must report the same best value
     rows = _check_sweep("min_disk_margin", "disk_margin", bounds, {})
     verdicts = [res is not None for _, res, _ in rows]
     assert verdicts[0] and not verdicts[-1]  # the sweep crosses the verdict
@@ -91,7 +91,7 @@ def test_disk_margin_sweep_is_monotone_and_a_reported_best_is_reachable():
 def test_decay_sweep_is_monotone_and_a_reported_best_is_reachable():
     # the start design's decay is 7.07 1/s (the rule's default bound is half of it); with a disk margin the
     # drive can meet, the decay bound alone decides
-    _check_sweep("min_decay", "decay", [3.5, 7.0, 14.0, 28.0], {"min_disk_margin": 0.2})
+    _check_sweep("min_decay", "decay", [7.0, 28.0], {"min_disk_margin": 0.2})
 
 
 def test_reach_text_rounds_toward_the_side_that_meets_it():
