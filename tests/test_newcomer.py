@@ -6,6 +6,7 @@ root, the skip line of ``make test``) and a README whose examples write into ``b
 from __future__ import annotations
 
 import json
+import os
 import re
 import shlex
 import subprocess
@@ -175,7 +176,10 @@ def test_b0_has_one_spelling():
 
 # --- set-up ------------------------------------------------------------------------------------------------------
 def _make_n(target: str) -> str:
-    return subprocess.run(["make", "-n", target], cwd=ROOT, capture_output=True, text=True, check=True).stdout
+    # run under `make test` too: a nested make inherits MAKEFLAGS/MAKELEVEL and prints "Entering directory"
+    env = {k: v for k, v in os.environ.items() if k not in ("MAKEFLAGS", "MAKELEVEL", "MFLAGS")}
+    return subprocess.run(["make", "--no-print-directory", "-n", target], cwd=ROOT, capture_output=True, text=True,
+                          check=True, env=env).stdout
 
 
 def test_make_lab_passes_allow_root_exactly_when_root():
