@@ -5,14 +5,13 @@ Modules (import them directly; the names below are also reachable here, loaded o
 attribute of the package means one thing whatever has been imported)::
 
     frequency     loop(), margins(), closed-loop maps Ge/Gd/Gn/S/T, the paper's Tables 1–2 grid
-    physical      the CasADi physical plant (friction, cogging, ripple)
-    simulation    simulate(): the sampled loop as one CasADi graph; metrics
-    references    harmonic, polynomial and user references
-    experiments   Exp1–Exp4 of the paper as named scenarios
-    psd           Welch PSD identification (Fig. 9)
+    time          the sampled loop in time: physical plant (friction, cogging, ripple), simulate(),
+                  references, Exp1–Exp4 of the paper, the adaptive RESO's Exp5
+    identify      Welch PSD identification (Fig. 9)
     tuning        tune(): the CasADi/IPOPT tuning optimiser
-    lmi           cvxpy LMI observer gains
-    plot_*        figures (never imported by the computation modules)
+    robust        Monte Carlo robustness; cvxpy LMI observer gains (robust.lmi)
+    interactive   the computation behind the interactive tuning view
+    plots         figures (never imported by the computation modules)
 """
 
 from __future__ import annotations
@@ -21,12 +20,12 @@ import importlib
 
 _EXPORTS = {
     "frequency": ("loop", "margins", "Loop", "MarginResult", "Crossing", "closed_loop_maps", "paper_grid"),
-    "simulation": ("simulate", "SimResult", "Metrics", "Load", "step_load"),
-    "references": ("Reference", "harmonic", "polynomial", "samples"),
-    "experiments": ("run_experiment", "EXPERIMENTS", "ExperimentResult", "Run"),
-    "psd": ("welch_psd", "PSDResult"),
+    "time.simulation": ("simulate", "SimResult", "Metrics", "Load", "step_load"),
+    "time.references": ("Reference", "harmonic", "polynomial", "samples"),
+    "time.experiments": ("run_experiment", "EXPERIMENTS", "ExperimentResult", "Run"),
+    "identify.psd": ("welch_psd", "PSDResult"),
     "tuning": ("tune", "TuneSpec", "TuneResult", "InfeasibleSpec", "VerificationError"),
-    "lmi": ("lmi_observer", "LmiResult", "compare_observers"),
+    "robust.lmi": ("lmi_observer", "LmiResult", "compare_observers"),
 }
 _WHERE = {name: mod for mod, names in _EXPORTS.items() for name in names}
 __all__ = sorted(_WHERE)

@@ -1,10 +1,10 @@
-"""Computation behind the interactive tuning view (notebook 07): one design's loop, sensitivities, margins, Exp1.
+"""Computation behind the interactive tuning view (notebook 09): one design's loop, sensitivities, margins, Exp1.
 
 :func:`evaluate` takes the four tuning knobs of the paper (ω_c, ω_o, ω̂_r, b_0) and returns everything the view
 shows, computed by the public functions of the analysis stage: the margins of the continuous and of the
 sampled loop (:func:`~eadrc.analysis.frequency.margins`), the closed-loop maps on a frequency grid
 (:func:`~eadrc.analysis.frequency.closed_loop_maps`) and a short Exp1 run
-(:func:`~eadrc.analysis.experiments.run_experiment`). No figure is drawn here (the notebook's presentation
+(:func:`~eadrc.analysis.time.experiments.run_experiment`). No figure is drawn here (the notebook's presentation
 module :mod:`eadrc.widgets` does that).
 
 Examples
@@ -22,8 +22,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..design import Design, as_design
-from .experiments import ExperimentResult, run_experiment
 from .frequency import ClosedLoopMaps, MarginResult, closed_loop_maps, margins
+from .time.experiments import ExperimentResult, run_experiment
 
 __all__ = ["DEFAULT_OMEGA", "EXP1_KEYS", "MarginRow", "TuningView", "evaluate", "margin_rows", "rows_markdown"]
 

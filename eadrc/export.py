@@ -60,7 +60,7 @@ METRIC_UNITS: dict[str, str] = {
     "ise": "rad^2 s", "control_rms": "N m", "control_noise_rms": "N m", "energy": "N^2 m^2 s",
     "est_error_rms": "rad", "disturbance_error_rms": "rad/s^2", "saturated_fraction": "1",
 }
-"""The metrics of one simulated run (:class:`eadrc.analysis.simulation.Metrics`)."""
+"""The metrics of one simulated run (:class:`eadrc.analysis.time.simulation.Metrics`)."""
 
 EXP1_METRICS = ("rms_error_ss", "max_error_ss", "ise", "control_rms", "control_noise_rms")
 """The Exp1 metrics of a tuning document (:data:`eadrc.analysis.tuning.EXP1_KEYS`, which a test checks)."""
@@ -89,13 +89,13 @@ EXP5_UNITS: dict[str, str] = {
     **{f"{part}[].metrics.{k}": u for part in ("runs", "drift") for k, u in METRIC_UNITS.items()},
     **{f"adaptive.{k}": u for k, u in ADAPTIVE_UNITS.items()},
 }
-"""``eadrc simulate --experiment exp5 --json`` (:meth:`eadrc.analysis.adaptive.Exp5Result.to_dict`)."""
+"""``eadrc simulate --experiment exp5 --json`` (:meth:`eadrc.analysis.time.adaptive.Exp5Result.to_dict`)."""
 
 FROZEN_MARGINS_UNITS: dict[str, str] = {
     "wr": "rad/s", "radius": "1 (largest closed-loop |z|)", "pm_deg": "deg", "gm_upper_db": "dB",
     "gm_lower_db": "dB", "disk_margin": "1", "delay_margin_s": "s", "w_gc": "rad/s",
 }
-"""The frozen-ω_r margins over [wr_min, wr_max] (:meth:`eadrc.analysis.adaptive.FrozenMargins.to_dict`: one list
+"""The frozen-ω_r margins over [wr_min, wr_max] (:meth:`eadrc.analysis.time.adaptive.FrozenMargins.to_dict`: one list
 per field, one entry per grid point; null where a margin does not exist)."""
 
 DISCRETE_UNITS: dict[str, str] = {

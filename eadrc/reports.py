@@ -114,7 +114,7 @@ def _result_lines(doc: dict) -> list[str]:
 
 
 def observer_comparison_lines(rows: Sequence, wo: float) -> list[str]:
-    """One line per :class:`eadrc.analysis.lmi.ObserverComparison` at the observer bandwidth ``wo``."""
+    """One line per :class:`eadrc.analysis.robust.lmi.ObserverComparison` at the observer bandwidth ``wo``."""
     return [f"observer {r.label:9s} at wo={wo:.4g}: noise->F H-inf {r.hinf_noise_to_f:.4g}, "
             f"control-noise RMS {r.noise_rms:.3g} N m (1e-4 rad sensor noise), mean|S|^2 near w_ref "
             f"{r.s_ref:.3g}, disk margin {r.disk_margin:.3f}" for r in rows]

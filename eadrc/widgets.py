@@ -1,4 +1,4 @@
-"""The interactive tuning view of notebook 07: sliders for ω_c, ω_o, ω̂_r, b_0 and the live figure and tables.
+"""The interactive tuning view of notebook 09: sliders for ω_c, ω_o, ω̂_r, b_0 and the live figure and tables.
 
 Presentation only (imported by the notebook, by no library module): :func:`update` is the callback the sliders
 call, testable without a browser (it returns the figure and the tables); :func:`tuning_ui` builds the widgets
@@ -14,7 +14,7 @@ import re
 from dataclasses import dataclass
 
 from .analysis.interactive import TuningView, evaluate, rows_markdown
-from .analysis.plot_interactive import close_figure, tuning_view_figure
+from .analysis.plots.interactive import close_figure, tuning_view_figure
 from .design import PAPER_WR, InputError, Plant
 
 __all__ = ["LIVE_DPI", "SLIDERS", "Update", "figure_png", "markdown_table_html", "show_tables", "tuning_ui", "update"]

@@ -159,7 +159,7 @@ def test_a_range_with_an_unstable_frozen_loop_is_refused():
 def test_frozen_margins_against_python_control(ad):
     """The frozen-ω_r phase margin (the project's margins of an exact design) is the one of the loop built with
     python-control from the step's scheduled coefficients, at the reported crossover."""
-    from eadrc.analysis.adaptive import frozen_margins
+    from eadrc.analysis.time.adaptive import frozen_margins
 
     fm = frozen_margins(ad, 3)
     for w, m in zip(fm.wr, fm.margins, strict=True):
@@ -181,7 +181,7 @@ def test_lyapunov_certificate_over_the_range(ad):
     """A common quadratic Lyapunov function exists over [wr_min, wr_max]; checked again on a dense grid of
     the exact (scheduled) loop matrices, not only at the SDP's vertices."""
     import scipy.linalg  # noqa: F401
-    from eadrc.analysis.adaptive import lyapunov_certificate
+    from eadrc.analysis.time.adaptive import lyapunov_certificate
 
     c = lyapunov_certificate(ad)
     assert c.found and c.worst_eig < 0 and c.rho < 1
@@ -198,7 +198,7 @@ def test_lyapunov_certificate_over_the_range(ad):
 
 @pytest.mark.slow
 def test_exp5_meets_its_targets():
-    from eadrc.analysis.adaptive import run_exp5
+    from eadrc.analysis.time.adaptive import run_exp5
 
     out = run_exp5(drift=True)
     m = {r.label: r for r in out.runs + out.drift}
@@ -241,7 +241,7 @@ def test_exp5_plot_and_csv(tmp_path, capsys):
                                                  math.nan if wr == "" else float(wr)))
     assert len(data) == 8 and all(len(v) == 11500 for v in data.values())
     assert len({run for _case, run in data}) == 8
-    from eadrc.analysis.adaptive import settled_at
+    from eadrc.analysis.time.adaptive import settled_at
 
     for part, case in (("runs", "switch"), ("drift", "drift")):
         for run in doc[part]:
@@ -270,8 +270,8 @@ def test_frozen_margins_figure(ad):
     import matplotlib
 
     matplotlib.use("Agg")
-    from eadrc.analysis.adaptive import frozen_margins
-    from eadrc.analysis.plot_adaptive import plot_frozen_margins
+    from eadrc.analysis.plots.adaptive import plot_frozen_margins
+    from eadrc.analysis.time.adaptive import frozen_margins
 
     fm = frozen_margins(ad, 4)
     fig = plot_frozen_margins(fm)

@@ -114,7 +114,7 @@ def stage(module: str) -> str:
 
 
 def is_plot(module: str) -> bool:
-    return module.rpartition(".")[2].startswith("plot_")
+    return module == "eadrc.analysis.plots" or module.startswith("eadrc.analysis.plots.")
 
 
 def stage_graph() -> dict[str, set[str]]:
@@ -151,7 +151,7 @@ def find_cycle(graph: dict[str, list[str]]) -> list[str] | None:
 # -- tests --------------------------------------------------------------------------------------------------------
 def test_every_stage_and_its_modules_are_found():
     assert {stage(m) for m in FILES} == {"top", *STAGES}
-    assert {"eadrc.design.numeric", "eadrc.analysis.psd", "eadrc.codegen.source", "eadrc.cli",
+    assert {"eadrc.design.numeric", "eadrc.analysis.identify.psd", "eadrc.codegen.source", "eadrc.cli",
             "eadrc.commands.codegen"} <= set(FILES)
 
 
@@ -187,9 +187,9 @@ def test_library_modules_import_no_command_line_and_no_plot_module(module):
 
 MATPLOTLIB_OUTSIDE_PLOT = {
     "eadrc.cli": "Outputs.file asks matplotlib.backend_bases which figure suffixes a --plot path may have (no "
-                 "figure is drawn); to move behind a plot_* function of the analysis stage",
+                 "figure is drawn); to move behind a function of eadrc.analysis.plots",
 }
-"""The known exceptions to "matplotlib only in plot_* modules", each with its reason."""
+"""The known exceptions to "matplotlib only in eadrc.analysis.plots", each with its reason."""
 
 
 @pytest.mark.parametrize("module", sorted(FILES))

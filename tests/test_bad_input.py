@@ -680,11 +680,11 @@ def test_internal_error_is_exit_1_one_line_and_traceback_with_debug(monkeypatch,
 
 
 def test_simulate_knows_the_experiments_and_their_default_duration():
-    from eadrc.analysis import experiments
+    from eadrc.analysis.time import experiments
 
     from eadrc.commands import simulate
 
-    assert simulate.EXPERIMENT_NAMES == (*experiments.EXPERIMENTS, "exp5")  # exp5: eadrc.analysis.adaptive
+    assert simulate.EXPERIMENT_NAMES == (*experiments.EXPERIMENTS, "exp5")  # exp5: eadrc.analysis.time.adaptive
     assert simulate.DEFAULT_DURATION == experiments.DEFAULT_DURATION
 
 

@@ -21,7 +21,7 @@ MODULES = [
     "eadrc.export",
     "eadrc.design._validate",
     "eadrc.analysis.frequency",
-    "eadrc.analysis.references",
+    "eadrc.analysis.time.references",
 ]
 
 

@@ -5,7 +5,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from eadrc.analysis.experiments import EXP3_LOAD, EXPERIMENTS, ExperimentSetup, run_experiment
+from eadrc.analysis.time.experiments import EXP3_LOAD, EXPERIMENTS, ExperimentSetup, run_experiment
 from eadrc.design import Plant
 
 
@@ -210,7 +210,7 @@ def test_reference_follows_the_design_wr_and_the_noise_corner_the_reference():
     assert [r.design.b0 for r in out.runs] == pytest.approx([200.0, 200.0, 200.0, 150.0, 250.0])
     assert ExperimentSetup is not None and run_experiment("exp1").setup.noise_corner_hz == 50.0
     # the corner's floor is a tenth of the Nyquist frequency: 500 Hz at Ts = 0.1 ms, 20 x 4 Hz = 80 Hz above it
-    from eadrc.analysis.experiments import experiment_setup
+    from eadrc.analysis.time.experiments import experiment_setup
 
     assert experiment_setup("exp1", two, 2 * np.pi * 4.0, amplitude=1.0, ts=1e-4).noise_corner_hz == 500.0
     assert experiment_setup("exp1", two, 2 * np.pi * 4.0, amplitude=1.0, ts=2e-3).noise_corner_hz == 80.0

@@ -218,7 +218,7 @@ def test_tune_report_names_units():
 
 
 def test_tuning_figure_labels_the_start_design():
-    from eadrc.analysis.plot_tuning import is_paper_hand_tuning, start_label
+    from eadrc.analysis.plots.tuning import is_paper_hand_tuning, start_label
 
     assert is_paper_hand_tuning(Design()) and start_label(Design()) == "hand tuning (paper)"
     assert start_label(Design(wo=200.0)) == "start design"
@@ -301,7 +301,7 @@ def test_exp5_json_has_a_unit_for_every_number(capsys):
 
 def test_frozen_margins_table_units():
     """The frozen-wr margins document: a unit per column, the same as the analysis stage's own table."""
-    from eadrc.analysis.adaptive import frozen_margins
+    from eadrc.analysis.time.adaptive import frozen_margins
     from eadrc.design.adaptive import AdaptiveDesign
 
     from eadrc.export import FROZEN_MARGINS_UNITS, frozen_margins_document

@@ -1,4 +1,4 @@
-"""The interactive tuning view (notebook 07) without a browser: the callback's numbers, tables and figure.
+"""The interactive tuning view (notebook 09) without a browser: the callback's numbers, tables and figure.
 
 ``eadrc.widgets.update`` is what a slider change calls; its margins must be those of
 ``eadrc.analysis.frequency.margins`` for the same design, its curves the closed-loop maps, its Exp1 run the one
@@ -12,9 +12,9 @@ import math
 import matplotlib.pyplot as plt
 import numpy as np
 import pytest
-from eadrc.analysis.experiments import run_experiment
 from eadrc.analysis.frequency import closed_loop_maps, margins
 from eadrc.analysis.interactive import DEFAULT_OMEGA, EXP1_KEYS, evaluate, rows_markdown
+from eadrc.analysis.time.experiments import run_experiment
 from eadrc.design import PAPER_WR, Plant, as_design
 from matplotlib.textpath import TextPath
 

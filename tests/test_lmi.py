@@ -5,7 +5,7 @@ import math
 import control
 import numpy as np
 import pytest
-from eadrc.analysis.lmi import compare_observers, lmi_observer, noise_to_estimate_hinf
+from eadrc.analysis.robust.lmi import compare_observers, lmi_observer, noise_to_estimate_hinf
 from eadrc.design import Design
 
 

@@ -87,7 +87,7 @@ def test_tune_emit_c_names_the_plant_file_and_takes_the_exp1_amplitude(tmp_path,
 
 
 def test_exp3_says_input_disturbance_only_on_a_tf_plant():
-    from eadrc.analysis.experiments import EXP3_TF, run_experiment
+    from eadrc.analysis.time.experiments import EXP3_TF, run_experiment
     from eadrc.design import TfPlant
 
     tf = TfPlant(num=(2500.0,), den=(1.0, 50.0, 0.0), input_limit=10.0)
@@ -131,7 +131,7 @@ def test_codegen_header_counts_the_observer_states(tmp_path, capsys):
 
 
 def test_settled_at_is_the_last_time_outside_the_band():
-    from eadrc.analysis.adaptive import settle_time, settled_at
+    from eadrc.analysis.time.adaptive import settle_time, settled_at
 
     t = np.arange(0, 10, 0.01)
     target = np.full_like(t, 10.0)
@@ -159,7 +159,7 @@ def test_identify_json_reports_measured_jitter_and_tolerance_apart(tmp_path, cap
 
 
 def test_b0_has_one_spelling():
-    from eadrc.analysis.plot_frequency import design_label
+    from eadrc.analysis.plots.frequency import design_label
     from eadrc.codegen.source import b0_unit
     from eadrc.design import Design
 

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from eadrc.analysis.experiments import run_experiment
+from eadrc.analysis.time.experiments import run_experiment
 from eadrc.codegen import emit, misra, pil, write
 from eadrc.codegen.pil import MODE_LOOP, MODE_OPEN, PilUnavailable, Toolchain
 from test_codegen import DESIGNS, UMAX, float32_trajectory

@@ -203,7 +203,7 @@ def test_builtin_plants_load_and_match_their_sources():
         p = load_plant(name)
         assert builtin_name_of(p) == name
         assert len(builtin_description(name)) > 20
-    from eadrc.analysis.physical import ECP205A_PHYSICAL
+    from eadrc.analysis.time.physical import ECP205A_PHYSICAL
 
     assert load_plant("ecp205a") == ECP205A_PHYSICAL
     two = load_plant("two-mass")

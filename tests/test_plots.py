@@ -11,10 +11,10 @@ os.environ["MPLBACKEND"] = "Agg"  # before pyplot is imported (headless)
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
-from eadrc.analysis import plot_frequency as pf  # noqa: E402
-from eadrc.analysis import plot_time as pt  # noqa: E402
-from eadrc.analysis.experiments import run_experiment  # noqa: E402
 from eadrc.analysis.frequency import loop_response, margins  # noqa: E402
+from eadrc.analysis.plots import frequency as pf  # noqa: E402
+from eadrc.analysis.plots import time as pt  # noqa: E402
+from eadrc.analysis.time.experiments import run_experiment  # noqa: E402
 from eadrc.design import InputError, as_design  # noqa: E402
 from matplotlib.patches import Circle  # noqa: E402
 

@@ -7,8 +7,8 @@ import re
 
 import numpy as np
 import pytest
-from eadrc.analysis import psd as psd_module
-from eadrc.analysis.psd import (
+from eadrc.analysis.identify import psd as psd_module
+from eadrc.analysis.identify.psd import (
     FFT_BYTES,
     TIME_JITTER,
     _interpolate_peak,
@@ -229,7 +229,7 @@ def test_cli_identify_plot(csv_file, tmp_path, capsys):
 
 def test_plot_psd_labels():
     import matplotlib.pyplot as plt
-    from eadrc.analysis.plot_time import plot_psd
+    from eadrc.analysis.plots.time import plot_psd
 
     res = welch_psd(tone(4.0, 500.0, 3.7, 40.0, seed=0), 500.0)
     fig = plot_psd(res, title="s.csv:x", unit="rad")
@@ -301,7 +301,7 @@ def test_identify_on_a_tf_plant_gives_the_wr_of_its_excitation(tmp_path, capsys)
 
 
 def test_open_loop_run_defaults_follow_the_plant():
-    from eadrc.analysis.physical import ECP205A_PHYSICAL
+    from eadrc.analysis.time.physical import ECP205A_PHYSICAL
 
     run = open_loop_run(ECP205A_PHYSICAL, duration=1.0)
     assert run.freq_hz == 2.44 and run.amplitude == 0.3       # the ECP 205a's reference_hz, 15 % of 2 N m

@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 from eadrc.analysis.frequency import margins
-from eadrc.analysis.physical import ECP205A_PHYSICAL
 from eadrc.analysis.robust import MARGIN_KEYS, robust, sensitivity_envelope
+from eadrc.analysis.time.physical import ECP205A_PHYSICAL
 from eadrc.analysis.tuning import TuneSpec
 from eadrc.analysis.tuning.verify import constraint_values
 from eadrc.design import as_design
@@ -295,9 +295,9 @@ def test_two_worker_local_cluster_is_bit_for_bit_the_in_process_run(setup, run12
 
 
 def test_simulated_metrics_equal_a_direct_simulation_of_the_sample(setup):
-    from eadrc.analysis import simulation
-    from eadrc.analysis.experiments import experiment_setup
     from eadrc.analysis.robust import sample_seed
+    from eadrc.analysis.time import simulation
+    from eadrc.analysis.time.experiments import experiment_setup
 
     p, d, _ = setup
     unc = Uncertainty.from_table(WIDE, p)

@@ -6,9 +6,9 @@ import casadi as ca
 import control
 import numpy as np
 import pytest
-from eadrc.analysis.physical import ECP205A_PHYSICAL, energy, rk4_function
-from eadrc.analysis.references import harmonic, polynomial, samples
-from eadrc.analysis.simulation import (
+from eadrc.analysis.time.physical import ECP205A_PHYSICAL, energy, rk4_function
+from eadrc.analysis.time.references import harmonic, polynomial, samples
+from eadrc.analysis.time.simulation import (
     BLOCK,
     MAX_CHUNK_FUNCTIONS,
     MAX_KEYS_PER_DESIGN,
@@ -532,8 +532,8 @@ def test_parametric_step_equals_the_constant_one_bit_for_bit(case, exact):
     one with the numbers as constants (random states and inputs, each plant of the spread). A TF's RK4 state
     differs in rare steps by one rounding (measured: 3-7 of 600 outputs, at most 5e-16 relative; CasADi treats a
     constant coefficient and a symbolic one differently when it builds the graph): 1e-14 relative there."""
-    from eadrc.analysis.physical import parameter_values, structure_of
-    from eadrc.analysis.simulation import parametric_step_function
+    from eadrc.analysis.time.physical import parameter_values, structure_of
+    from eadrc.analysis.time.simulation import parametric_step_function
 
     dd, _, plants, _ = case()
     g = parametric_step_function(dd, structure_of(plants[0]))
@@ -555,7 +555,7 @@ def test_parametric_step_equals_the_constant_one_bit_for_bit(case, exact):
 def test_batch_equals_simulate_per_plant_bit_for_bit(case):
     """Each sample of a batch is exactly (np.array_equal, every signal and metric) the run ``simulate`` gives on
     that plant with that seed; the plants differ (the runs are not all the same)."""
-    from eadrc.analysis.simulation import simulate_batch
+    from eadrc.analysis.time.simulation import simulate_batch
 
     dd, _, plants, ref = case()
     seeds = [(3, i) for i in range(len(plants))]
@@ -574,7 +574,7 @@ def test_batch_equals_simulate_per_plant_bit_for_bit(case):
 def test_batch_results_do_not_depend_on_the_batch_size_or_the_group():
     """Five plants in one batch, in groups of 2, and split into batches of 2 and 3: the same numbers, bit for bit;
     the default seeds are the sample indices."""
-    from eadrc.analysis.simulation import simulate_batch
+    from eadrc.analysis.time.simulation import simulate_batch
 
     dd, plant, _, ref = _ecp_case()
     plants = _spread(plant, ["inertias[1]", "stiffness[2]"], 5, 8)
@@ -594,8 +594,8 @@ def test_batch_results_do_not_depend_on_the_batch_size_or_the_group():
 def test_batch_substeps_follow_each_plant():
     """A plant stiff enough to need more RK4 steps runs with its own count (as simulate would), the others with 4;
     a forced count below a plant's need is refused."""
-    from eadrc.analysis.physical import min_substeps
-    from eadrc.analysis.simulation import simulate_batch
+    from eadrc.analysis.time.physical import min_substeps
+    from eadrc.analysis.time.simulation import simulate_batch
 
     dd, plant, _, ref = _ecp_case()
     stiff = plant.replace(kappa1=3e5)
@@ -609,7 +609,7 @@ def test_batch_substeps_follow_each_plant():
 
 
 def test_batch_refuses_plants_of_another_structure():
-    from eadrc.analysis.simulation import simulate_batch
+    from eadrc.analysis.time.simulation import simulate_batch
     from eadrc.design import TfPlant
 
     dd, plant, _, ref = _ecp_case()
@@ -632,7 +632,7 @@ def test_batch_refuses_plants_of_another_structure():
 
 
 def test_batch_progress_is_a_fraction_of_the_batch():
-    from eadrc.analysis.simulation import simulate_batch
+    from eadrc.analysis.time.simulation import simulate_batch
 
     dd, _, plants, ref = _ecp_case()
     seen = []

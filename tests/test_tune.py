@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from eadrc.analysis import tuning as T
 from eadrc.analysis.frequency import margins
-from eadrc.analysis.physical import ECP205A_PHYSICAL
+from eadrc.analysis.time.physical import ECP205A_PHYSICAL
 from eadrc.analysis.tuning import infeasibility
 from eadrc.design import Design, InputError, as_design, gpio
 
@@ -999,7 +999,7 @@ def test_constraints_from_table_is_public_and_robust_uses_it():
 def test_exp1_comparison_uses_one_reference_for_both_designs():
     from types import SimpleNamespace
 
-    from eadrc.analysis.experiments import run_experiment
+    from eadrc.analysis.time.experiments import run_experiment
 
     p = load_plant("two-mass")  # no reference_hz: the reference is w_ref/2π for both designs
     assert p.defaults.reference_hz is None

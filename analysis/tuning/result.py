@@ -357,22 +357,22 @@ class GridSearchResult:
 
 def exp1_plant(plant: PlantBase) -> PlantBase:
     """The plant Exp1 simulates for a design of ``plant``: the ECP 205a's physical model
-    (:data:`~eadrc.analysis.physical.ECP205A_PHYSICAL`) for the ECP 205a, else ``plant`` itself."""
-    from ..physical import ECP205A_PHYSICAL
+    (:data:`~eadrc.analysis.time.physical.ECP205A_PHYSICAL`) for the ECP 205a, else ``plant`` itself."""
+    from ..time.physical import ECP205A_PHYSICAL
 
     return ECP205A_PHYSICAL if is_ecp205a(plant) else plant
 
 
 def exp1_comparison(res: TuneResult, amplitude: float | None = None) -> Exp1Comparison:
     """Exp1 (nominal, ``res.spec.ts`` or 1 ms) metrics of the tuned and the baseline design on the plant: the ECP
-    205a's physical model (:data:`~eadrc.analysis.physical.ECP205A_PHYSICAL`) for the ECP 205a, else the tuned
+    205a's physical model (:data:`~eadrc.analysis.time.physical.ECP205A_PHYSICAL`) for the ECP 205a, else the tuned
     design's plant as described (a chain with its physical effects, a TF with its limit, quantisation and noise;
     a measured response is refused: it cannot be simulated). ``amplitude``: the reference's, in the output's unit
     (None: the plant's default ``reference_amplitude``, required for a plant without one).
 
     Both designs track one reference: the plant's ``reference_hz`` (the ECP 205a: 2.44 Hz), else the tuner's
     ``w_ref/2π`` (each design's own ω_r would make every RESO design look perfect at its own frequency)."""
-    from ..experiments import run_experiment
+    from ..time.experiments import run_experiment
 
     plant = res.design.plant
     plant.require_model("the Exp1 simulation")

@@ -81,7 +81,7 @@ def command_suffix(s) -> str:
 # -- simulate --experiment exp5 ----------------------------------------------------------------------------
 def run_exp5(args, design, ts: float, duration: float | None, seed: int, plot, csv_path=None) -> int:
     """``eadrc simulate --experiment exp5``: the table or ``--json`` document of Exp5 (with the drift case);
-    ``--plot`` the figure of :func:`eadrc.analysis.plot_adaptive.plot_exp5`, ``--csv`` the sampled signals of
+    ``--plot`` the figure of :func:`eadrc.analysis.plots.adaptive.plot_exp5`, ``--csv`` the sampled signals of
     every run (:func:`write_exp5_csv`), both written only when the whole run succeeded."""
     if args.method != "zoh" or args.law not in (None, "francis"):
         raise CliError("exp5 runs the zoh current observer with the francis law: --method/--law must be left out")
@@ -91,8 +91,8 @@ def run_exp5(args, design, ts: float, duration: float | None, seed: int, plot, c
     if args.wr is not None:
         raise CliError("--wr is not used by exp5 (the adaptive run starts at 2*pi*2.44 rad/s); use --wr-min/--wr-max")
     s = settings(vars(args), flag_names())
-    from eadrc.analysis.adaptive import EXP5_DURATION, EXP5_F1, EXP5_SWITCH
-    from eadrc.analysis.adaptive import run_exp5 as _run
+    from eadrc.analysis.time.adaptive import EXP5_DURATION, EXP5_F1, EXP5_SWITCH
+    from eadrc.analysis.time.adaptive import run_exp5 as _run
 
     duration = EXP5_DURATION if duration is None else duration
     if not duration > EXP5_SWITCH + 1.0:
@@ -109,7 +109,7 @@ def run_exp5(args, design, ts: float, duration: float | None, seed: int, plot, c
             if csv_path is not None:
                 write_exp5_csv(files.stage(csv_path), out)
             if plot is not None:
-                from eadrc.analysis.plot_adaptive import plot_exp5
+                from eadrc.analysis.plots.adaptive import plot_exp5
 
                 plot_exp5(out, str(files.stage(plot)))
     doc = out.to_dict()
@@ -138,7 +138,7 @@ def write_exp5_csv(path: str, out) -> None:
     names the columns."""
     import csv
 
-    from eadrc.analysis.adaptive import exp5_frequencies
+    from eadrc.analysis.time.adaptive import exp5_frequencies
 
     t0 = out.runs[0].result.t
     f_switch, f_drift = exp5_frequencies(float(t0[-1] + (t0[1] - t0[0])))

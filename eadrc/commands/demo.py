@@ -30,9 +30,9 @@ def register(sub) -> None:
 
 def run(args) -> int:
     """Run the default tuning job and write its files; returns the exit code."""
-    from eadrc.analysis.lmi import compare_observers, lmi_observer
-    from eadrc.analysis.physical import ECP205A_PHYSICAL
-    from eadrc.analysis.plot_tuning import plot_tuning
+    from eadrc.analysis.plots.tuning import plot_tuning
+    from eadrc.analysis.robust.lmi import compare_observers, lmi_observer
+    from eadrc.analysis.time.physical import ECP205A_PHYSICAL
     from eadrc.analysis.tuning import TuneSpec, exp1_comparison, tune
     from eadrc.codegen import emit
     from eadrc.export import lmi_document, tune_document, with_plant

@@ -3,7 +3,7 @@
 The sampling frequency comes from the file's time column (``--time-column``, default the column ``t`` or
 ``time`` [s]) or from ``--fs``, which overrides the default time column; ``--fs`` and ``--time-column`` exclude
 each other (one source of fs, no silent choice between two that disagree). A time column must be increasing and
-uniform: every sample interval within :data:`~eadrc.analysis.psd.TIME_JITTER` (1 %) of the median, whose
+uniform: every sample interval within :data:`~eadrc.analysis.identify.psd.TIME_JITTER` (1 %) of the median, whose
 inverse is fs. A multi-run file of ``eadrc simulate --csv`` (a ``run`` column) needs ``--run NAME`` unless it
 holds one run.
 
@@ -60,7 +60,7 @@ def register(sub) -> None:
 
 def _simulated(args):
     """The simulated open-loop run of ``--plant``: signal, its unit, the source text and the plant."""
-    from eadrc.analysis.psd import EXCITATION_FRACTION, open_loop_run
+    from eadrc.analysis.identify.psd import EXCITATION_FRACTION, open_loop_run
 
     plant = plant_from_args(args)
     try:
@@ -107,7 +107,7 @@ def _nperseg(text: str | None) -> int | None:
 def _read(args):
     """The signal, fs [Hz], where fs came from, the source text, the signal's unit and the time column's measured
     jitter (None with ``--fs``), from FILE."""
-    from eadrc.analysis.psd import TIME_COLUMNS, read_csv_table, sample_rate, time_jitter
+    from eadrc.analysis.identify.psd import TIME_COLUMNS, read_csv_table, sample_rate, time_jitter
 
     if args.column is None:
         raise CliError("identify: FILE needs --column NAME")
@@ -146,7 +146,7 @@ def _read(args):
 
 def run(args) -> int:
     """Estimate the dominant frequency of a signal by Welch's PSD; returns the exit code."""
-    from eadrc.analysis.psd import TIME_JITTER, welch_psd
+    from eadrc.analysis.identify.psd import TIME_JITTER, welch_psd
 
     nperseg = _nperseg(args.nperseg)
     plot = Outputs.file("--plot", args.plot, plot=True) if args.plot is not None else None
@@ -186,7 +186,7 @@ def run(args) -> int:
              f"{2 * res.resolution_hz:.3g} Hz) of 0 Hz, where the detrended 0 Hz lobe biases it: record longer or "
              f"raise --nperseg (at most {res.samples})")
     if plot is not None:
-        from eadrc.analysis.plot_time import plot_psd
+        from eadrc.analysis.plots.time import plot_psd
 
         with Outputs() as out:
             plot_psd(res, str(out.stage(plot)), title=source, unit=unit)

@@ -102,7 +102,7 @@ def _plot_kind(args, plot, designs) -> str:
 
 def _plot(designs, results, ts, method: str, path, kind: str = "sensitivity") -> None:
     """Write the ``kind`` figure of ``designs`` (their margins ``results``) to ``path``."""
-    from eadrc.analysis import plot_frequency as pf
+    from eadrc.analysis.plots import frequency as pf
 
     n = len(designs)
     if kind == "sensitivity":

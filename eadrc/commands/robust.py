@@ -361,7 +361,7 @@ def _execute(args, design, unc, n, ts, spec, duration, batch, workers, scheduler
             if stream is not None:
                 stream.close()
         if plot is not None:
-            from eadrc.analysis.plot_robust import robust_plot
+            from eadrc.analysis.plots.robust import robust_plot
             from eadrc.analysis.robust import sensitivity_envelope
 
             env = sensitivity_envelope(res.job, [s.index for s in res.samples[:500]])

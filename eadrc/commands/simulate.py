@@ -36,7 +36,7 @@ MAX_SAMPLES = LIMITS["samples"].hi
 
 EXPERIMENT_NAMES = ("exp1", "exp2", "exp3", "exp4", "exp5")
 DEFAULT_DURATION = 20.0
-"""The experiments and their default run length (as :mod:`eadrc.analysis.experiments`, which a test checks; the
+"""The experiments and their default run length (as :mod:`eadrc.analysis.time.experiments`, which a test checks; the
 flags are validated before that module and CasADi are imported)."""
 
 
@@ -123,7 +123,7 @@ def run(args) -> int:
                        "has no w_r to follow)")
     dd = design.discretize(ts, method=args.method, law=args.law)  # Nyquist, wo*ts: before the long run
     b0 = None if args.b0 is None else design.b0
-    from eadrc.analysis.experiments import plan_experiment
+    from eadrc.analysis.time.experiments import plan_experiment
 
     # every run's design (exp2's 110 % wr, exp4's 133 % wo) is checked before any warning: an error comes alone
     plan = plan_experiment(args.experiment, observer=args.observer, wc=design.wc, wo=design.wo, wr=wr,
@@ -138,7 +138,7 @@ def run(args) -> int:
             if csv_path is not None:
                 _write_csv(files.stage(csv_path), out)
             if plot is not None:
-                from eadrc.analysis.plot_time import plot_experiment
+                from eadrc.analysis.plots.time import plot_experiment
 
                 plot_experiment(out, str(files.stage(plot)))
     doc = out.to_dict()
@@ -244,7 +244,7 @@ def _stderr_is_terminal() -> bool:
 
 
 def _progress(duration: float):
-    """The ``progress`` callback of :func:`~eadrc.analysis.simulation.simulate`: one updated stderr line per
+    """The ``progress`` callback of :func:`~eadrc.analysis.time.simulation.simulate`: one updated stderr line per
     run, ended when the run is done."""
 
     def show(fraction: float) -> None:

@@ -516,7 +516,7 @@ def run(args) -> int:
             doc["emitted"] = sorted(files)
             doc["emit_command"] = command
         if plot is not None:
-            from eadrc.analysis.plot_tuning import plot_tuning
+            from eadrc.analysis.plots.tuning import plot_tuning
 
             plot_tuning(res, staged.stage(plot))
         if mat is not None:

@@ -1,5 +1,5 @@
 """Benchmark: error of the dominant frequency of ``welch_psd`` against record length and SNR (the table of
-:mod:`eadrc.analysis.psd`), deterministic.
+:mod:`eadrc.analysis.identify.psd`), deterministic.
 
 A tone A·sin(2π f t + φ), f uniform in [3.5, 4] Hz and φ in [0, 2π) (seeded), plus white Gaussian noise of
 variance (A²/2) / SNR, fs = 500 Hz, default nperseg (half the record). Prints |error| [Hz] median / worst over
@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 import scipy.signal
-from eadrc.analysis.psd import welch_psd
+from eadrc.analysis.identify.psd import welch_psd
 
 FS = 500.0
 LENGTHS_S = (1, 2, 4, 8, 16)

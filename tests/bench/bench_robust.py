@@ -27,8 +27,8 @@ GOAL = 1.6
 def main(n: int = 4000) -> None:
     from distributed import LocalCluster
     from eadrc.analysis.frequency import margins
-    from eadrc.analysis.physical import ECP205A_PHYSICAL
     from eadrc.analysis.robust import robust
+    from eadrc.analysis.time.physical import ECP205A_PHYSICAL
     from eadrc.design import as_design
     from eadrc.design.uncertainty import Uncertainty
 

@@ -12,9 +12,9 @@ results. All in this one run; medians.
 
 import numpy as np
 from _timing import timed as _timed
-from eadrc.analysis.physical import ECP205A_PHYSICAL
-from eadrc.analysis.references import harmonic
-from eadrc.analysis.simulation import BLOCK, block_function, initial_z, simulate, simulate_plain, step_function
+from eadrc.analysis.time.physical import ECP205A_PHYSICAL
+from eadrc.analysis.time.references import harmonic
+from eadrc.analysis.time.simulation import BLOCK, block_function, initial_z, simulate, simulate_plain, step_function
 from eadrc.design import as_design
 
 DURATION = 20.0

@@ -11,10 +11,10 @@ All in this one run; medians of a few repetitions, wall and CPU time of this pro
 
 import numpy as np
 from _timing import timed
-from eadrc.analysis.experiments import FADE_IN
-from eadrc.analysis.physical import ECP205A_PHYSICAL
-from eadrc.analysis.references import plant_harmonic
-from eadrc.analysis.simulation import clear_cache, simulate, simulate_batch
+from eadrc.analysis.time.experiments import FADE_IN
+from eadrc.analysis.time.physical import ECP205A_PHYSICAL
+from eadrc.analysis.time.references import plant_harmonic
+from eadrc.analysis.time.simulation import clear_cache, simulate, simulate_batch
 from eadrc.design import as_design
 
 DURATION = 20.0

@@ -33,8 +33,8 @@ import sys
 import time
 from pathlib import Path
 
-from eadrc.analysis.experiments import run_experiment
-from eadrc.analysis.physical import ECP205A_PHYSICAL
+from eadrc.analysis.time.experiments import run_experiment
+from eadrc.analysis.time.physical import ECP205A_PHYSICAL
 
 EPS = 1e-15
 """Relative size of the perturbation (on 0.0011 or 150 that is 5–9 ulp)."""

@@ -1,4 +1,4 @@
-"""The notebooks in a real browser: JupyterLab in headless Chromium (Selenium), the live view of notebook 07.
+"""The notebooks in a real browser: JupyterLab in headless Chromium (Selenium), the live view of notebook 09.
 
 What a user does: open the notebook (it must not show as modified), run all cells, move each slider of the live
 view with the mouse and release it. After every move the view's figure must be drawn (its image, drawn onto a
@@ -27,7 +27,7 @@ pytestmark = pytest.mark.browser
 
 ROOT = Path(__file__).resolve().parents[2]
 NOTEBOOKS = ROOT / "notebooks"
-LIVE = "07_interactive_tuning.ipynb"
+LIVE = "09_interactive_tuning.ipynb"
 SLIDERS = ("wc", "wo", "wr", "b0")
 """The live view's sliders in page order."""
 OPENED = ("02_frequency_analysis.ipynb", LIVE)

@@ -1,6 +1,6 @@
 """Sampled closed loop: the design's discrete controller on the physical plant, as one CasADi graph.
 
-The plant is any chain or transfer function (:mod:`eadrc.analysis.physical`: a chain's physical model, a TF's
+The plant is any chain or transfer function (:mod:`eadrc.analysis.time.physical`: a chain's physical model, a TF's
 linear model with its input limit); ``y`` is its measured output (θ_sensor of a chain). Per sample ``k``
 (``t_k = k·Ts``)::
 
@@ -44,9 +44,9 @@ import numpy as np
 import scipy.integrate
 import scipy.signal
 
-from ..design import Chain, DiscreteDesign, InputError, StepOps, reset, step, step_program
-from ..design._validate import finite, instance_of, integer_at_least, positive
-from ..design.program import STATUS_SATURATED
+from ...design import Chain, DiscreteDesign, InputError, StepOps, reset, step, step_program
+from ...design._validate import finite, instance_of, integer_at_least, positive
+from ...design.program import STATUS_SATURATED
 from .physical import (
     PlantStructure,
     accel_numpy,
@@ -298,7 +298,7 @@ def step_function(dd: DiscreteDesign, plant, substeps: int = 4) -> ca.Function:
 
 def parametric_step_function(dd: DiscreteDesign, structure: PlantStructure, substeps: int = 4) -> ca.Function:
     """:func:`step_function` of every plant of ``structure``: ``f(z, w, p) -> (z⁺, y)`` with the plant's
-    parameters ``p`` (:func:`~eadrc.analysis.physical.parameter_values`) an input of the graph. Evaluated with a
+    parameters ``p`` (:func:`~eadrc.analysis.time.physical.parameter_values`) an input of the graph. Evaluated with a
     plant's ``p`` it gives the results of :func:`step_function` of that plant bit for bit (the same operations
     on the same numbers; a zero parameter multiplies instead of being left out, which changes nothing but the
     sign of an exact zero)."""
@@ -525,7 +525,7 @@ def simulate(dd: DiscreteDesign, plant, reference, duration: float, *, seed: int
         The controller (its ``design.b0`` may differ from the plant's high-frequency gain: that is the b_0
         mismatch).
     plant : Chain or TfPlant
-        The simulated plant with its physical effects (e.g. :data:`~eadrc.analysis.physical.ECP205A_PHYSICAL`;
+        The simulated plant with its physical effects (e.g. :data:`~eadrc.analysis.time.physical.ECP205A_PHYSICAL`;
         a TF: its linear model with input limit, quantisation and noise). A measured response (frd) is refused.
     reference : Reference or array (2 × M of t, r)
         y*(t), in the output's unit; it must give derivatives up to the observer's plant order n.
@@ -537,7 +537,7 @@ def simulate(dd: DiscreteDesign, plant, reference, duration: float, *, seed: int
         Load torques on the discs of a chain, the input disturbance (disc 1) of a TF (e.g. :func:`step_load`).
     substeps : int or None
         RK4 steps per sample; None: 4, or more when RK4 stability on ``plant`` at this Ts needs more
-        (:func:`~eadrc.analysis.physical.min_substeps`).
+        (:func:`~eadrc.analysis.time.physical.min_substeps`).
     ss_start : float or None
         Start of the steady-state window [s] (default: half the run).
     progress : callable or None
@@ -657,7 +657,7 @@ def simulate_batch(dd: DiscreteDesign, plants: Sequence, reference, duration: fl
     dd : DiscreteDesign
         The controller, the same for every plant (the nominal design on the spread of plants).
     plants : sequence of Chain or TfPlant
-        At least one; all of the structure of the first (:func:`~eadrc.analysis.physical.structure_of`: kind,
+        At least one; all of the structure of the first (:func:`~eadrc.analysis.time.physical.structure_of`: kind,
         number of discs or TF order, sensor, input limit and encoder present or not, which physical effects a
         chain has), e.g. built with ``plant.with_parameters``. Another structure is refused.
     reference, duration, loads, ss_start, chunk, jit, noise_corner_hz
@@ -782,7 +782,7 @@ def simulate_plain(dd: DiscreteDesign, plant, reference, duration: float, *, see
                    ss_start: float | None = None) -> SimResult:
     """The same loop as :func:`simulate` written as a plain Python loop: the reference ``step`` per sample and
     ``scipy.integrate.solve_ivp`` (RK45) between samples on the float right-hand side
-    (:func:`~eadrc.analysis.physical.accel_numpy`). Slow; the benchmark baseline and a cross-check."""
+    (:func:`~eadrc.analysis.time.physical.accel_numpy`). Slow; the benchmark baseline and a cross-check."""
     plant = simulable(plant)
     n = _samples_count(duration, dd.ts)
     nx, nl, order, _ = _sizes(dd, plant)

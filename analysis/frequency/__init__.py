@@ -64,9 +64,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 from scipy import optimize
 
-from ..design import Design, InputError
-from ..design._validate import choice, instance_of, positive
-from ..design.plant import FrdPlant, LinearPlant, PlantBase
+from ...design import Design, InputError
+from ...design._validate import choice, instance_of, positive
+from ...design.plant import FrdPlant, LinearPlant, PlantBase
 
 if TYPE_CHECKING:  # python-control is imported where its objects are built (loop()): it costs seconds at start-up
     import control
@@ -150,7 +150,7 @@ def _checked(design: Design, plant: PlantBase | None, ts: float | None, method: 
     if plant is None:
         plant = design.plant
     elif not isinstance(plant, PlantBase):
-        from ..design.plant import as_plant
+        from ...design.plant import as_plant
 
         plant = as_plant(plant)
     return plant, ts
@@ -326,7 +326,7 @@ def _plant_parts(plant: PlantBase, ts: float | None, what: str = "the loop") -> 
 def _plant_parts_cached(plant: LinearPlant, ts: float | None) -> _Part:
     """y/u from the plant's state space (with ``ts`` its ZOH form, :func:`~eadrc.design.discrete.zoh`). Cached per
     plant."""
-    from ..design.discrete import zoh
+    from ...design.discrete import zoh
 
     A, B, C = plant.matrices()  # the measured output: C picks it, D = 0
     if ts is not None:
@@ -1295,7 +1295,7 @@ def _disk_margins(fac: _Factored) -> dict:
 def paper_grid(wc: float) -> list[Design]:
     """The designs of the paper's Table 1 (wc = 10) or Table 2 (wc = 20): GPIO and RESO ωr ∈ {4, 16, 32}, ωo ∈
     {8, 16, 24}·ωc (12 designs), ordered by ωo, then GPIO before RESO, then ωr."""
-    from ..design import as_design
+    from ...design import as_design
 
     out = []
     for f in (8, 16, 24):

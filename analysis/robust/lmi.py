@@ -33,8 +33,8 @@ from dataclasses import dataclass
 import cvxpy as cp
 import numpy as np
 
-from ..design import Design, InputError
-from ..design._validate import positive
+from ...design import Design, InputError
+from ...design._validate import positive
 
 __all__ = ["LmiResult", "lmi_observer", "noise_to_estimate_hinf", "ObserverComparison", "compare_observers"]
 
@@ -204,7 +204,7 @@ def compare_observers(designs: dict[str, Design], ts: float = 1e-3, noise_std: f
     import control
     import scipy.linalg
 
-    from .frequency import margins
+    from ..frequency import margins
 
     out = []
     for label, d in designs.items():

@@ -28,11 +28,11 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.patches import Circle, Polygon
 
-from ..design import (
+from ...design import (
     Design,
     InputError,
 )
-from .frequency import Crossing, LoopModes, MarginResult, closed_loop_maps, loop_modes
+from ..frequency import Crossing, LoopModes, MarginResult, closed_loop_maps, loop_modes
 
 __all__ = ["LEGEND_FONTSIZE", "sensitivity_plot", "sensitivity_title", "default_band", "loop_bode_plot", "nyquist_plot",
            "design_label", "disk_exclusion"]

@@ -26,8 +26,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.interpolate
 
-from ..design import PAPER_WR, InputError
-from ..design._validate import finite, nonnegative, positive
+from ...design import PAPER_WR, InputError
+from ...design._validate import finite, nonnegative, positive
 
 __all__ = ["Reference", "harmonic", "plant_harmonic", "polynomial", "samples", "PAPER_FREQ_HZ", "PAPER_AMPLITUDE"]
 

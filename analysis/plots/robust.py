@@ -13,7 +13,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.figure import Figure
 
-from .robust import MARGIN_KEYS, RobustResult, SensitivityEnvelope
+from ..robust import MARGIN_KEYS, RobustResult, SensitivityEnvelope
 
 __all__ = ["robust_plot", "LABELS"]
 

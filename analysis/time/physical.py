@@ -43,8 +43,8 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from ..design import Chain, InputError, Plant, TfPlant
-from ..design._validate import integer_at_least, positive
+from ...design import Chain, InputError, Plant, TfPlant
+from ...design._validate import integer_at_least, positive
 
 __all__ = [
     "COULOMB_SMOOTHING",

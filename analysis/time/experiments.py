@@ -1,7 +1,7 @@
 """The paper's experiments Exp1–Exp4 (§6) as named simulation scenarios, on any plant with a model.
 
-Every run tracks a harmonic reference (:func:`~eadrc.analysis.references.plant_harmonic`) at the sampling time
-``ts`` (1 ms by default) on the physical plant (by default :data:`~eadrc.analysis.physical.ECP205A_PHYSICAL`,
+Every run tracks a harmonic reference (:func:`~eadrc.analysis.time.references.plant_harmonic`) at the sampling time
+``ts`` (1 ms by default) on the physical plant (by default :data:`~eadrc.analysis.time.physical.ECP205A_PHYSICAL`,
 with its assumed physical effects), for 20 s by default; the designs are made for the same plant, so the
 command limits of the controller match the drive's. Nothing of the ECP 205a is assumed for another plant:
 
@@ -14,7 +14,8 @@ command limits of the controller match the drive's. Nothing of the ECP 205a is a
   quarter of the run on every disc of a chain in turn, top (disc N) to bottom (disc 1), or on the ``load_discs``
   given; a TF plant gets one input-disturbance step (its input's unit);
 * the control-noise corner: max(a tenth of the Nyquist frequency, 0.05/Ts, and 20 × the reference frequency) —
-  50 Hz for the ECP 205a at Ts = 1 ms (:data:`~eadrc.analysis.simulation.NOISE_CORNER_HZ`, the simulator's default).
+  50 Hz for the ECP 205a at Ts = 1 ms (:data:`~eadrc.analysis.time.simulation.NOISE_CORNER_HZ`, the simulator's
+  default).
 
 The reference fades in over the first :data:`FADE_IN` seconds (the loop starts at rest).
 
@@ -38,8 +39,8 @@ import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
-from ..design import Chain, Design, DiscreteDesign, InputError, as_design
-from ..design._validate import choice, finite, integer_at_least, positive
+from ...design import Chain, Design, DiscreteDesign, InputError, as_design
+from ...design._validate import choice, finite, integer_at_least, positive
 from .physical import ECP205A_PHYSICAL, simulable
 from .references import Reference, plant_harmonic
 from .simulation import Load, SimResult, simulate, step_load
@@ -342,7 +343,7 @@ def run_experiment(name: str, observer: str = "reso", wc: float | None = None, w
     plant's high-frequency gain; ``amplitude``, ``reference_hz``, ``load`` and ``load_discs`` as in the module
     docstring; ``duration`` to :data:`DEFAULT_DURATION`. ``method`` and ``law`` are the discretisation (see the
     design stage; ``law`` None = its default). Every run uses the same noise ``seed``. ``progress`` is passed to
-    :func:`~eadrc.analysis.simulation.simulate` for every run (the fraction of that run done; 1.0 ends a run).
+    :func:`~eadrc.analysis.time.simulation.simulate` for every run (the fraction of that run done; 1.0 ends a run).
     Every design is validated before the first run (:func:`plan_experiment`).
     """
     return plan_experiment(name, observer, wc, wo, wr, duration, b0=b0, plant=plant, ts=ts, method=method, law=law,

@@ -14,7 +14,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.figure import Figure
 
-from .adaptive import Exp5Result, Exp5Run, FrozenMargins, exp5_frequencies
+from ..time.adaptive import Exp5Result, Exp5Run, FrozenMargins, exp5_frequencies
 
 __all__ = ["plot_exp5", "plot_frozen_margins"]
 

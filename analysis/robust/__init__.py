@@ -35,12 +35,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..design import Design, InputError
-from ..design._validate import integer_at_least, positive
-from ..design.uncertainty import Uncertainty
-from .frequency import margins
-from .tuning.spec import TuneSpec
-from .tuning.verify import constraint_values
+from ...design import Design, InputError
+from ...design._validate import integer_at_least, positive
+from ...design.uncertainty import Uncertainty
+from ..frequency import margins
+from ..tuning.spec import TuneSpec
+from ..tuning.verify import constraint_values
 
 __all__ = ["RobustJob", "RobustSample", "RobustSummary", "RobustResult", "Percentiles", "run_batch", "robust",
            "MARGIN_KEYS", "PERCENTILES", "DEFAULT_BATCH", "MAX_SAMPLES", "simulate_samples", "sample_seed",
@@ -178,7 +178,7 @@ _SETUP_CACHE: dict = {}
 
 def _exp1_setup(job: RobustJob):
     """The Exp1 reference and noise corner of the nominal plant, built once per process and job."""
-    from .experiments import experiment_setup
+    from ..time.experiments import experiment_setup
 
     key = id(job)
     if key not in _SETUP_CACHE:
@@ -192,7 +192,7 @@ def _exp1_setup(job: RobustJob):
 def simulate_samples(job: RobustJob, designs: Sequence[Design], seeds: Sequence[int]) -> list[dict]:
     """The Exp1-style metrics of each design (on its own perturbed plant), in order: the one place that calls the
     simulator (the batched one, ``simulate_batch``, when the simulation module has it)."""
-    from . import simulation
+    from ..time import simulation
 
     if not designs:
         return []
@@ -352,7 +352,7 @@ class RobustResult:
         d = j.design
         spec = None
         if j.spec is not None:
-            from .tuning.spec import CONSTRAINT_FIELDS
+            from ..tuning.spec import CONSTRAINT_FIELDS
 
             spec = {k: getattr(j.spec, k) for k in CONSTRAINT_FIELDS}
         rows = [s.to_dict() for s in self.samples[:max_samples]]
@@ -445,7 +445,7 @@ def robust(design: Design, uncertainty: Uncertainty, n_samples: int, *, ts: floa
     if ts is not None:
         design.discretize(ts, method=method)  # validates ts (Nyquist, wo·ts) before any work
     if simulate:
-        from .physical import simulable
+        from ..time.physical import simulable
 
         simulable(uncertainty.nominal)
         if design.observer.n_resonances and not design.wr:  # pragma: no cover - a Design always has its wr
@@ -594,7 +594,7 @@ def sensitivity_envelope(job: RobustJob, indices: Sequence[int], w: np.ndarray |
     """The envelope of |S| over the stable samples ``indices`` of ``job`` (``frequency.loop``'s sensitivity,
     continuous or sampled at ``job.ts``; ``w`` default: 400 log points from 0.1 rad/s to 10 ω_o, below the
     Nyquist frequency when sampled)."""
-    from .frequency import loop
+    from ..frequency import loop
 
     d = job.design
     if w is None:

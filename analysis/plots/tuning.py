@@ -10,13 +10,13 @@ import control
 import matplotlib.pyplot as plt
 import numpy as np
 
-from .tuning.result import is_paper_hand_tuning
+from ..tuning.result import is_paper_hand_tuning
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
-    from ..design import Design
-    from .tuning import TuneResult
+    from ...design import Design
+    from ..tuning import TuneResult
 
 __all__ = ["tuning_figure", "plot_tuning", "start_label", "is_paper_hand_tuning"]
 
@@ -44,7 +44,7 @@ def _responses(design, w: np.ndarray, ts: float | None) -> tuple[np.ndarray, np.
 def start_label(design: Design) -> str:
     """The legend name of the tuner's start design: ``"hand tuning (paper)"`` for the paper's hand tuning of the
     ECP 205a (:func:`~eadrc.analysis.tuning.is_paper_hand_tuning`), else ``"start design"``."""
-    from .tuning.result import baseline_label
+    from ..tuning.result import baseline_label
 
     return baseline_label(design)
 

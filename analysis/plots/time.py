@@ -3,7 +3,7 @@
 :func:`plot_run` and :func:`plot_experiment` show the whole run next to a steady-state zoom (the last two
 periods of the reference: 20 s of a 2.44 Hz signal is a solid band otherwise), every axis with its unit (the
 plant's: θ [rad] and τ [N·m] of a chain, y and u in a TF plant's units), every
-figure titled with its design (:func:`~eadrc.analysis.plot_frequency.design_label`).
+figure titled with its design (:func:`~eadrc.analysis.plots.frequency.design_label`).
 """
 
 from __future__ import annotations
@@ -15,9 +15,9 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.figure import Figure
 
-from .experiments import ExperimentResult, Run
-from .plot_frequency import design_label
-from .psd import PSDResult
+from ..identify.psd import PSDResult
+from ..time.experiments import ExperimentResult, Run
+from .frequency import design_label
 
 __all__ = ["plot_run", "plot_experiment", "plot_psd"]
 

@@ -53,9 +53,9 @@ from pathlib import Path
 import numpy as np
 import scipy.signal
 
-from ..design import InputError
-from ..design._validate import finite, positive
-from .physical import ECP205A_PHYSICAL, measured_output, min_substeps, n_loads, n_states, rk4_function, simulable
+from ...design import InputError
+from ...design._validate import finite, positive
+from ..time.physical import ECP205A_PHYSICAL, measured_output, min_substeps, n_loads, n_states, rk4_function, simulable
 
 __all__ = ["PSDResult", "OpenLoopRun", "CsvTable", "welch_psd", "read_csv_table", "read_csv_column",
            "sample_rate", "time_jitter", "sniff_delimiter", "open_loop_run", "TIME_COLUMNS", "TIME_JITTER", "ZERO_PAD",
@@ -253,7 +253,7 @@ def sample_rate(t, name: str = "t", jitter: float = TIME_JITTER) -> float:
         raise InputError(f"time column {name!r} must be uniformly sampled (every interval within "
                          f"{100 * jitter:g} % of the median {med:.6g} s), got {dt[k]:.6g} s between samples "
                          f"{k + 1} and {k + 2}")
-    from ..design.limits import check
+    from ...design.limits import check
 
     return float(check("fs", 1.0 / med, f"the sampling frequency of time column {name!r}"))
 
@@ -317,7 +317,7 @@ def read_csv_table(path: str | Path, columns: Sequence[str], *, optional: Sequen
     file (a field longer than the csv module's limit, bytes that are not UTF-8 text) is an :class:`InputError`
     naming the file and the line, and so is a NaN or Inf in a column read (of the run chosen).
     """
-    from ..design.limits import LIMITS
+    from ...design.limits import LIMITS
 
     max_rows = int(LIMITS["csv_rows"].hi) if max_rows is None else int(max_rows)
     line = 1

@@ -1,6 +1,6 @@
 """The frequency-adaptive RESO in closed loop: simulation, experiment Exp5, frozen-ω_r margins, LMI certificate.
 
-* :func:`simulate_adaptive` — the sampled loop of :func:`~eadrc.analysis.simulation.simulate` with the adaptive
+* :func:`simulate_adaptive` — the sampled loop of :func:`~eadrc.analysis.time.simulation.simulate` with the adaptive
   step (:func:`eadrc.design.adaptive.adaptive_step_program` on CasADi symbols: the program the C prints);
   optionally with ω_r given (the oracle run).
 * :func:`run_exp5` — Exp5: the reference 0.5·sin φ(t), φ̇ = 2π·f(t), f switched 2.44 → 1.8 Hz at 10 s
@@ -21,9 +21,9 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ..design import InputError, Plant, as_design
-from ..design._validate import integer_at_least, positive
-from ..design.adaptive import (
+from ...design import InputError, Plant, as_design
+from ...design._validate import integer_at_least, positive
+from ...design.adaptive import (
     EST_NAMES,
     AdaptiveDesign,
     AdaptiveOps,
@@ -31,7 +31,7 @@ from ..design.adaptive import (
     adaptive_reset_program,
     adaptive_step_program,
 )
-from ..design.program import STATUS_SATURATED
+from ...design.program import STATUS_SATURATED
 from .physical import ECP205A_PHYSICAL, dynamics_function, min_substeps, rk4_function
 from .references import Reference
 from .simulation import CASADI_STEP_OPS, Load, SimResult, _inputs, _quantum, _result, _samples_count, simulate
@@ -75,7 +75,7 @@ def frequency_reference(name: str, freq: Callable[[np.ndarray], np.ndarray], dfr
                         phase: Callable[[np.ndarray], np.ndarray], amplitude: float = 0.5,
                         fade_in: float = 1.0) -> Reference:
     """``amplitude·g(t)·sin φ(t)`` with φ̇ = 2π·f(t): ``phase(t)`` is φ, ``freq(t)`` f [Hz], ``dfreq(t)`` ḟ [Hz/s];
-    ``g`` the quintic fade-in of :func:`~eadrc.analysis.references.harmonic` over ``fade_in`` seconds."""
+    ``g`` the quintic fade-in of :func:`~eadrc.analysis.time.references.harmonic` over ``fade_in`` seconds."""
     a, tf = float(amplitude), positive("fade_in", fade_in)
 
     def fn(t):
@@ -120,7 +120,7 @@ def _chirp(f1: float, f2: float, t0: float, t1: float) -> tuple[Reference, Calla
 # -- simulation --------------------------------------------------------------------------------------------
 @dataclass(frozen=True, eq=False)
 class AdaptiveSimResult:
-    """A run of the adaptive loop: the usual :class:`~eadrc.analysis.simulation.SimResult` and the estimate
+    """A run of the adaptive loop: the usual :class:`~eadrc.analysis.time.simulation.SimResult` and the estimate
     ω̂_r [rad/s] after each sample."""
 
     result: SimResult
@@ -129,7 +129,7 @@ class AdaptiveSimResult:
 
 def _step_function(ad: AdaptiveDesign, plant: Plant, substeps: int, oracle: bool) -> ca.Function:
     """``f(z, w) -> (z⁺, y)``: ``z = [x_plant(6); x̄(N); u; est(6); coef(M)]``, ``w = [r, ṙ, r̈, noise, l1..l3,
-    ω_r given]``, ``y`` the 14 outputs of :func:`~eadrc.analysis.simulation.step_function` on the ECP 205a (θ1 is
+    ω_r given]``, ``y`` the 14 outputs of :func:`~eadrc.analysis.time.simulation.step_function` on the ECP 205a (θ1 is
     the measured y) and ω̂_r."""
     N, E, M = ad.order, len(EST_NAMES), ad.n_coefs
     rk4 = rk4_function(plant, ad.ts, substeps)
@@ -186,7 +186,7 @@ def simulate_adaptive(ad: AdaptiveDesign, plant: Plant, reference: Reference, du
                       chunk_blocks: int = 200) -> AdaptiveSimResult:
     """Simulate the sampled loop of the adaptive controller ``ad`` on the physical ``plant``.
 
-    As :func:`~eadrc.analysis.simulation.simulate` (same inputs, noise, quantisation, metrics). ``wr_given``
+    As :func:`~eadrc.analysis.time.simulation.simulate` (same inputs, noise, quantisation, metrics). ``wr_given``
     (``t -> ω_r`` [rad/s]) replaces the estimate at every update by the given value (the oracle run).
     """
     n = _samples_count(duration, ad.ts)
@@ -323,7 +323,7 @@ def _case(ad, ad_fixed_dd, gpio_dd, plant, ref, freq, t_from, target, duration, 
 def run_exp5(wc: float = 8.0, wo: float = 150.0, duration: float = EXP5_DURATION, seed: int = 0, *,
              settings: AdaptiveSettings | None = None, plant: Plant | None = None, ts: float = 1e-3,
              drift: bool = True, progress: Callable[[], None] | None = None) -> Exp5Result:
-    """Exp5 on :data:`~eadrc.analysis.physical.ECP205A_PHYSICAL` (see the module docstring).
+    """Exp5 on :data:`~eadrc.analysis.time.physical.ECP205A_PHYSICAL` (see the module docstring).
 
     ``rms_error_ss`` and the control noise are over the last 10 s. The adaptive run starts at ω̂_r = 2π·2.44;
     its ``wr_settle_s`` is the time after the switch (drift: after the end of the chirp) until ω̂_r stays within
@@ -390,7 +390,7 @@ def frozen_margins(ad: AdaptiveDesign, n: int = 21) -> FrozenMargins:
     """The margins (:func:`~eadrc.analysis.frequency.margins`, all crossings and the disk margin) of the sampled
     loop with the design at each frozen ω_r of an ``n``-point grid of ``[wr_min, wr_max]``, and the pole radius
     of the loop with the step's scheduled coefficients at the same points."""
-    from .frequency import margins
+    from ..frequency import margins
 
     n = integer_at_least("n", n, 2)
     grid = np.linspace(ad.settings.wr_min, ad.settings.wr_max, n)

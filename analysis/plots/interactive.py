@@ -1,7 +1,7 @@
-"""The figure of the interactive tuning view (notebook 07): loop Bode, |S| and |Gc·S|, the Exp1 response.
+"""The figure of the interactive tuning view (notebook 09): loop Bode, |S| and |Gc·S|, the Exp1 response.
 
 Drawn from a :class:`~eadrc.analysis.interactive.TuningView` (no computation of its own beyond dB and degrees):
-the Bode plot of W with its margins marked (:func:`~eadrc.analysis.plot_frequency.loop_bode_plot`), |S| = |Ge|
+the Bode plot of W with its margins marked (:func:`~eadrc.analysis.plots.frequency.loop_bode_plot`), |S| = |Ge|
 and |Gc·S| = |Gn| of the continuous loop, and the tracking error and control signal of the Exp1 run.
 """
 
@@ -11,8 +11,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.figure import Figure
 
-from .interactive import TuningView
-from .plot_frequency import loop_bode_plot
+from ..interactive import TuningView
+from .frequency import loop_bode_plot
 
 __all__ = ["tuning_view_figure", "close_figure"]
 

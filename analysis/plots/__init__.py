@@ -1,0 +1,1 @@
+"""eadrc.analysis.plots."""
