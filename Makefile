@@ -35,9 +35,12 @@ lock-upgrade: .venv-lock/bin/pip-compile
 demo: $(STAMP)
 	$(BIN)/eadrc demo
 
+# --durations: the 30 slowest tests in the output; build/test-report.xml: every test's time, which
+# tests/bench/slow_marks.py compares with the slow marks
 test: $(STAMP)
 	$(BIN)/python -m ruff check .
-	$(BIN)/python -m pytest -m "not browser"
+	mkdir -p build
+	$(BIN)/python -m pytest -m "not browser" --durations=30 --junitxml=build/test-report.xml
 
 test-fast: $(STAMP)
 	$(BIN)/python -m pytest -m 'not slow and not browser'
