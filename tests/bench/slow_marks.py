@@ -9,6 +9,8 @@ test (shared machines are noisy); this is a maintenance tool, run on a report, n
 from __future__ import annotations
 
 import argparse
+import contextlib
+import io
 import sys
 import xml.etree.ElementTree as ET
 
@@ -25,7 +27,8 @@ def slow_marked() -> set[str]:
             self.ids = {i.nodeid for i in items if i.get_closest_marker("slow")}
 
     plugin = Collect()
-    pytest.main(["--collect-only", "-q", "-p", "no:cacheprovider", "tests"], plugins=[plugin])
+    with contextlib.redirect_stdout(io.StringIO()):  # the collection's listing is not this tool's output
+        pytest.main(["--collect-only", "-q", "-p", "no:cacheprovider", "tests"], plugins=[plugin])
     return plugin.ids
 
 
