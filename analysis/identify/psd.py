@@ -371,8 +371,21 @@ def read_csv_table(path: str | Path, columns: Sequence[str], *, optional: Sequen
             raise InputError(f"{path}: not a UTF-8 text file (line {line})") from None
     cols = {c: np.frombuffer(v, dtype=float) if len(v) else np.zeros(0) for c, v in zip(names, values, strict=True)}
     labels = tuple(runs)
+    cols, chosen = _select_run(path, cols, runs, codes, jr is not None, run, run_column, run_flag)
+    bad = nonfinite.get(runs[chosen] if chosen is not None else 0)
+    if bad is not None:
+        raise InputError(f"{path} line {bad[0]}: column {bad[1]!r} holds {bad[2]!r}, not a finite number")
+    return CsvTable(columns=cols, header=header, delimiter=delim, runs=labels, run=chosen, rows=nrows)
+
+
+def _select_run(path: str | Path, cols: dict[str, np.ndarray], runs: dict[str, int], codes: array.array,
+                has_runs: bool, run: str | None, run_column: str,
+                run_flag: str) -> tuple[dict[str, np.ndarray], str | None]:
+    """The columns of the chosen run (:func:`read_csv_table`) and its label (None: the file has no run column or
+    no rows); ``runs`` maps each label to its code, ``codes`` holds each row's code."""
+    labels = tuple(runs)
     chosen = None
-    if jr is not None and labels:
+    if has_runs and labels:
         if run is None:
             if len(labels) > 1:
                 raise InputError(f"{path} holds {len(labels)} runs in column {run_column!r}: choose one with "
@@ -385,10 +398,7 @@ def read_csv_table(path: str | Path, columns: Sequence[str], *, optional: Sequen
         if len(labels) > 1:
             mask = np.frombuffer(codes, dtype=np.dtype("l")) == runs[chosen]
             cols = {c: v[mask] for c, v in cols.items()}
-    bad = nonfinite.get(runs[chosen] if chosen is not None else 0)
-    if bad is not None:
-        raise InputError(f"{path} line {bad[0]}: column {bad[1]!r} holds {bad[2]!r}, not a finite number")
-    return CsvTable(columns=cols, header=header, delimiter=delim, runs=labels, run=chosen, rows=nrows)
+    return cols, chosen
 
 
 def read_csv_column(path: str | Path, column: str, max_rows: int | None = None) -> np.ndarray:
