@@ -34,7 +34,9 @@ from ...design.adaptive import (
 from ...design.program import STATUS_SATURATED
 from .physical import ECP205A_PHYSICAL, dynamics_function, min_substeps, rk4_function
 from .references import Reference
-from .simulation import CASADI_STEP_OPS, Load, SimResult, _inputs, _quantum, _result, _samples_count, simulate
+from .run import Load, SimResult, _inputs, _result, _samples_count
+from .simulation import simulate
+from .step_graph import CASADI_STEP_OPS, _quantum
 
 __all__ = [
     "CASADI_ADAPTIVE_OPS",

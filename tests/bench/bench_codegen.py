@@ -24,7 +24,7 @@ from pathlib import Path
 
 import casadi as ca
 import numpy as np
-from eadrc.analysis.time.simulation import CASADI_STEP_OPS
+from eadrc.analysis.time.step_graph import CASADI_STEP_OPS
 from eadrc.codegen import emit, write
 from eadrc.codegen.pil import controller_cflags
 from eadrc.design import Design, as_design, step_program
