@@ -43,17 +43,25 @@ every back end. The measured fit error is :attr:`AdaptiveDesign.fit_error`; it i
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Any, Generic, TypeVar
+from typing import Generic, TypeVar
 
 import numpy as np
 
-from ._validate import InputError, finite, positive
+from ._validate import InputError, positive
+from .adaptive_fit import FIT_TOLERANCE, _Coef, _fit, _horner
+from .adaptive_settings import (
+    ADAPTIVE_FLOAT_OPS,
+    DEFAULT_SETTINGS,
+    SETTING_RANGES,
+    AdaptiveOps,
+    AdaptiveSettings,
+)
 from .discrete import DiscreteDesign, zoh
 from .numeric import Design
-from .program import FLOAT_OPS, STATUS_IMPLAUSIBLE, STATUS_NONFINITE, STATUS_RESET, StepOps, _bumpless, _term, plan
+from .program import STATUS_IMPLAUSIBLE, STATUS_NONFINITE, STATUS_RESET, _bumpless, _term, plan
 
 __all__ = [
     "AdaptiveSettings",
@@ -77,180 +85,13 @@ __all__ = [
 
 T = TypeVar("T")
 
-FIT_TOLERANCE = 1e-10
-"""Largest error of a coefficient's polynomial, relative to the coefficient's magnitude over the range."""
 SOGI_K = math.sqrt(2.0)
 """SOGI damping gain k (band-pass bandwidth k·ω̂; √2 is the usual compromise of speed and harmonic rejection)."""
 SOGI_K_DC = 0.5
 """Gain of the DC state (rate k_0·ω̂)."""
-_MAX_DEGREE = 8
-_NODES, _CHECKS = 16, 41  # fit nodes and check points in t (each a discretisation, ~10 ms)
 EST_NAMES = ("sogi_a", "sogi_b", "sogi_dc", "wr", "acc", "count")
 """The estimator's state, in order: band-pass, quadrature and DC outputs [units of F̂], ω̂_r [rad/s], the sum of
 F̂ over the current period, and the samples in it."""
-
-
-@dataclass(frozen=True)
-class _Range:
-    lo: float
-    hi: float
-    unit: str
-    integer: bool = False
-
-    def text(self) -> str:
-        return f"in (0, {self.hi:g}] {self.unit}" if self.lo == 0 else f"in [{self.lo:g}, {self.hi:g}] {self.unit}"
-
-
-SETTING_RANGES = {
-    "wr_min": _Range(0.0, 1e6, "rad/s"),
-    "wr_max": _Range(0.0, 1e6, "rad/s"),
-    "rate": _Range(0.0, 1e6, "rad/s^2"),
-    "freeze_amplitude": _Range(0.0, 1e9, "rad/s^2"),
-    "update_period": _Range(1, 1000, "samples", integer=True),
-    "gain": _Range(0.0, 1e3, "1/s"),
-}
-"""Allowed range of every ``[adaptive]`` setting (lower bounds are exclusive for the reals)."""
-
-
-@dataclass(frozen=True)
-class AdaptiveSettings:
-    """The estimator's settings (the ``[adaptive]`` TOML table and the flags of the same names).
-
-    Parameters
-    ----------
-    wr_min, wr_max : float
-        Range ω̂_r is clamped to [rad/s]; 0 < wr_min < wr_max. Default 2π·1.2 and 2π·4 (the ECP 205a's
-        2.44 Hz with room on both sides; its frozen loop is stable over it).
-    rate : float
-        Largest |dω̂_r/dt| [rad/s²] (rate limit). Default 20.
-    freeze_amplitude : float
-        Amplitude of F̂'s oscillating part [rad/s², the unit of F̂] below which ω̂_r is frozen. Default 5
-        (the 2.44 Hz, 0.5 rad reference gives ~100; the sensor noise in F̂ is ~1).
-    update_period : int
-        Samples per estimator update and rescheduling (decimation), 1 … 1000. Default 10 (100 Hz at 1 kHz).
-    gain : float
-        FLL gain γ [1/s]: the frequency error decays like exp(−γ·t/…) (first order after the normalisation);
-        default 2 (settles a 2.44 → 1.8 Hz step within 2 % in about 1 s). At most 0.2/(update_period·Ts).
-    """
-
-    wr_min: float = 2.0 * math.pi * 1.2
-    wr_max: float = 2.0 * math.pi * 4.0
-    rate: float = 20.0
-    freeze_amplitude: float = 5.0
-    update_period: int = 10
-    gain: float = 2.0
-
-    def __post_init__(self) -> None:
-        for key, rng in SETTING_RANGES.items():
-            v = getattr(self, key)
-            if rng.integer:
-                if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not rng.lo <= v <= rng.hi:
-                    raise InputError(f"{key} must be an integer {rng.text()}, got {v!r}")
-                object.__setattr__(self, key, int(v))
-            else:
-                x = finite(key, v)
-                if not rng.lo < x <= rng.hi:
-                    raise InputError(f"{key} must be {rng.text()}, got {v!r}")
-                object.__setattr__(self, key, x)
-        if not self.wr_min < self.wr_max:
-            raise InputError(f"wr_min must be < wr_max, got wr_min={self.wr_min!r}, wr_max={self.wr_max!r} rad/s")
-
-    def to_dict(self) -> dict[str, float | int]:
-        """Plain data (JSON)."""
-        return {k: getattr(self, k) for k in SETTING_RANGES}
-
-
-DEFAULT_SETTINGS = AdaptiveSettings()
-
-
-# -- back-end operations -----------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class AdaptiveOps:
-    """:class:`~eadrc.design.program.StepOps` plus the clamp the estimator needs.
-
-    Attributes
-    ----------
-    step : StepOps
-        The operations of the fixed step.
-    clamp : callable ``(name, value, lo, hi) -> value``
-        ``min(max(value, lo), hi)`` with constant limits (an infinite side is left out); a NaN stays NaN (the C
-        ternaries and Python's ``min``/``max`` agree there).
-    """
-
-    step: StepOps
-    clamp: Callable[[str, Any, float, float], Any]
-
-
-def _clamp_float(_name: str, v, lo: float, hi: float):
-    if not math.isinf(lo):
-        v = max(v, lo)
-    if not math.isinf(hi):
-        v = min(v, hi)
-    return v
-
-
-ADAPTIVE_FLOAT_OPS = AdaptiveOps(step=FLOAT_OPS, clamp=_clamp_float)
-"""The operations on Python floats (and on NumPy float32 scalars, with float32 limits)."""
-
-
-# -- the design --------------------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class _Coef:
-    """One ω_r-dependent coefficient: power-basis polynomial in t (lowest power first) and where it is used."""
-
-    poly: tuple[float, ...]
-    uses: tuple[tuple[str, int, int], ...]  # ("Ad", i, j), ("Lc", i, 0), ("Kw", i, 0)
-    error: float  # largest relative error over the check grid
-
-
-def _coefficient_vector(design: Design, ts: float, w: float) -> np.ndarray:
-    dd = design.replace(wr=(float(w),)).discretize(ts)
-    return np.concatenate([dd.Ad.ravel(), dd.Lc, dd.Kw])
-
-
-def _fit(design: Design, ts: float, w_min: float, w_max: float) -> tuple[tuple[_Coef, ...], float, float]:
-    """The polynomials of the coefficients that vary over ``[w_min, w_max]`` (in t = α·ω² + β)."""
-    N = design.observer.order
-    lo, hi = w_min**2, w_max**2
-    alpha, beta = 2.0 / (hi - lo), -(hi + lo) / (hi - lo)
-    nodes = np.cos(np.pi * (np.arange(_NODES) + 0.5) / _NODES)  # Chebyshev nodes in t
-    check = np.linspace(-1.0, 1.0, _CHECKS)
-    at = lambda tt: np.array([_coefficient_vector(design, ts, math.sqrt((x - beta) / alpha)) for x in tt])  # noqa
-    V, Vc = at(nodes), at(check)
-    labels = [("Ad", i, j) for i in range(N) for j in range(N)] + [("Lc", i, 0) for i in range(N)] + [
-        ("Kw", i, 0) for i in range(N)]
-    coefs: list[_Coef] = []
-    for k, use in enumerate(labels):
-        if np.ptp(Vc[:, k]) == 0.0 and np.ptp(V[:, k]) == 0.0:
-            continue  # the same number for every ω_r: a constant of the step
-        scale = float(np.max(np.abs(Vc[:, k])))
-        for deg in range(_MAX_DEGREE + 1):
-            c = np.polynomial.chebyshev.cheb2poly(np.polynomial.chebyshev.chebfit(nodes, V[:, k], deg))
-            err = float(np.max(np.abs(np.polynomial.polynomial.polyval(check, c) - Vc[:, k]))) / scale
-            if err <= FIT_TOLERANCE:
-                break
-        else:
-            raise InputError(f"the coefficient {use[0]}[{use[1]}] cannot be fitted over wr in [{w_min:g}, {w_max:g}]"
-                             f" rad/s to {FIT_TOLERANCE:g} (error {err:.3g}); narrow the range")
-        if deg == 0:
-            continue  # constant to the tolerance: the design's value at the start frequency is used
-        poly = tuple(float(x) for x in c)
-        vals = np.polynomial.polynomial.polyval(check, c)
-        for q, other in enumerate(coefs):  # the same function (e.g. the two cos(ω_r·Ts) of Ad): shared
-            diff = np.max(np.abs(np.polynomial.polynomial.polyval(check, other.poly) - vals))
-            if diff <= FIT_TOLERANCE * scale:
-                coefs[q] = _Coef(other.poly, other.uses + (use,), max(other.error, err))
-                break
-        else:
-            coefs.append(_Coef(poly, (use,), err))
-    return tuple(coefs), alpha, beta
-
-
-def _horner(poly: Sequence[float], t):
-    acc = poly[-1]
-    for c in reversed(poly[:-1]):
-        acc = acc * t + c
-    return acc
 
 
 @dataclass(frozen=True, eq=False)
