@@ -4,7 +4,7 @@ Modules (import them directly; the names below are also reachable here, loaded o
 ``import eadrc.analysis`` stays cheap; no module shares its name with a function or class, so an
 attribute of the package means one thing whatever has been imported)::
 
-    frequency     loop(), margins(), closed-loop maps Ge/Gd/Gn/S/T, the paper's Tables 1–2 grid
+    frequency     loop(), margins(), closed-loop maps Ge/Gd/Gn/S/T, the Nyquist count
     time          the sampled loop in time: physical plant (friction, cogging, ripple), simulate(),
                   references, Exp1–Exp4 of the paper, the adaptive RESO's Exp5
     identify      Welch PSD identification (Fig. 9)
@@ -19,7 +19,7 @@ from __future__ import annotations
 import importlib
 
 _EXPORTS = {
-    "frequency": ("loop", "margins", "Loop", "MarginResult", "Crossing", "closed_loop_maps", "paper_grid"),
+    "frequency": ("loop", "margins", "Loop", "MarginResult", "Crossing", "closed_loop_maps"),
     "time.simulation": ("simulate", "SimResult", "Metrics", "Load", "step_load"),
     "time.references": ("Reference", "harmonic", "polynomial", "samples"),
     "time.experiments": ("run_experiment", "EXPERIMENTS", "ExperimentResult", "Run"),

@@ -13,7 +13,15 @@ import math
 
 import numpy as np
 import pytest
-from eadrc.analysis.frequency import closed_loop_maps, closed_loop_poles, loop_response, margins, nyquist_count
+from eadrc.analysis.frequency import (
+    NoteWarning,
+    closed_loop_maps,
+    closed_loop_poles,
+    describe,
+    loop_response,
+    margins,
+    nyquist_count,
+)
 from eadrc.design import InputError, Plant, as_design
 from eadrc.design.plant import FrdPlant, TfPlant
 
@@ -72,9 +80,9 @@ def test_frd_margins_equal_the_model_margins(name, design, frd, ts):
     mine = [c for c in r0.crossings if band[0] < c.omega < band[1]]
     assert [c.kind for c in r1.crossings] == [c.kind for c in mine]
     np.testing.assert_allclose([c.omega for c in r1.crossings], [c.omega for c in mine], rtol=2e-3)
-    assert "interpolated" in r1.note and r0.note is None
+    assert "interpolated" in describe(r1.note) and r0.note is None
     row = r1.to_dict()
-    assert row["method"] == "frd" and row["note"] == r1.note and row["unstable_count"] == 0
+    assert row["method"] == "frd" and row["note"] == describe(r1.note) and row["unstable_count"] == 0
 
 
 @pytest.mark.parametrize("ts", [None, 1e-3], ids=["continuous", "1ms"])
@@ -111,7 +119,8 @@ def test_wrong_declared_unstable_poles_change_the_verdict():
     assert margins(d_model.replace(plant=good, b0=d_model.b0)).stable
     # declared stable: the same response then has a count of -1 (impossible): no verdict, said in the note
     r0 = margins(d_model.replace(plant=good.replace(unstable_poles=0), b0=d_model.b0))
-    assert not r0.stable and "negative" in r0.note
+    assert not r0.stable and "negative" in describe(r0.note)
+    assert NoteWarning.NEGATIVE_COUNT in r0.note.warnings and r0.note.count == -1
     # declared two unstable poles: one closed-loop pole counted unstable
     r2 = margins(d_model.replace(plant=good.replace(unstable_poles=2), b0=d_model.b0))
     assert not r2.stable and r2.unstable_count == 1
@@ -146,13 +155,14 @@ def test_band_must_reach_beyond_the_crossover():
     edge = frd_of(ECP, 0.05, 250.0)  # |W| = -4.5 dB there
     _, d = _pair(as_design("reso"), edge)
     r = margins(d)
-    assert r.stable and "WARNING" in r.note and "top of the band" in r.note
+    assert r.stable and "WARNING" in describe(r.note) and "top of the band" in describe(r.note)
+    assert r.note.warnings == (NoteWarning.HIGH_EDGE,)
 
 
 def test_sampled_frd_above_the_nyquist_frequency_is_cut_and_refused_when_empty():
     _, d = _pair(as_design("reso"), ECP_FRD)
     r = margins(d, ts=1e-3)
-    assert "3142" in r.note and "aliasing" in r.note
+    assert "3142" in describe(r.note) and "aliasing" in describe(r.note)
     with pytest.raises(InputError, match="Nyquist"):
         margins(d.replace(plant=frd_of(ECP, 2000.0, 2e4), b0=d.b0), ts=1e-2)
 
@@ -171,12 +181,12 @@ def test_frd_responses_and_what_needs_a_model():
 
 
 def test_loop_response_of_a_measured_plant_evaluates_its_maps_once(monkeypatch):
-    import eadrc.analysis.frequency as F
+    import eadrc.analysis.frequency.maps as F
 
     _, d = _pair(as_design("reso"), ECP_FRD)
     calls = []
-    real = F._frd_maps
-    monkeypatch.setattr(F, "_frd_maps", lambda *a, **k: calls.append(a) or real(*a, **k))
+    real = F.measured_maps
+    monkeypatch.setattr(F, "measured_maps", lambda *a, **k: calls.append(a) or real(*a, **k))
     w = np.array([1.0, 10.0, 100.0])
     h = loop_response(d, w)
     assert len(calls) == 1

@@ -25,10 +25,11 @@ from eadrc.analysis.frequency import (
     loop,
     loop_response,
     margins,
-    paper_grid,
 )
 from eadrc.design import Plant, as_design
 from eadrc.design.plant import Chain, TfPlant
+
+from eadrc.paper import paper_grid
 
 GRID = paper_grid(10) + paper_grid(20)
 IDS = [f"{d.observer.name}-wc{d.wc:g}-wo{d.wo:g}-wr{','.join(f'{w:g}' for w in d.wr)}" for d in GRID]

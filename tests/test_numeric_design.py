@@ -21,6 +21,8 @@ from eadrc.design import Design, ObserverStructure, Plant, TfPlant
 from eadrc.design import plant as P
 from eadrc.design.observer import b_0, controller_gains, controller_gains_numeric, omega_c, omega_o
 
+from eadrc.paper import paper_grid
+
 FAMILY = list(itertools.product((1, 2, 3), (1, 2, 3, 4), (0, 1, 2, 3)))
 # (ωc, ωo, ωr…): the paper's hand tuning, a Table 2 corner (ωr ≪ ωo) and resonances above ωo
 PARAMS = [(8.0, 150.0, (15.33, 40.0, 90.0)), (20.0, 480.0, (4.0, 16.0, 32.0)), (3.0, 30.0, (50.0, 70.0, 110.0))]
@@ -124,7 +126,7 @@ REFERENCE = json.loads((Path(__file__).parent / "data" / "margins_paper_grid_ref
 @pytest.mark.parametrize("ts", [None, 1e-3])
 def test_paper_grid_margins_unchanged_by_the_numeric_gains(ts):
     rows = [r for r in REFERENCE if r["ts"] == ts]
-    designs = F.paper_grid(10) + F.paper_grid(20)
+    designs = paper_grid(10) + paper_grid(20)
     assert len(rows) == len(designs) == 24
     for d, ref in zip(designs, rows, strict=True):
         r = F.margins(d, ts=ts)

@@ -195,7 +195,9 @@ def format_table(results: list[MarginResult], plant=None, labels: list[str] | No
     foot = list(FOOTER)
     if plant is not None:
         foot.append(plant_line(plant))
-    notes = list(dict.fromkeys(r.note for r in results if r.note))
+    from eadrc.analysis.frequency import describe
+
+    notes = list(dict.fromkeys(describe(r.note) for r in results if r.note))
     foot += [f"* {n}" for n in notes]
     return "\n".join(lines + foot)
 
@@ -211,7 +213,8 @@ def paper_table(wc: float, ts: float | None = None) -> str:
 
     GPIO has no ω_r: its value is repeated across the three ω_r columns of each ω_o.
     """
-    from eadrc.analysis.frequency import margins, paper_grid
+    from eadrc.analysis.frequency import margins
+    from eadrc.paper import paper_grid
 
     res = {(d.observer.name, d.wo, d.wr): margins(d, ts=ts) for d in paper_grid(wc)}
     cols = [(f * wc, wr) for f in (8, 16, 24) for wr in (4.0, 16.0, 32.0)]

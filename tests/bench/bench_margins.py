@@ -12,7 +12,9 @@ from _timing import median_wall
 
 
 def main() -> None:
-    from eadrc.analysis.frequency import loop, margins, paper_grid
+    from eadrc.analysis.frequency import loop, margins
+
+    from eadrc.paper import paper_grid
 
     grid = lambda: paper_grid(10) + paper_grid(20)  # noqa: E731
     for d in grid():  # warm the per-structure and per-plant caches (SymPy lambdify, plant polynomials)
