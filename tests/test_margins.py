@@ -520,3 +520,59 @@ def test_fast_sampled_buck_margins_against_python_control(ts):
     h = _mp_response(gc, theta) * _mp_response(gp, theta)
     dm_mp = 2.0 / np.max(np.abs((1.0 - h) / (1.0 + h)))
     assert r.disk_margin == pytest.approx(dm_mp, rel=1e-8) and r.disk_margin <= dm_mp * (1 + 1e-9)
+
+
+def test_zeros_poles_record_their_path_and_warn_on_the_fallback():
+    from eadrc.analysis.frequency import FrequencyWarning, ZpkPath
+    from eadrc.analysis.frequency.building import controller_part, plant_part
+    from eadrc.analysis.frequency.zpk import StateSpaceResponse, zeros_poles
+
+    d = as_design("reso", wc=8, wo=150)
+    for ts in (None, 1e-3):
+        assert controller_part(d, ts).zpk.path is ZpkPath.PENCIL
+        assert plant_part(d.plant, ts).zpk.path is ZpkPath.PENCIL
+    empty = np.zeros((0, 0))
+    static = zeros_poles(empty, np.zeros((0, 1)), np.zeros((1, 0)), np.array([[2.5]]), None, 0,
+                         StateSpaceResponse.of(empty, [], [], [[2.5]], None))
+    assert static.path is ZpkPath.STATIC and static.gain == 2.5 and static.zeros.size == static.poles.size == 0
+    # an output that sees no state: the response is 0 at the gain's point, the second point is tried, with a warning
+    A, B, C, D = np.array([[-1.0]]), np.array([[1.0]]), np.array([[0.0]]), np.array([[0.0]])
+    with pytest.warns(FrequencyWarning, match="taken at x"):
+        zpk = zeros_poles(A, B, C, D, None, 0, StateSpaceResponse.of(A, B, C, D, None))
+    assert zpk.path is ZpkPath.PENCIL_SECOND_POINT
+
+
+def test_loop_responses_take_a_float_as_a_0d_array():
+    """One vector API: a float gives the value of a one-point grid, for a model and for a measurement."""
+    from eadrc.analysis.frequency.building import factored, measured
+    from eadrc.design.plant import FrdPlant
+
+    d = as_design("reso", wc=8, wo=150)
+    w = np.geomspace(0.1, 1e3, 40)
+    g = d.plant.frequency_response(w)
+    frd = FrdPlant(w=tuple(w), mag=tuple(np.abs(g)), phase_deg=tuple(np.degrees(np.angle(g))), relative_degree=2,
+                   integrators=1)
+    for ts in (None, 1e-3):
+        for fac in (factored(d, d.plant, ts).zpk, measured(d.replace(plant=frd, b0=d.b0), frd, ts, "zoh")):
+            assert fac.band_limited is (fac.__class__.__name__ == "MeasuredResponse")
+            grid = np.array([1.3, 17.0, 240.0])
+            for name in ("value", "log_mag", "phase"):
+                vec = getattr(fac, name)(grid)
+                assert np.shape(getattr(fac, name)(17.0)) == () and vec.shape == (3,)
+                assert getattr(fac, name)(17.0) == vec[1]
+            np.testing.assert_array_equal(fac.polar(17.0), [a[1] for a in fac.polar(grid)])
+
+
+def test_nyquist_curve_breaks_at_the_poles_on_the_axis():
+    from eadrc.analysis.frequency import nyquist_curve
+
+    d = as_design("reso", wc=8, wo=150)  # poles of W at s = 0 (three) and ±jωr
+    w = np.concatenate([np.geomspace(1e-3, 15.3, 200), np.geomspace(15.36, 1e4, 200)])
+    c = nyquist_curve(d, w)
+    m = closed_loop_maps(d, w)
+    keep = np.isfinite(c.W)
+    np.testing.assert_array_equal(c.W[keep], m.W[keep])
+    jump = np.concatenate([[False], np.abs(np.diff(m.W_phase)) > math.pi / 2])
+    np.testing.assert_array_equal(~keep, (np.abs(m.W) >= 1e6) | jump)
+    assert jump[200] and np.sum(jump) == 1  # the step through ±jωr is not drawn
+    assert not keep[0] and keep[-1]  # |W| → ∞ at s = 0 (off the figure), → 0 at high frequency

@@ -69,7 +69,7 @@ from .building import Loop, loop
 from .maps import ClosedLoopMaps, LoopModes, closed_loop_maps, loop_modes, loop_response, plant_response
 from .margin import ROW_KEYS, Crossing, MarginResult, closed_loop_poles, is_stable, margins
 from .notes import MeasuredNote, NoteWarning, describe
-from .nyquist import NyquistCount, nyquist_count
+from .nyquist import NyquistCount, NyquistCurve, nyquist_count, nyquist_curve
 from .response import LoopResponse
 from .zpk import FrequencyWarning, ZeroPoleGain, ZpkPath
 
@@ -88,6 +88,8 @@ __all__ = [
     "is_stable",
     "nyquist_count",
     "NyquistCount",
+    "NyquistCurve",
+    "nyquist_curve",
     "LoopModes",
     "loop_modes",
     "LoopResponse",

@@ -17,9 +17,10 @@ from scipy import optimize
 from ...design import Design, InputError
 from ...design.plant import PlantBase
 from .building import checked, factored, is_measured, measured
+from .maps import closed_loop_maps
 from .response import LoopResponse, ModelResponse, on_boundary
 
-__all__ = ["NyquistCount", "nyquist_count", "phase_crossings"]
+__all__ = ["NyquistCount", "NyquistCurve", "nyquist_count", "nyquist_curve", "phase_crossings"]
 
 ASYMPTOTE_DEG = 60.0
 """Largest distance [deg] of the measured phase at the band's lower edge from its integrators' asymptote: below
@@ -190,3 +191,30 @@ def _measured_count(design: Design, plant, ts: float | None, method: str) -> Nyq
                          f"there, within {ASYMPTOTE_DEG:g} deg)")
     low = _low_piece(fl.ctrl, k, first, v0, plant_phase=ph0, k_plant=plant.integrators)
     return _count(fl, p_open, k, low)
+
+
+@dataclass(frozen=True, eq=False)
+class NyquistCurve:
+    """W on a frequency grid as a Nyquist figure draws it.
+
+    Attributes
+    ----------
+    omega : numpy.ndarray
+        Frequencies [rad/s].
+    W : numpy.ndarray
+        W there, NaN where the curve is not drawn: not finite, ``|W| ≥ max_abs``, or the step from the previous
+        point passes through a pole on the frequency axis (the continuous phase jumps by more than π/2).
+    """
+
+    omega: np.ndarray
+    W: np.ndarray
+
+
+def nyquist_curve(design: Design, omega, plant: PlantBase | None = None, ts: float | None = None,
+                  method: str = "zoh", max_abs: float = 1e6) -> NyquistCurve:
+    """The :class:`NyquistCurve` of W = Gc·Gp on ``omega`` (from :func:`~eadrc.analysis.frequency.closed_loop_maps`;
+    ``max_abs``: larger values are off the figure)."""
+    maps = closed_loop_maps(design, omega, plant=plant, ts=ts, method=method)
+    W = np.where(np.isfinite(maps.W) & (np.abs(maps.W) < max_abs), maps.W, np.nan)
+    W[1:][np.abs(np.diff(maps.W_phase)) > math.pi / 2] = np.nan  # through a pole on the axis: no chord
+    return NyquistCurve(omega=maps.omega, W=W)

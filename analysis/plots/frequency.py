@@ -32,7 +32,8 @@ from ...design import (
     Design,
     InputError,
 )
-from ..frequency import Crossing, LoopModes, MarginResult, closed_loop_maps, loop_modes
+from ..frequency import Crossing, LoopModes, MarginResult, closed_loop_maps, loop_modes, nyquist_curve
+from ..frequency.building import is_measured
 
 __all__ = ["LEGEND_FONTSIZE", "sensitivity_plot", "sensitivity_title", "default_band", "loop_bode_plot", "nyquist_plot",
            "design_label", "disk_exclusion"]
@@ -134,7 +135,7 @@ def sensitivity_plot(designs: Sequence[Design], which: str = "Ge", omega=None, t
         bands = [default_band(d, ts, method) for d in designs]
         lo, hi = min(b[0] for b in bands), max(b[1] for b in bands)
         # a measured plant is known on its band only: the common part of the bands
-        frd = [b for d, b in zip(designs, bands, strict=True) if d.plant.kind == "frd"]
+        frd = [b for d, b in zip(designs, bands, strict=True) if is_measured(d.plant)]
         if frd:
             lo, hi = max(b[0] for b in frd), min(b[1] for b in frd)
         omega = np.unique(np.concatenate([_grid(d, ts, method, lo, hi, per_decade=300) for d in designs]))
@@ -428,7 +429,8 @@ def nyquist_plot(design: Design, result: MarginResult, omega=None, ts: float | N
       ``|S − T| < 2/α`` keeps W out of), touched by W at ``result.disk_omega``.
 
     Both show ω > 0 (solid) and its mirror ω < 0 (dashed), W at ω_gc (on the unit circle) and at the +GM/−GM
-    phase crossings (on the negative real axis). Parameters as :func:`loop_bode_plot`.
+    phase crossings (on the negative real axis). Parameters as :func:`loop_bode_plot`; the curve is
+    :func:`~eadrc.analysis.frequency.nyquist_curve`'s.
     """
     ts = _checked_result(design, result, ts)
     if omega is None:
@@ -441,9 +443,7 @@ def nyquist_plot(design: Design, result: MarginResult, omega=None, ts: float | N
         omega = np.asarray(omega, dtype=float)
         if ts is not None:
             omega = omega[omega <= math.pi / ts]
-    maps = closed_loop_maps(design, omega, ts=ts, method=method)
-    W = np.where(np.isfinite(maps.W) & (np.abs(maps.W) < 1e6), maps.W, np.nan)
-    W[1:][np.abs(np.diff(maps.W_phase)) > math.pi / 2] = np.nan  # through a pole on the axis: no chord
+    W = nyquist_curve(design, omega, ts=ts, method=method).W
     if axes is None:
         _, axes = plt.subplots(1, 2, figsize=(12, 7.5))
     a1, a2 = axes
@@ -464,6 +464,15 @@ def nyquist_plot(design: Design, result: MarginResult, omega=None, ts: float | N
         a1.plot((1 + k) * np.cos(th), (1 + k) * np.sin(th), color="0.7", lw=0.5, ls=":")
         a1.text((1 + k) * math.cos(math.radians(60)), (1 + k) * math.sin(math.radians(60)), f"{20 * k} dB",
                 fontsize=6, color="0.4")
+    _nyquist_marks(design, result, ts, method, a1, a2, th)
+    _nyquist_frame(result, a1, a2, rmax)
+    a1.figure.suptitle("Nyquist of W = Gc·Gp: " + design_label(design, ts) + _margin_summary(result), fontsize=10)
+    return axes
+
+
+def _nyquist_marks(design: Design, result: MarginResult, ts: float | None, method: str, a1: Axes, a2: Axes,
+                   th: np.ndarray) -> None:
+    """The exclusion disk of the disk margin and the points at max |S − T|, ω_gc and the ±GM crossings."""
     if result.stable and result.disk_margin is not None and 0 < result.disk_margin < 2:
         c, r = disk_exclusion(result.disk_margin)
         lab = (f"exclusion disk of α={result.disk_margin:.3f}: centre {c:.3f}, radius {r:.3f}\n"
@@ -487,6 +496,10 @@ def nyquist_plot(design: Design, result: MarginResult, omega=None, ts: float | N
             for ax, f in ((a1, _compress), (a2, lambda z: z)):
                 z = complex(f(np.array([v]))[0])
                 ax.plot([z.real], [z.imag], mk, color=col, ms=6, zorder=6, label=lab if ax is a2 else None)
+
+
+def _nyquist_frame(result: MarginResult, a1: Axes, a2: Axes, rmax: float) -> None:
+    """Limits, labels, titles and legends of the two Nyquist panels (the zoom widened to keep the −GM point)."""
     lim = rmax * 1.05
     a1.set_xlim(-lim, lim)
     a1.set_ylim(-lim, lim)
@@ -501,7 +514,5 @@ def nyquist_plot(design: Design, result: MarginResult, omega=None, ts: float | N
     a2.set_ylabel("Im W")
     a1.set_title("overview (compressed radius)", fontsize=9)
     a2.set_title("zoom around −1 (linear)", fontsize=9)
-    for ax in axes:
+    for ax in (a1, a2):
         ax.legend(fontsize=LEGEND_FONTSIZE, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=2)
-    a1.figure.suptitle("Nyquist of W = Gc·Gp: " + design_label(design, ts) + _margin_summary(result), fontsize=10)
-    return axes
