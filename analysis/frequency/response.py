@@ -92,7 +92,7 @@ def _factor_angles(x: np.ndarray, roots: np.ndarray, ts: float | None) -> np.nda
 def _quotient(a, b) -> np.ndarray:
     """``a / b`` (complex arrays) rounded as Python's complex division (Smith's method, dividing by the
     denominator; numpy multiplies by its reciprocal, which can differ by an ulp)."""
-    a, b = np.broadcast_arrays(np.asarray(a, dtype=complex), np.asarray(b, dtype=complex))
+    a, b = np.asarray(a, dtype=complex), np.asarray(b, dtype=complex)
     big_re = np.abs(b.real) >= np.abs(b.imag)
     ratio = np.where(big_re, b.imag / b.real, b.real / b.imag)
     denom = np.where(big_re, b.real + b.imag * ratio, b.real * ratio + b.imag)
