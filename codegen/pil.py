@@ -49,11 +49,12 @@ import numpy as np
 from ..design import InputError
 from ..design.discrete import DiscreteDesign, zoh
 from ..design.plant import Plant
+from ..errors import ToolFailed, ToolUnavailable
 from .files import write
 from .source import C_FLAGS, emit, is_ecp205a
 
 __all__ = [
-    "CPU_FLAGS", "QEMU_MACHINE", "MODE_OPEN", "MODE_LOOP", "PilUnavailable", "Toolchain", "Agreement",
+    "CPU_FLAGS", "QEMU_MACHINE", "MODE_OPEN", "MODE_LOOP", "Toolchain", "Agreement",
     "SectionSizes", "StepInstructions", "LoopResult", "PilReport", "harness_files", "binding_header",
     "plant_matrices", "plant_header", "controller_cflags", "sources", "pack", "unpack", "compare",
     "plant_loop_float32", "parse_size", "parse_stack_usage", "parse_symbol", "count_step_instructions",
@@ -91,10 +92,6 @@ PACKAGES = {
 }
 
 
-class PilUnavailable(RuntimeError):
-    """A tool of the PIL run is missing; the message is one line naming the Debian package."""
-
-
 @dataclass(frozen=True)
 class Toolchain:
     """Paths of the executables a PIL run needs (see :meth:`find`)."""
@@ -112,7 +109,7 @@ class Toolchain:
 
         Raises
         ------
-        PilUnavailable
+        ToolUnavailable
             When one is missing, naming the packages to install (newlib ships with ``gcc-arm-none-eabi`` as
             ``libnewlib-arm-none-eabi``).
         """
@@ -121,7 +118,7 @@ class Toolchain:
         if missing:
             pkgs = sorted({PACKAGES[m] for m in missing} | ({"libnewlib-arm-none-eabi"}
                                                              if "arm-none-eabi-gcc" in missing else set()))
-            raise PilUnavailable(f"PIL needs {', '.join(missing)}: apt-get install {' '.join(pkgs)}")
+            raise ToolUnavailable(f"PIL needs {', '.join(missing)}: apt-get install {' '.join(pkgs)}")
         return cls(cc=found["arm-none-eabi-gcc"], size=found["arm-none-eabi-size"], nm=found["arm-none-eabi-nm"],
                    objdump=found["arm-none-eabi-objdump"], qemu=found["qemu-system-arm"], host_cc=found["gcc"])
 
@@ -425,7 +422,7 @@ def static_instructions(objdump_text: str, function: str) -> int:
 def _run(cmd: list[str], cwd: Path, timeout: float, what: str) -> subprocess.CompletedProcess:
     res = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, timeout=timeout)
     if res.returncode != 0:
-        raise RuntimeError(f"{what} failed (status {res.returncode}): {res.stderr.strip()[:2000]}")
+        raise ToolFailed(f"{what} failed (status {res.returncode}): {res.stderr.strip()[:2000]}")
     return res
 
 
@@ -468,7 +465,7 @@ def run_target(elf: Path, data: bytes, tools: Toolchain, timeout: float = 60.0,
     """Run ``elf`` on QEMU's mps2-an386 with ``data`` as ``pil.in`` (in the ELF's directory).
 
     Returns ``pil.out`` and, with ``trace``, QEMU's per-instruction log (``-icount shift=0 -singlestep
-    -d exec,nochain``); raises RuntimeError on a non-zero exit status or a timeout.
+    -d exec,nochain``); raises :class:`~eadrc.errors.ToolFailed` on a non-zero exit status or a timeout.
     """
     cwd = Path(elf).parent
     (cwd / "pil.in").write_bytes(data)
@@ -480,7 +477,7 @@ def run_target(elf: Path, data: bytes, tools: Toolchain, timeout: float = 60.0,
     try:
         _run(cmd, cwd, timeout, f"qemu {Path(elf).name}")
     except subprocess.TimeoutExpired as exc:
-        raise RuntimeError(f"qemu {Path(elf).name} did not finish within {timeout} s") from exc
+        raise ToolFailed(f"qemu {Path(elf).name} did not finish within {timeout} s") from exc
     return (cwd / "pil.out").read_bytes(), (log.read_text() if trace else "")
 
 

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..design import InputError, program
+from ..errors import InternalError
 
 __all__ = ["PRECISIONS", "ConstantFormat", "CExpr", "Tracer"]
 
@@ -276,14 +277,14 @@ class Tracer:
             self.lines = []
             values = fn()
             if len(values) != len(names):
-                raise RuntimeError(f"branch outputs {names} got {len(values)} values")
+                raise InternalError(f"branch outputs {names} got {len(values)} values")
             written: list[str] = []
             for n, val in zip(names, values, strict=True):
                 if self._is_unsigned(val):
                     unsigned.add(n)
                 text = self.text(val)
                 if any(w in text for w in written):
-                    raise RuntimeError(f"branch output {n} = {text} reads an output assigned before it")
+                    raise InternalError(f"branch output {n} = {text} reads an output assigned before it")
                 if text != n:
                     self.lines.append(f"{n} = {text};")
                     written.append(n)

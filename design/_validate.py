@@ -9,16 +9,10 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable
 
+from ..errors import InputError
+
 __all__ = ["InputError", "positive", "nonnegative", "finite", "integer_at_least", "distinct_positive", "choice",
            "instance_of", "not_text"]
-
-
-class InputError(ValueError):
-    """Bad input: a parameter outside its allowed range or of the wrong type.
-
-    The message is one line that names the parameter and the allowed range. The command line reports it
-    with exit code 2; every other exception is a bug (exit code 1).
-    """
 
 
 def not_text(name: str, value: object, expected: str = "a number") -> object:
@@ -34,7 +28,7 @@ def not_text(name: str, value: object, expected: str = "a number") -> object:
     >>> not_text("ts", "1e-3")
     Traceback (most recent call last):
     ...
-    eadrc.design._validate.InputError: ts must be a number, got the string '1e-3' (write numbers without quotes)
+    eadrc.errors.InputError: ts must be a number, got the string '1e-3' (write numbers without quotes)
     """
     if isinstance(value, (str, bytes)):
         raise InputError(f"{name} must be {expected}, got the string {value!r} (write numbers without quotes)")

@@ -11,7 +11,7 @@ Examples
 >>> check("frequency", 1e308, "--wo")
 Traceback (most recent call last):
 ...
-eadrc.design._validate.InputError: --wo must be in (0, 1e+06] rad/s, got 1e+308
+eadrc.errors.InputError: --wo must be in (0, 1e+06] rad/s, got 1e+308
 """
 
 from __future__ import annotations

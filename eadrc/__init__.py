@@ -1,7 +1,8 @@
 """eadrc — error-based ADRC with a resonant extended state observer: design, analysis, C code.
 
-The names below are re-exported from :mod:`eadrc.design`, loaded on first use: ``import eadrc`` (and the
-command line's ``--help`` and ``--version``) imports nothing heavy.
+The design names below are re-exported from :mod:`eadrc.design`, loaded on first use: ``import eadrc`` (and the
+command line's ``--help`` and ``--version``) imports nothing heavy. The exceptions and the warning category
+(:mod:`eadrc.errors`) and :func:`clear_caches` (:mod:`eadrc.caching`) are here directly.
 
 >>> import eadrc
 >>> d = eadrc.Design()
@@ -11,14 +12,30 @@ command line's ``--help`` and ``--version``) imports nothing heavy.
 
 from __future__ import annotations
 
+from .caching import clear_caches
+from .errors import (
+    CliError,
+    EadrcError,
+    EadrcWarning,
+    InfeasibleSpec,
+    InputError,
+    InternalError,
+    SolverError,
+    ToolFailed,
+    ToolUnavailable,
+    VerificationError,
+)
+
 __version__ = "0.1.0"
 
-__all__ = ["InputError", "Plant", "ObserverStructure", "reso", "gpio", "Design", "as_design", "DiscreteDesign",
-           "PAPER_WR"]
+_DESIGN_NAMES = ("Plant", "ObserverStructure", "reso", "gpio", "Design", "as_design", "DiscreteDesign", "PAPER_WR")
+
+__all__ = ["EadrcError", "InputError", "CliError", "InfeasibleSpec", "VerificationError", "ToolUnavailable",
+           "ToolFailed", "SolverError", "InternalError", "EadrcWarning", "clear_caches", *_DESIGN_NAMES]
 
 
 def __getattr__(name: str):
-    if name in __all__:
+    if name in _DESIGN_NAMES:
         from . import design
 
         return getattr(design, name)

@@ -4,10 +4,11 @@ Each subcommand lives in :mod:`eadrc.commands` as a module with ``register(subpa
 parser and sets ``func``. Only the module of the command being run is imported (:data:`COMMANDS` holds the
 names and the one-line help that ``eadrc --help`` lists), so ``--help``, ``--version`` and a command's start-up
 pay for nothing else; the numeric path (``margins``, ``simulate``, ``codegen``) never imports SymPy. Every
-option's help shows its default. Bad input (:class:`eadrc.InputError`, and unreadable or unwritable files) is
-reported as one line on stderr with exit code 2, never a traceback. Any other exception is a bug: one line
-``eadrc: internal error: …`` and exit code 1 (the traceback with ``--debug``). Warnings of numpy, scipy and
-CasADi are not shown (``--debug`` shows them).
+option's help shows its default. Bad input (:class:`eadrc.InputError`, and unreadable or unwritable files) and an
+infeasible specification (:class:`eadrc.InfeasibleSpec`) are reported as one line on stderr with exit code 2, never
+a traceback. Any other exception is a bug: one line ``eadrc: internal error: …`` and exit code 1 (the traceback with
+``--debug``). A warning of the toolkit (:class:`eadrc.EadrcWarning`) is one line ``eadrc: warning: …``; warnings
+of numpy, scipy and CasADi are not shown (``--debug`` shows them).
 """
 
 from __future__ import annotations
@@ -20,16 +21,16 @@ import os
 import re
 import shlex
 import sys
-import tempfile
 import traceback
 import warnings
 from collections.abc import Callable, Iterable, Sequence
-from pathlib import Path
 from typing import TYPE_CHECKING
 
 from eadrc import __version__
-from eadrc.design._validate import InputError, not_text
+from eadrc.design._validate import not_text
 from eadrc.design.limits import LIMITS, check
+from eadrc.errors import CliError, EadrcWarning, InfeasibleSpec, InputError
+from eadrc.outputs import Outputs
 
 if TYPE_CHECKING:
     from eadrc.design import Design, DiscreteDesign
@@ -86,10 +87,6 @@ class _ListPlants(argparse.Action):
         for name in builtin_names():
             print(f"{name:14s} {builtin_description(name)}")
         parser.exit(0)
-
-
-class CliError(InputError):
-    """A user error found by the command line itself: printed as one line, exit code 2."""
 
 
 class _Parser(argparse.ArgumentParser):
@@ -185,7 +182,7 @@ def toml_number(name: str, value: object, key: str) -> float:
     >>> toml_number("tune.ts", "1e-3", "ts")
     Traceback (most recent call last):
     ...
-    eadrc.design._validate.InputError: tune.ts must be a number in [1e-07, 10] s, got the string '1e-3' (write numbers without quotes)
+    eadrc.errors.InputError: tune.ts must be a number in [1e-07, 10] s, got the string '1e-3' (write numbers without quotes)
     """  # noqa: E501 - a doctest's output is one line
     return float(check(key, value, name))
 
@@ -238,127 +235,6 @@ def warn_unstable(dd) -> bool:
     if note is not None:
         warn(note)
     return note is not None
-
-
-def _plot_suffixes() -> tuple[str, ...]:
-    from matplotlib.backend_bases import FigureCanvasBase
-
-    return tuple(sorted(FigureCanvasBase.get_supported_filetypes()))
-
-
-def _probe_dir(flag: str, d: Path, shown: str) -> None:
-    """Raise unless a file can be created in the existing directory ``d`` (tried: root ignores permissions)."""
-    try:
-        fd, tmp = tempfile.mkstemp(dir=d, prefix=".eadrc-probe-")
-    except OSError as exc:
-        raise CliError(f"{flag}: cannot write {shown!r}: {exc.strerror or exc} ({str(d)!r})") from None
-    os.close(fd)
-    os.unlink(tmp)
-
-
-class Outputs:
-    """The files one command writes: checked before any work, written under temporary names, renamed at the end.
-
-    ``file()`` and ``directory()`` validate an output path (called before the work); ``stage(path)`` returns the
-    temporary name (same directory, same suffix) to write to; ``with outputs:`` around the writing renames every
-    staged file to its final name on success, and removes them (and the directories it created) on any error,
-    so a failing command leaves no file behind.
-    """
-
-    def __init__(self) -> None:
-        self._staged: list[tuple[Path, Path]] = []
-        self._made: list[Path] = []
-
-    @staticmethod
-    def file(flag: str, path: str, *, plot: bool = False) -> Path:
-        """Check an output file: not a directory, in an existing writable directory, a figure suffix for plots."""
-        p = Path(path)
-        if str(path) == "" or p.name in ("", ".", ".."):
-            raise CliError(f"{flag} must be a file name, got {path!r}")
-        if p.is_dir() or str(path).endswith(("/", os.sep)):
-            raise CliError(f"{flag}: {path!r} is a directory, not a file")
-        if plot:
-            allowed = _plot_suffixes()
-            suffix = p.suffix.lower().removeprefix(".")
-            if suffix not in allowed:
-                raise CliError(f"{flag}: the file name must end in one of .{', .'.join(allowed)}, got {path!r}")
-        parent = p.parent
-        if not parent.is_dir():
-            raise CliError(f"{flag}: the directory of {path!r} does not exist")
-        _probe_dir(flag, parent, path)
-        return p
-
-    @staticmethod
-    def directory(flag: str, path: str, names: Sequence[str] = (), *, parents: bool = False) -> Path:
-        """Check an output directory and the ``names`` it will receive: created at the end if missing, but its
-        parent must exist and be writable (``--out a/b/c`` with no ``a/b`` is refused, as ``--csv`` and ``--plot``
-        refuse a file in a missing directory); ``parents=True`` creates missing parents too (a command's own
-        default, such as ``build/demo``)."""
-        p = Path(path)
-        if str(path) == "":
-            raise CliError(f"{flag} must be a directory name, got {path!r}")
-        if p.exists() and not p.is_dir():
-            raise CliError(f"{flag}: {path!r} is a file, not a directory")
-        for name in names:
-            if (p / name).is_dir():
-                raise CliError(f"{flag}: {str(p / name)!r} is a directory, not a file")
-        q = p
-        if not q.exists():
-            q = q.parent
-            if parents:
-                while not q.exists() and q.parent != q:
-                    q = q.parent
-            elif not q.exists():
-                raise CliError(f"{flag}: cannot create {path!r}: its parent directory {str(q)!r} does not exist")
-        if not q.is_dir():
-            raise CliError(f"{flag}: cannot create {path!r}: {str(q)!r} is not a directory")
-        _probe_dir(flag, q, path)
-        return p
-
-    def stage(self, final: str | Path) -> Path:
-        """The temporary name to write ``final`` to (its directory is created if missing)."""
-        final = Path(final)
-        missing = []
-        d = final.parent
-        while not d.exists():
-            missing.append(d)
-            d = d.parent
-        for d in reversed(missing):
-            d.mkdir()
-            self._made.append(d)
-        fd, tmp = tempfile.mkstemp(dir=final.parent, prefix=f".{final.stem}.", suffix=f".tmp{final.suffix}")
-        os.close(fd)
-        mask = os.umask(0o022)
-        os.umask(mask)
-        os.chmod(tmp, 0o666 & ~mask)  # the permissions of a file written the ordinary way
-        self._staged.append((Path(tmp), final))
-        return Path(tmp)
-
-    def __enter__(self) -> Outputs:
-        return self
-
-    def __exit__(self, exc_type, exc, tb) -> None:
-        if exc_type is None:
-            try:
-                while self._staged:
-                    tmp, final = self._staged[0]
-                    os.replace(tmp, final)
-                    self._staged.pop(0)
-                return
-            except OSError:
-                self._discard()
-                raise
-        self._discard()
-
-    def _discard(self) -> None:
-        for tmp, _ in self._staged:
-            tmp.unlink(missing_ok=True)
-        for d in reversed(self._made):
-            try:
-                d.rmdir()
-            except OSError:
-                pass
-        self._staged.clear()
 
 
 def add_design_flags(p: argparse.ArgumentParser, *, lists: bool = False) -> None:
@@ -556,11 +432,30 @@ def _command_of(argv: Sequence[str]) -> str | None:
     return None
 
 
+USER_ERRORS = (InputError, InfeasibleSpec)  # the caller's, not the toolkit's: "eadrc: error: …", exit code 2
+
+
+def _show_warnings(debug: bool) -> None:
+    """Inside ``warnings.catch_warnings()``: each distinct :class:`~eadrc.errors.EadrcWarning` as one line
+    ``eadrc: warning: …``; other warnings only with ``--debug`` (in Python's own form)."""
+    if not debug:
+        warnings.simplefilter("ignore")
+    warnings.simplefilter("default", EadrcWarning)
+    shown = warnings.showwarning
+
+    def show(message, category, *where) -> None:
+        if not issubclass(category, EadrcWarning):
+            return shown(message, category, *where)
+        warn((str(message).splitlines() or [""])[0])
+
+    warnings.showwarning = show
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``eadrc`` console script; returns the exit code.
 
-    0 success, 1 a failure of the toolkit itself (a bug, or a verification that did not pass), 2 bad input or a
-    file that cannot be read or written, 130 interrupted.
+    0 success, 1 a failure of the toolkit itself (a bug, or a verification that did not pass), 2 bad input, an
+    infeasible specification or a file that cannot be read or written, 130 interrupted.
     """
     argv = list(sys.argv[1:] if argv is None else argv)
     os.environ.setdefault("MPLBACKEND", "Agg")  # the command line only writes figures to files: no window
@@ -568,22 +463,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     argv = [a for a in argv if a != "--debug"]
     try:
         with warnings.catch_warnings():
-            if not debug:
-                warnings.simplefilter("ignore")
+            _show_warnings(debug)
             command = _command_of(argv)
-            parser = build_parser(() if command is None else (command,))
-            args = parser.parse_args(argv)
+            args = build_parser(() if command is None else (command,)).parse_args(argv)
             return int(args.func(args) or 0)
-    except InputError as exc:
-        msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        print(f"eadrc: error: {msg}", file=sys.stderr)
+    except USER_ERRORS as exc:
+        print(f"eadrc: error: {str(exc).splitlines()[0] if str(exc) else type(exc).__name__}", file=sys.stderr)
         return 2
     except OSError as exc:
         if isinstance(exc, BrokenPipeError):  # output piped into e.g. `head`: not an error of ours
             sys.stderr.close()
             return 0
-        where = f": {exc.filename}" if exc.filename else ""
-        print(f"eadrc: error: {exc.strerror or exc}{where}", file=sys.stderr)
+        print(f"eadrc: error: {exc.strerror or exc}{f': {exc.filename}' if exc.filename else ''}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("eadrc: interrupted", file=sys.stderr)
@@ -591,9 +482,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except Exception as exc:  # noqa: BLE001 - the last line of defence: a bug is reported, not a traceback
         if debug:
             traceback.print_exc()
-        msg = (str(exc).splitlines() or [""])[0]
-        print(f"eadrc: internal error: {type(exc).__name__}: {msg} (rerun with --debug for the traceback)",
-              file=sys.stderr)
+        print(f"eadrc: internal error: {type(exc).__name__}: {(str(exc).splitlines() or [''])[0]} (rerun with "
+              "--debug for the traceback)", file=sys.stderr)
         return 1
 
 

@@ -14,7 +14,7 @@ Examples
 >>> read_toml("--config", "no/such.toml")
 Traceback (most recent call last):
 ...
-eadrc.design._validate.InputError: --config: cannot read 'no/such.toml': No such file or directory
+eadrc.errors.InputError: --config: cannot read 'no/such.toml': No such file or directory
 """
 
 from __future__ import annotations

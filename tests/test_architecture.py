@@ -1,6 +1,7 @@
 """The package's import graph, read from the source (AST): acyclic, and the stages only import backwards.
 
-Stages, in the order data flows: ``design`` (frozen Design → DiscreteDesign, the step program) → ``analysis``
+Stages, in the order data flows: ``base`` (:mod:`eadrc.errors`, :mod:`eadrc.caching`: used by every stage, importing
+none) → ``design`` (frozen Design → DiscreteDesign, the step program) → ``analysis``
 (results about a design) → ``codegen`` (C text of the step) → ``cli`` (:mod:`eadrc.cli`, :mod:`eadrc.commands`).
 Every import counts (module level and inside functions, relative and absolute) except those under
 ``if TYPE_CHECKING:``, which never run. A module's edge goes to the module it names (``from .x import y``: to
@@ -12,6 +13,7 @@ Every import counts (module level and inside functions, relative and absolute) e
 from __future__ import annotations
 
 import ast
+import builtins
 import importlib.util
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -19,10 +21,13 @@ from pathlib import Path
 
 import pytest
 
+import eadrc
+from eadrc import errors
+
 PACKAGES = ("eadrc", "eadrc.design", "eadrc.analysis", "eadrc.codegen")
 """The top packages (each in its own source directory, see pyproject.toml); subpackages are found below them."""
 
-STAGES = ("design", "analysis", "codegen", "cli")
+STAGES = ("base", "design", "analysis", "codegen", "cli")
 """Stages in data-flow order: a stage may import only stages before it (and itself)."""
 
 
@@ -104,9 +109,16 @@ GRAPH = {m: sorted({t for i in imports_of(m) if (t := own(i.target)) and t != m}
 """Module-level graph: module → the package modules it imports."""
 
 
+BASE = ("eadrc.errors", "eadrc.caching")
+"""The ``base`` stage: the exceptions and the cache helper, below the design stage."""
+
+
 def stage(module: str) -> str:
-    """``design``, ``analysis``, ``codegen``, ``cli`` (every other module under ``eadrc``: the command line and
-    its presentation), or ``top`` for the ``eadrc`` namespace itself (a re-export of the design stage)."""
+    """``base`` (:data:`BASE`), ``design``, ``analysis``, ``codegen``, ``cli`` (every other module under ``eadrc``:
+    the command line and its presentation), or ``top`` for the ``eadrc`` namespace itself (a re-export of the
+    design stage, the exceptions and :func:`eadrc.clear_caches`)."""
+    if module in BASE:
+        return "base"
     for s in ("design", "analysis", "codegen"):
         if module == f"eadrc.{s}" or module.startswith(f"eadrc.{s}."):
             return s
@@ -171,10 +183,13 @@ def test_the_cycle_finder_finds_a_cycle():
 
 @pytest.mark.parametrize("module", sorted(FILES))
 def test_stages_only_import_backwards(module):
-    """design imports no later stage; analysis no codegen or cli; codegen no cli; the top namespace no cli."""
+    """base imports nothing but base; design no later stage; analysis no codegen or cli; codegen no cli; the top
+    namespace no cli."""
     s = stage(module)
-    allowed = set(STAGES[:STAGES.index(s) + 1]) if s in STAGES else {"design", "top"}
-    bad = [t for t in GRAPH[module] if stage(t) not in allowed | {"top"} or (s != "cli" and stage(t) == "cli")]
+    allowed = set(STAGES[:STAGES.index(s) + 1]) if s in STAGES else {"base", "design", "top"}
+    if s != "base":
+        allowed.add("top")
+    bad = [t for t in GRAPH[module] if stage(t) not in allowed or (s != "cli" and stage(t) == "cli")]
     assert not bad, f"{module} ({s}) imports {bad}"
 
 
@@ -186,7 +201,7 @@ def test_library_modules_import_no_command_line_and_no_plot_module(module):
 
 
 MATPLOTLIB_OUTSIDE_PLOT = {
-    "eadrc.cli": "Outputs.file asks matplotlib.backend_bases which figure suffixes a --plot path may have (no "
+    "eadrc.outputs": "Outputs.file asks matplotlib.backend_bases which figure suffixes a --plot path may have (no "
                  "figure is drawn); to move behind a function of eadrc.analysis.plots",
 }
 """The known exceptions to "matplotlib only in eadrc.analysis.plots", each with its reason."""
@@ -204,6 +219,95 @@ def test_the_matplotlib_exceptions_still_import_it():
     """An exception that no longer imports matplotlib is removed from the list."""
     for module in MATPLOTLIB_OUTSIDE_PLOT:
         assert any(i.target.split(".")[0] == "matplotlib" for i in imports_of(module)), module
+
+
+
+# -- one error root -------------------------------------------------------------------------------------------
+BUILTIN_EXCEPTIONS = frozenset(n for n, v in vars(builtins).items() if isinstance(v, type)
+                               and issubclass(v, BaseException))
+"""The builtin exception (and warning) class names."""
+ERROR_NAMES = frozenset(n for n, v in vars(errors).items() if isinstance(v, type) and v.__module__ == errors.__name__)
+"""The classes of :mod:`eadrc.errors`: every exception (and warning) class of the package derives from them."""
+
+
+def _trees() -> Iterator[tuple[str, ast.Module]]:
+    for module, path in sorted(FILES.items()):
+        yield module, ast.parse(path.read_text(encoding="utf-8"), str(path))
+
+
+def _name(node: ast.expr) -> str | None:
+    """``X`` of ``X``, ``a.X``, ``X(...)``; None for anything else."""
+    node = node.func if isinstance(node, ast.Call) else node
+    return node.id if isinstance(node, ast.Name) else node.attr if isinstance(node, ast.Attribute) else None
+
+
+def exception_classes_outside_the_root() -> list[str]:
+    """Classes of the package that derive from an exception (or warning) class not of :mod:`eadrc.errors` (a builtin
+    one, or any base named ``…Error``, ``…Exception``, ``…Warning``); in :mod:`eadrc.errors` itself only
+    :class:`~eadrc.errors.EadrcError` and :class:`~eadrc.errors.EadrcWarning` derive from builtins alone."""
+    bad = []
+    for module, tree in _trees():
+        for node in ast.walk(tree):
+            if not isinstance(node, ast.ClassDef):
+                continue
+            bases = {b for b in map(_name, node.bases) if b}
+            foreign = {b for b in bases - ERROR_NAMES
+                       if b in BUILTIN_EXCEPTIONS or b.endswith(("Error", "Exception", "Warning"))}
+            if module == errors.__name__:
+                foreign = set() if bases & ERROR_NAMES or node.name in ("EadrcError", "EadrcWarning") else foreign
+            if foreign:
+                bad.append(f"{module}.{node.name}({', '.join(sorted(foreign))})")
+    return bad
+
+
+def builtin_raises() -> list[str]:
+    """``raise`` of a builtin exception in the package, except ``NotImplementedError`` (an abstract method) and
+    ``AttributeError`` in a ``__getattr__`` (the protocol of attribute lookup)."""
+    bad = []
+    for module, tree in _trees():
+        stack: list[tuple[ast.AST, str]] = [(tree, "")]  # (node, the function it is in)
+        while stack:
+            node, func = stack.pop()
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                func = node.name
+            if isinstance(node, ast.Raise) and node.exc is not None:
+                name = _name(node.exc)
+                allowed = name == "NotImplementedError" or (name == "AttributeError" and func == "__getattr__")
+                if name in BUILTIN_EXCEPTIONS and not allowed:
+                    bad.append(f"{module}:{node.lineno} raise {name}")
+            stack.extend((child, func) for child in ast.iter_child_nodes(node))
+    return bad
+
+
+def test_every_exception_class_derives_from_the_one_root():
+    """One root: ``except eadrc.EadrcError`` catches whatever the toolkit raises; warnings are EadrcWarnings."""
+    assert not exception_classes_outside_the_root()
+    for name in ERROR_NAMES:
+        cls = getattr(errors, name)
+        assert issubclass(cls, (errors.EadrcError, errors.EadrcWarning)), name
+        assert getattr(eadrc, name) is cls, f"eadrc.{name} is not exported"
+
+
+def test_no_builtin_exception_is_raised():
+    assert not builtin_raises()
+
+
+def test_the_error_rules_see_a_violation():
+    code = ("class Bad(ValueError): ...\nclass Fine(InputError): ...\ndef f():\n    raise RuntimeError('x')\n"
+            "def __getattr__(name):\n    raise AttributeError(name)\n")
+    tree = ast.parse(code)
+    classes = [n for n in ast.walk(tree) if isinstance(n, ast.ClassDef)]
+    assert [c.name for c in classes if {_name(b) for b in c.bases} & BUILTIN_EXCEPTIONS] == ["Bad"]
+    raises = [_name(n.exc) for n in ast.walk(tree) if isinstance(n, ast.Raise)]
+    assert raises == ["RuntimeError", "AttributeError"]
+
+
+def test_the_documented_old_names_are_the_same_classes():
+    from eadrc import analysis, cli, design
+
+    assert design.InputError is cli.InputError is eadrc.InputError and cli.CliError is eadrc.CliError
+    assert analysis.InfeasibleSpec is eadrc.InfeasibleSpec and analysis.VerificationError is eadrc.VerificationError
+    assert not issubclass(eadrc.InfeasibleSpec, eadrc.InputError) and issubclass(eadrc.InfeasibleSpec, ValueError)
 
 
 if __name__ == "__main__":

@@ -1,7 +1,10 @@
 """Bad input across the commands: one line on stderr naming the flag, exit code 2, no traceback."""
 
+import warnings
+
 import pytest
 
+import eadrc
 from eadrc.cli import main
 
 
@@ -86,3 +89,44 @@ def test_a_nan_in_another_run_of_the_csv_does_not_stop_the_run_chosen(tmp_path, 
     capsys.readouterr()
     assert main(["identify", str(f), "--column", "a", "--run", "B"]) == 2
     assert capsys.readouterr().err == f"eadrc: error: {f} line 71: column 'a' holds 'nan', not a finite number\n"
+
+
+def _command_raising(monkeypatch, exc):
+    import eadrc.commands.margins as margins_cmd
+
+    def broken(args):
+        raise exc
+
+    monkeypatch.setattr(margins_cmd, "run", broken)
+
+
+@pytest.mark.parametrize("exc, rc, start", [
+    (eadrc.InfeasibleSpec("min_pm_deg", 60.0, 41.0, "min_pm_deg = 60 is not reachable (best 41)"), 2,
+     "eadrc: error: min_pm_deg = 60"),
+    (eadrc.CliError("--wo must be > 0"), 2, "eadrc: error: --wo"),
+    (eadrc.VerificationError("constraint pm fails verification"), 1, "eadrc: internal error: VerificationError"),
+    (eadrc.ToolUnavailable("PIL needs qemu-system-arm"), 1, "eadrc: internal error: ToolUnavailable"),
+])
+def test_the_exit_code_follows_the_class(monkeypatch, capsys, exc, rc, start):
+    """An infeasible spec exits like bad input (it is no InputError); the other errors of the toolkit exit 1."""
+    _command_raising(monkeypatch, exc)
+    assert main(["margins"]) == rc
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith(start), err
+
+
+def test_a_warning_of_the_toolkit_is_one_line_and_third_party_warnings_are_hidden(monkeypatch, capsys):
+    import eadrc.commands.margins as margins_cmd
+
+    def warns(args):
+        for _ in range(3):  # one line for the same warning from the same place
+            warnings.warn("the fallback path was taken\nsecond line", eadrc.EadrcWarning, stacklevel=1)
+        warnings.warn("overflow in exp", RuntimeWarning, stacklevel=1)
+        return 0
+
+    monkeypatch.setattr(margins_cmd, "run", warns)
+    assert main(["margins"]) == 0
+    assert capsys.readouterr().err == "eadrc: warning: the fallback path was taken\n"
+    with pytest.warns(RuntimeWarning, match="overflow"):  # --debug: shown the usual way (here: to pytest)
+        assert main(["--debug", "margins"]) == 0
+    assert capsys.readouterr().err == "eadrc: warning: the fallback path was taken\n"

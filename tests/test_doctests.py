@@ -22,6 +22,8 @@ MODULES = [
     "eadrc.design._validate",
     "eadrc.analysis.frequency",
     "eadrc.analysis.time.references",
+    "eadrc.errors",
+    "eadrc.caching",
 ]
 
 

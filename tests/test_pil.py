@@ -18,8 +18,10 @@ import numpy as np
 import pytest
 from eadrc.analysis.time.experiments import run_experiment
 from eadrc.codegen import emit, misra, pil, write
-from eadrc.codegen.pil import MODE_LOOP, MODE_OPEN, PilUnavailable, Toolchain
+from eadrc.codegen.pil import MODE_LOOP, MODE_OPEN, Toolchain
 from test_codegen import DESIGNS, UMAX, float32_trajectory
+
+from eadrc import ToolUnavailable
 
 EXP1_SECONDS = 10.0
 LOOP_SECONDS = 40.0
@@ -39,7 +41,7 @@ def _unavailable(message: str):
 def _tools() -> Toolchain:
     try:
         return Toolchain.find()
-    except PilUnavailable as exc:
+    except ToolUnavailable as exc:
         _unavailable(str(exc))
 
 
@@ -288,6 +290,6 @@ def test_missing_tool_names_the_package(monkeypatch):
     monkeypatch.setattr(shutil, "which", lambda exe: None if exe == "qemu-system-arm" else real(exe))
     if any(real(e) is None for e in pil.PACKAGES if e != "qemu-system-arm"):
         pytest.skip("another PIL tool is missing too")
-    with pytest.raises(PilUnavailable) as exc:
+    with pytest.raises(ToolUnavailable) as exc:
         Toolchain.find()
     assert str(exc.value) == "PIL needs qemu-system-arm: apt-get install qemu-system-arm"

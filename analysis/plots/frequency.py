@@ -394,7 +394,7 @@ def disk_exclusion(alpha: float) -> tuple[float, float]:
     of this disk. Equivalently, W·f avoids −1 for every multiplicative gain-phase perturbation ``f`` in the
     balanced disk ``{(1 + α/2·δ)/(1 − α/2·δ) : |δ| ≤ 1}`` (its real points are the guaranteed gain range
     ``[(1 − α/2)/(1 + α/2), (1 + α/2)/(1 − α/2)]``); the set ``{−1/f}`` is the same disk. For ``α ≥ 2`` it
-    degenerates (a half-plane at α = 2): None is not returned, a ValueError is raised.
+    degenerates (a half-plane at α = 2): None is not returned, an InputError (a ValueError) is raised.
 
     Examples
     --------
@@ -403,7 +403,7 @@ def disk_exclusion(alpha: float) -> tuple[float, float]:
     (-1.6667, -0.6)
     """
     if not 0 < alpha < 2:
-        raise ValueError(f"alpha must be in (0, 2) for a bounded exclusion disk, got {alpha!r}")
+        raise InputError(f"alpha must be in (0, 2) for a bounded exclusion disk, got {alpha!r}")
     return -(4 + alpha**2) / (4 - alpha**2), 4 * alpha / (4 - alpha**2)
 
 

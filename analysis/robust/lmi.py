@@ -35,6 +35,7 @@ import numpy as np
 
 from ...design import Design, InputError
 from ...design._validate import positive
+from ...errors import SolverError
 
 __all__ = ["LmiResult", "lmi_observer", "noise_to_estimate_hinf", "ObserverComparison", "compare_observers"]
 
@@ -103,8 +104,10 @@ def lmi_observer(design: Design | None = None, decay: float = 0.5, radius: float
 
     Raises
     ------
-    ValueError
-        Bad region parameters, or the LMIs are infeasible / the solver fails.
+    InputError
+        Bad region parameters.
+    SolverError
+        The LMIs are infeasible or the solver fails (a ``RuntimeError``).
     """
     d = design or Design()
     decay = positive("decay", decay)
@@ -132,7 +135,7 @@ def lmi_observer(design: Design | None = None, decay: float = 0.5, radius: float
     prob = cp.Problem(cp.Minimize(g), cons)
     prob.solve(solver=solver)
     if prob.status not in ("optimal", "optimal_inaccurate") or P.value is None:
-        raise RuntimeError(f"LMI observer: solver status {prob.status} for decay={decay}, radius={radius}")
+        raise SolverError(f"LMI observer: solver status {prob.status} for decay={decay}, radius={radius}")
     Ls = np.linalg.solve(P.value, Y.value).ravel()
     L = Ti @ Ls * wo  # back to unscaled gains
     poles = np.linalg.eigvals(d.A - np.outer(L, d.C))

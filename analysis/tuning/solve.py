@@ -36,6 +36,7 @@ import numpy as np
 from ...design import Design
 from ...design._validate import InputError, integer_at_least
 from ...design.limits import check
+from ...errors import EadrcError
 from .candidates import Candidates
 from .infeasibility import analyse_infeasibility
 from .loop import Problem, quantities
@@ -88,7 +89,7 @@ def _solve_starts(nlp: Nlp, x0s: list[np.ndarray], history: list[dict], say: Cal
     return _Best(best_x, best_f, None if least is None else least[1])
 
 
-class _NotFound(Exception):
+class _NotFound(EadrcError):
     """No verified design on the main path: the infeasibility analysis decides (``report``: the main path's own
     report, used when the analysis names no constraint)."""
 

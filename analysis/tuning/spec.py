@@ -20,6 +20,7 @@ from ...design import InputError
 from ...design._validate import choice
 from ...design.discrete import ZOH_MAX_WO_TS
 from ...design.limits import LIMITS, check
+from ...errors import InfeasibleSpec, VerificationError
 
 if TYPE_CHECKING:
     from ...design import Design
@@ -31,35 +32,6 @@ __all__ = ["TuneSpec", "InfeasibleSpec", "VerificationError", "FREE_NAMES", "OBJ
 
 FREE_NAMES = ("wo", "wr", "wc", "b0")
 OBJECTIVES = ("rejection", "tracking", "ise")
-
-
-class InfeasibleSpec(InputError):
-    """No design meets the specification; names the binding constraint and its best reachable value.
-
-    Attributes
-    ----------
-    constraint : str
-        The binding constraint's name, or ``"unknown"`` when no drop-one solve of the analysis converged to a design
-        that shows one (bound and best are then nan).
-    bound : float
-        Its bound.
-    best : float
-        The best value reached for it with the other constraints imposed (nan if none).
-    design : Design or None
-        The design that reaches ``best``.
-    """
-
-    def __init__(self, constraint: str, bound: float, best: float, message: str, design: Design | None = None):
-        super().__init__(message)
-        self.constraint = constraint
-        self.bound = bound
-        self.best = best
-        self.design = design
-
-
-class VerificationError(RuntimeError):
-    """The optimiser's result violates a constraint when rechecked (internal: :func:`~.solve.tune` refines its
-    grid and reports :class:`InfeasibleSpec` instead; never a result)."""
 
 
 class _FromPlant:

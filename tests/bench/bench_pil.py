@@ -21,12 +21,14 @@ from eadrc.codegen import pil  # noqa: E402
 from test_codegen import DESIGNS, float32_trajectory  # noqa: E402
 from test_pil import LOOP_SECONDS, exp1_errors  # noqa: E402
 
+import eadrc  # noqa: E402
+
 
 def main(argv: list[str]) -> int:
     strict = "--strict" in argv
     try:
         tools = pil.Toolchain.find()
-    except pil.PilUnavailable as exc:
+    except eadrc.ToolUnavailable as exc:
         print(f"pil: {exc}" if strict else f"pil: skipped ({exc})")
         return 1 if strict else 0
     ok = True
