@@ -40,15 +40,6 @@ def __getattr__(name: str):
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
-def clear_derivation_caches() -> None:
-    """Forget the derivations cached per observer structure (symbolic matrices, cofactors, gains, controller
-    transfer function): the next use derives them again (benchmarks of cold runs)."""
-    from . import controller, observer
-
-    for f in (observer._matrices, observer._cofactors, observer._gains_in_alpha, controller.controller_tf_symbolic):
-        f.cache_clear()
-
-
 __all__ = [
     "InputError",
     "Plant",
@@ -80,5 +71,4 @@ __all__ = [
     "reset",
     "step",
     "step_program",
-    "clear_derivation_caches",
 ]

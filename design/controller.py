@@ -30,10 +30,10 @@ For the output-based ESO the controller sees ``y = −e`` (reference zero) and a
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cache
 
 import sympy as sp
 
+from ..caching import cached
 from .observer import ObserverStructure, b_0, controller_gains, omega_o, s
 
 __all__ = ["ControllerTF", "controller_state_space_symbolic", "controller_tf_symbolic", "theorem1_Hq"]
@@ -99,7 +99,7 @@ def controller_state_space_symbolic(
     return Ac, Bc, Kx, D
 
 
-@cache
+@cached(maxsize=32)
 def controller_tf_symbolic(structure: ObserverStructure, closed_form: bool = False) -> ControllerTF:
     """Gc(s) = τ(s)/E(s) derived from the state space.
 

@@ -33,11 +33,11 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from functools import cache
 from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..caching import cached
 from ._validate import InputError, choice, integer_at_least
 
 if TYPE_CHECKING:  # SymPy is imported where it is used: the numeric design and the CLI start without it
@@ -60,7 +60,7 @@ __all__ = [
 _SYMBOL_NAMES = ("s", "omega_c", "omega_o", "b_0")
 
 
-@cache
+@cached(maxsize=1)
 def _symbols() -> tuple[sp.Symbol, sp.Symbol, sp.Symbol, sp.Symbol]:
     """The module's SymPy symbols ``s, omega_c, omega_o, b_0`` (SymPy imported on first use)."""
     import sympy as sp
@@ -413,34 +413,34 @@ class ObserverStructure:
 
 
 # Symbolic derivations are cached per structure (structures are frozen and hashable).
-@cache
+@cached(maxsize=32)
 def _matrices(structure: ObserverStructure) -> ObserverMatrices:
     return structure._build_matrices()
 
 
-@cache
+@cached(maxsize=32)
 def _cofactors(structure: ObserverStructure) -> tuple[sp.Expr, tuple[sp.Expr, ...]]:
     return structure._build_cofactors()
 
 
-@cache
+@cached(maxsize=32)
 def _gains_in_alpha(structure: ObserverStructure) -> tuple[tuple[sp.Symbol, ...], tuple[sp.Expr, ...]]:
     return structure._build_gains_in_alpha()
 
 
-@cache
+@cached(maxsize=1)
 def reso() -> ObserverStructure:
     """The paper's error-based RESO (n = 2, m = 1, one resonance)."""
     return ObserverStructure(2, 1, 1)
 
 
-@cache
+@cached(maxsize=1)
 def gpio() -> ObserverStructure:
     """The paper's error-based GPIO (n = 2, m = 3, no resonance)."""
     return ObserverStructure(2, 3, 0)
 
 
-@cache
+@cached(maxsize=1)
 def eso() -> ObserverStructure:
     """The conventional output-based ESO of the literature (n = 2, m = 1)."""
     return ObserverStructure(2, 1, 0, kind="output")

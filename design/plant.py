@@ -37,11 +37,11 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from fractions import Fraction
-from functools import cache
 from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..caching import cached
 from ._validate import InputError, finite, integer_at_least, nonnegative, positive
 from .limits import LIMITS, check
 
@@ -79,7 +79,7 @@ __all__ = [
 _NAMES = ("J_1", "J_2", "J_3", "kappa_1", "kappa_2", "c_1", "c_2", "c_3")
 
 
-@cache
+@cached(maxsize=1)
 def _symbols() -> tuple[sp.Symbol, ...]:
     """``s, J_1, J_2, J_3, kappa_1, kappa_2, c_1, c_2, c_3`` (SymPy imported on first use)."""
     import sympy as sp
@@ -962,7 +962,7 @@ def chain_transfer_function(n: int, sensor: int = 1, coupling: bool = False) -> 
 
 
 # -- symbolic model ---------------------------------------------------------------------------------------
-@cache
+@cached(maxsize=1)
 def symbolic_matrices() -> tuple[sp.Matrix, sp.Matrix, sp.Matrix]:
     """SymPy (A, B, C) of the linear model in the plant's symbols; output θ1."""
     import sympy as sp
@@ -978,7 +978,7 @@ def symbolic_matrices() -> tuple[sp.Matrix, sp.Matrix, sp.Matrix]:
     return A, B, C
 
 
-@cache
+@cached(maxsize=1)
 def symbolic_transfer_functions() -> tuple[sp.Expr, sp.Expr, sp.Expr]:
     """θ1/τ, θ2/τ, θ3/τ as SymPy rational functions N_i(s)/D(s) of eq. (38).
 

@@ -17,10 +17,10 @@ from __future__ import annotations
 import csv
 import math
 from collections.abc import Mapping
-from functools import cache
 from importlib import resources
 from pathlib import Path
 
+from .caching import cached
 from .design import InputError
 from .design.limits import LIMITS
 from .design.plant import PlantBase, defaults_from_table, from_table
@@ -47,7 +47,7 @@ def builtin_description(name: str) -> str:
     return next((ln.lstrip("# ").strip() for ln in text.splitlines() if ln.startswith("#")), name)
 
 
-@cache
+@cached(maxsize=8)
 def _builtin(name: str) -> PlantBase:
     ref = resources.files("eadrc") / "plantfiles" / _FILES[name]
     with resources.as_file(ref) as path:

@@ -310,6 +310,56 @@ def test_the_documented_old_names_are_the_same_classes():
     assert not issubclass(eadrc.InfeasibleSpec, eadrc.InputError) and issubclass(eadrc.InfeasibleSpec, ValueError)
 
 
+# -- bounded caches -------------------------------------------------------------------------------------------
+PER_OBJECT_MEMOS = {
+    "eadrc.design.program": "_PLANS: a WeakKeyDictionary, one plan per live DiscreteDesign, dropped with it (like "
+                            "cached_property: per object, not global)",
+}
+"""Module-level stores allowed outside :mod:`eadrc.caching`, each with its reason."""
+
+
+def unbounded_caches() -> list[str]:
+    """Caches outside :mod:`eadrc.caching`: ``functools.cache``, ``functools.lru_cache`` (bounded or not: every cache
+    is :func:`eadrc.caching.cached`, so that :func:`eadrc.clear_caches` reaches it) and module-level dicts named
+    like a cache (``_CACHE``, ``_FUNCS``, … assigned ``{}``, ``dict()``, ``OrderedDict()`` or a weak dictionary).
+
+    ``functools.cached_property`` is allowed: on a frozen object it is per object and goes with it."""
+    bad = []
+    for module, tree in _trees():
+        if module == "eadrc.caching":
+            continue
+        for node in ast.walk(tree):
+            if isinstance(node, (ast.Import, ast.ImportFrom)):
+                names = {a.name for a in node.names}
+                if (isinstance(node, ast.ImportFrom) and node.module == "functools"
+                        and names & {"cache", "lru_cache"}):
+                    bad.append(f"{module}:{node.lineno} from functools import {', '.join(sorted(names))}")
+            elif isinstance(node, ast.Attribute) and node.attr in ("cache", "lru_cache") and (
+                    isinstance(node.value, ast.Name) and node.value.id == "functools"):
+                bad.append(f"{module}:{node.lineno} functools.{node.attr}")
+        for node in tree.body:
+            target = node.target if isinstance(node, ast.AnnAssign) else (
+                node.targets[0] if isinstance(node, ast.Assign) and len(node.targets) == 1 else None)
+            value = getattr(node, "value", None)
+            if not isinstance(target, ast.Name) or value is None or module in PER_OBJECT_MEMOS:
+                continue
+            empty_map = isinstance(value, ast.Dict) and not value.keys or (
+                isinstance(value, ast.Call) and not value.args and _name(value) in (
+                    "dict", "OrderedDict", "WeakKeyDictionary", "WeakValueDictionary"))
+            if empty_map and target.id.startswith("_"):
+                bad.append(f"{module}:{node.lineno} {target.id} = a module-level dict")
+    return bad
+
+
+def test_no_cache_outside_the_helper():
+    assert not unbounded_caches()
+
+
+def test_the_per_object_memos_still_exist():
+    """An entry of :data:`PER_OBJECT_MEMOS` that no longer keeps its store is removed from it."""
+    for module in PER_OBJECT_MEMOS:
+        assert "WeakKeyDictionary()" in FILES[module].read_text(encoding="utf-8"), module
+
 if __name__ == "__main__":
     for s, targets in sorted(stage_graph().items(), key=lambda kv: (STAGES + ("top",)).index(kv[0])):
         print(f"{s:9s} -> {', '.join(sorted(targets, key=(STAGES + ('top',)).index)) or '(nothing)'}")

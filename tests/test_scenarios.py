@@ -152,7 +152,7 @@ def test_cli_one_scenario_is_the_plain_tuning(tmp_path, capsys):
 def test_deterministic(small):
     """The same scenarios give the same design bit for bit, with the kept NLPs dropped in between."""
     unc, base, _, res = small
-    nlp_module._NLP_CACHE.clear()
+    nlp_module.build_nlp.cache_clear()
     again = tune(TuneSpec(), base, scenarios=unc.plants(0, 2))
     assert (again.design.wo, again.design.wr) == (res.design.wo, res.design.wr)
     assert again.objective == res.objective

@@ -58,12 +58,12 @@ from __future__ import annotations
 import cmath
 import math
 from dataclasses import dataclass, field
-from functools import lru_cache
 from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy import optimize
 
+from ...caching import cached
 from ...design import Design, InputError
 from ...design._validate import choice, instance_of, positive
 from ...design.plant import FrdPlant, LinearPlant, PlantBase
@@ -322,7 +322,7 @@ def _plant_parts(plant: PlantBase, ts: float | None, what: str = "the loop") -> 
     return _plant_parts_cached(plant, ts)
 
 
-@lru_cache(maxsize=32)
+@cached(maxsize=32)
 def _plant_parts_cached(plant: LinearPlant, ts: float | None) -> _Part:
     """y/u from the plant's state space (with ``ts`` its ZOH form, :func:`~eadrc.design.discrete.zoh`). Cached per
     plant."""

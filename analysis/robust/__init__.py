@@ -35,6 +35,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ...caching import cached
 from ...design import Design, InputError
 from ...design._validate import integer_at_least, positive
 from ...design.uncertainty import Uncertainty
@@ -173,20 +174,14 @@ def _sample(job: RobustJob, i: int) -> tuple[RobustSample, object]:
     return s, design
 
 
-_SETUP_CACHE: dict = {}
-
-
+@cached(maxsize=4, key=lambda job: (job.uncertainty.nominal, job.design.wr, job.ts))
 def _exp1_setup(job: RobustJob):
-    """The Exp1 reference and noise corner of the nominal plant, built once per process and job."""
+    """The Exp1 reference and noise corner of the nominal plant, built once per process and nominal plant."""
     from ..time.experiments import experiment_setup
 
-    key = id(job)
-    if key not in _SETUP_CACHE:
-        _SETUP_CACHE.clear()
-        d = job.design
-        _SETUP_CACHE[key] = (job, experiment_setup("exp1", job.uncertainty.nominal, d.wr[0] if d.wr else None,
-                                                    ts=job.ts if job.ts is not None else SIM_TS))
-    return _SETUP_CACHE[key][1]
+    d = job.design
+    return experiment_setup("exp1", job.uncertainty.nominal, d.wr[0] if d.wr else None,
+                            ts=job.ts if job.ts is not None else SIM_TS)
 
 
 def simulate_samples(job: RobustJob, designs: Sequence[Design], seeds: Sequence[int]) -> list[dict]:

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from ...caching import cached
 from ...design import InputError, Plant, as_design
 from ...design._validate import integer_at_least, positive
 from ...design.adaptive import (
@@ -158,14 +159,10 @@ def _step_function(ad: AdaptiveDesign, plant: Plant, substeps: int, oracle: bool
 
 
 _BLOCK = 10
-_FUNCS: dict = {}
 
 
+@cached(maxsize=8)
 def _block(ad: AdaptiveDesign, plant: Plant, substeps: int, oracle: bool) -> ca.Function:
-    key = (id(ad), plant, substeps, oracle)
-    hit = _FUNCS.get(key)
-    if hit is not None and hit[0] is ad:
-        return hit[1]
     f = _step_function(ad, plant, substeps, oracle)
     z = ca.SX.sym("z", f.size1_in(0))
     w = ca.SX.sym("w", 8 * _BLOCK)
@@ -173,11 +170,7 @@ def _block(ad: AdaptiveDesign, plant: Plant, substeps: int, oracle: bool) -> ca.
     for k in range(_BLOCK):
         zk, y = f(zk, w[8 * k:8 * k + 8])
         ys.append(y)
-    g = ca.Function("adaptive_block", [z, w], [zk, ca.vertcat(*ys)])
-    if len(_FUNCS) > 8:
-        _FUNCS.clear()
-    _FUNCS[key] = (ad, g)
-    return g
+    return ca.Function("adaptive_block", [z, w], [zk, ca.vertcat(*ys)])
 
 
 def simulate_adaptive(ad: AdaptiveDesign, plant: Plant, reference: Reference, duration: float, *, seed: int = 0,

@@ -38,11 +38,11 @@ import dataclasses
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from functools import lru_cache
 
 import casadi as ca
 import numpy as np
 
+from ...caching import cached
 from ...design import Chain, InputError, Plant, TfPlant
 from ...design._validate import integer_at_least, positive
 
@@ -128,7 +128,7 @@ def n_loads(plant) -> int:
     return plant.n_discs if isinstance(plant, Chain) else 1
 
 
-@lru_cache(maxsize=64)
+@cached(maxsize=64)
 def _tf_matrices(plant: TfPlant) -> tuple[tuple[tuple[float, ...], ...], tuple[float, ...], tuple[float, ...]]:
     """``plant.matrices()`` as nested tuples of floats (the scalar right-hand side reads them per call)."""
     A, B, C = plant.matrices()

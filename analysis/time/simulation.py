@@ -31,9 +31,7 @@ before, plus y and y').
 
 from __future__ import annotations
 
-import hashlib
 import math
-import pickle
 import sys
 from collections import OrderedDict
 from collections.abc import Callable, Sequence
@@ -44,6 +42,7 @@ import numpy as np
 import scipy.integrate
 import scipy.signal
 
+from ...caching import cached
 from ...design import Chain, DiscreteDesign, InputError, StepOps, reset, step, step_program
 from ...design._validate import finite, instance_of, integer_at_least, positive
 from ...design.program import STATUS_SATURATED
@@ -413,14 +412,14 @@ class _ChunkFunctions:
 MAX_DESIGNS = 16
 """Most designs :func:`simulate` and :func:`simulate_batch` keep built functions for (least recently used
 dropped)."""
-_CACHE: OrderedDict[bytes, OrderedDict[tuple, _ChunkFunctions]] = OrderedDict()
 
 
-def _design_key(dd: DiscreteDesign) -> bytes:
-    """A key of the design's value (its pickle's digest): equal designs, e.g. the copies a distributed run sends
-    to a worker with each task, share the built functions. Protocol 4: its arrays are pickled as bytes, in the
-    same form for an array and its copy (protocol 5 keeps a view's memory layout, which a copy does not)."""
-    return hashlib.sha256(pickle.dumps(dd, protocol=4)).digest()
+@cached(maxsize=MAX_DESIGNS)
+def _design_entries(dd: DiscreteDesign) -> OrderedDict[tuple, _ChunkFunctions]:
+    """The built functions of one design, by (plant structure, substeps, jit), least recently used first; kept
+    under the design's value, so that equal designs (e.g. the copies a distributed run sends to a worker with
+    each task) share them."""
+    return OrderedDict()
 
 
 def _chunk_functions(dd: DiscreteDesign, structure: PlantStructure, substeps: int, jit: bool) -> _ChunkFunctions:
@@ -431,11 +430,7 @@ def _chunk_functions(dd: DiscreteDesign, structure: PlantStructure, substeps: in
     functions, as does a sweep over seeds, references or loads. The cache is keyed by the design's value and
     bounded: at most :data:`MAX_DESIGNS` designs, :data:`MAX_KEYS_PER_DESIGN` (structure, substeps, jit) entries
     per design and :data:`MAX_CHUNK_FUNCTIONS` mapaccum lengths per entry, least recently used dropped first."""
-    dkey = _design_key(dd)
-    per_dd = _CACHE.setdefault(dkey, OrderedDict())
-    _CACHE.move_to_end(dkey)
-    while len(_CACHE) > MAX_DESIGNS:
-        _CACHE.popitem(last=False)
+    per_dd = _design_entries(dd)
     key = (structure, int(substeps), bool(jit))
     if key in per_dd:
         per_dd.move_to_end(key)
@@ -456,14 +451,14 @@ def _chunk_functions(dd: DiscreteDesign, structure: PlantStructure, substeps: in
 
 def clear_cache() -> None:
     """Drop every function :func:`simulate` and :func:`simulate_batch` keep built (the next run builds again)."""
-    _CACHE.clear()
+    _design_entries.cache_clear()
 
 
 def cached_lengths(dd: DiscreteDesign) -> list[int]:
     """What :func:`simulate` keeps built for ``dd``: per (plant structure, substeps, jit) entry, least recently used
     first, the number of ``mapaccum`` lengths (at most :data:`MAX_KEYS_PER_DESIGN` entries of at most
     :data:`MAX_CHUNK_FUNCTIONS` each; empty when nothing is cached)."""
-    return [len(entry.maps) for entry in _CACHE.get(_design_key(dd), {}).values()]
+    return [len(entry.maps) for entry in (_design_entries.lookup(dd) or {}).values()]
 
 
 def chunk_calls(n_blocks: int, chunk_blocks: int) -> list[int]:

@@ -20,7 +20,6 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from functools import cache
 from typing import TYPE_CHECKING, Any
 
 import casadi as ca
@@ -28,6 +27,7 @@ import control
 import numpy as np
 import sympy as sp
 
+from ...caching import cached
 from ...design import Design, InputError, ObserverStructure, controller_tf_symbolic
 from ...design.limits import check
 from ...design.observer import b_0, omega_c, omega_o, s
@@ -42,7 +42,7 @@ __all__ = ["Problem", "LoopQuantities", "quantities", "z_plane", "char_poly", "s
            "routh_first_column", "margin_grid", "plant_ss", "plant_response", "noise_weights", "routh_scale"]
 
 
-@cache
+@cached(maxsize=32)
 def _gc_coefficients(structure: ObserverStructure) -> Callable:
     """Gc numerator/denominator coefficients (highest power first) as a CasADi-callable of (wc, wo, wr…, b0)."""
     tf = controller_tf_symbolic(structure, closed_form=True)
@@ -53,7 +53,7 @@ def _gc_coefficients(structure: ObserverStructure) -> Callable:
     return sp.lambdify(args, [num, den], modules=[{"sqrt": ca.sqrt}])
 
 
-@cache
+@cached(maxsize=64)
 def _plant_polys(plant: PlantBase) -> tuple[np.ndarray, np.ndarray]:
     """The measured output's transfer-function numerator and denominator coefficients (highest power first,
     without leading zeros); empty arrays for a plant without a model."""
@@ -64,9 +64,10 @@ def _plant_polys(plant: PlantBase) -> tuple[np.ndarray, np.ndarray]:
     return np.trim_zeros(num, "f") if np.any(num) else num[-1:], np.trim_zeros(den, "f")
 
 
-@cache
+@cached(maxsize=64)
 def plant_ss(plant: PlantBase) -> control.StateSpace:
-    """The plant (input to the measured output) as a state space (cached; a model is required)."""
+    """The plant (input to the measured output) as a state space (a model is required; the last 64 plants are
+    kept, so that a Monte Carlo run keeps none per sample)."""
     plant.require_model("the verification's state-space loop")
     return plant.state_space()  # type: ignore[attr-defined]
 
@@ -342,7 +343,7 @@ def z_plane(prob: Problem, v: dict, w: np.ndarray, ops: ArrayOps = NUMPY):
     return (br * br + bi * bi - ar * ar - ai * ai) / chi, 2 * (ar * bi - ai * br) / chi
 
 
-@cache
+@cached(maxsize=64)
 def _margin_grid_cached(lo: float, hi: float, n: int, band: tuple[float, float], modes: tuple[float, ...],
                         measured: tuple[float, ...]) -> np.ndarray:
     base = np.logspace(math.log10(lo), math.log10(hi), n)

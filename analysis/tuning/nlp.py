@@ -16,6 +16,7 @@ from functools import cached_property
 import casadi as ca
 import numpy as np
 
+from ...caching import cached
 from .constraints import RAY_KAPPA, Constraint, Push, Rows, Stability
 from .loop import (
     LoopQuantities,
@@ -131,25 +132,23 @@ class Nlp:
 
 NLP_CACHE_SIZE = 16
 """NLPs kept by :func:`build_nlp` (building one costs 0.5–5 s; the same problem recurs across calls)."""
-_NLP_CACHE: dict[tuple, Nlp] = {}
 
 
+def _nlp_key(prob: Problem, w: np.ndarray, norm: dict, *, drop: str | None = None, maximise: str | None = None,
+             verbose: bool = False, targets: dict | None = None) -> tuple:
+    return prob.spec, prob.base, prob.plants, np.asarray(w, float), norm, drop, maximise, verbose, targets
+
+
+@cached(maxsize=NLP_CACHE_SIZE, key=_nlp_key)
 def build_nlp(prob: Problem, w: np.ndarray, norm: dict, *, drop: str | None = None, maximise: str | None = None,
               verbose: bool = False, targets: dict | None = None) -> Nlp:
     """The NLP of :func:`make_nlp`, kept for reuse.
 
-    Built NLPs are kept (at most :data:`NLP_CACHE_SIZE`, the oldest dropped first) under everything they depend
-    on: the spec, the start design, the scenario plants, the grid, the normalisation, ``drop``, ``maximise`` and
-    the targets. An IPOPT solve keeps no state between calls, so a kept NLP gives the same solutions as a new one."""
-    key = (prob.spec, prob.base, prob.plants, np.asarray(w, float).tobytes(), tuple(sorted(norm.items())), drop,
-           maximise, verbose, None if targets is None else tuple(sorted(targets.items())))
-    nlp = _NLP_CACHE.get(key)
-    if nlp is None:
-        nlp = make_nlp(prob, w, norm, drop=drop, maximise=maximise, verbose=verbose, targets=targets)
-        while len(_NLP_CACHE) >= NLP_CACHE_SIZE:
-            del _NLP_CACHE[next(iter(_NLP_CACHE))]
-        _NLP_CACHE[key] = nlp
-    return nlp
+    Built NLPs are kept (at most :data:`NLP_CACHE_SIZE`, the least recently used dropped first) under the value
+    of everything they depend on: the spec, the start design, the scenario plants, the grid, the normalisation,
+    ``drop``, ``maximise`` and the targets. An IPOPT solve keeps no state between calls, so a kept NLP gives the
+    same solutions as a new one."""
+    return make_nlp(prob, w, norm, drop=drop, maximise=maximise, verbose=verbose, targets=targets)
 
 
 def nlp_constraints(spec, plant=None) -> tuple[Constraint, ...]:

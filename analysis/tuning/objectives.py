@@ -18,13 +18,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import cache
 from typing import ClassVar
 
 import casadi as ca
 import numpy as np
 import sympy as sp
 
+from ...caching import cached
 from ...design import Design, InputError, ObserverStructure, controller_state_space_symbolic
 from ...design.observer import b_0, omega_c, omega_o
 from ...design.plant import LinearPlant
@@ -45,7 +45,7 @@ ISE_AMPLITUDE = 0.5
 in the objective, which is relative to the start design's ISE)."""
 
 
-@cache
+@cached(maxsize=16)
 def _ise_function(structure: ObserverStructure, plant: LinearPlant, w_ref: float) -> ca.Function:
     """ISE ∫_0^T e² dt of the continuous linear closed loop for ``r = A sin(ω_ref t)`` from rest, as a CasADi
     function of (ω_c, ω_o, ω_r…, b_0).

@@ -21,13 +21,14 @@ def main() -> None:
         print(f"eadrc derive --observer {obs} (process):  {t * 1e3:8.1f} ms (median of 5), "
               f"{t / base:4.1f}x the bare import")
 
-    # in process, symbolic caches cleared before each run: the derivation itself
-    from eadrc.design import Design, ObserverStructure, clear_derivation_caches
+    # in process, every cache cleared before each run: the derivation itself
+    from eadrc.design import Design, ObserverStructure
 
+    from eadrc import clear_caches
     from eadrc.commands.derive import derivation
 
     def fresh(structure):
-        clear_derivation_caches()
+        clear_caches()
         derivation(structure)
 
     for name, st in (("reso", ObserverStructure(2, 1, 1)), ("gpio", ObserverStructure(2, 3, 0)),
