@@ -7,10 +7,10 @@ import pickle
 
 import numpy as np
 import pytest
-from eadrc.caching import cached, registered, value_key
 from eadrc.design import Design, Plant
 
 import eadrc
+from eadrc.caching import cached, registered, value_key
 
 
 def test_value_key_compares_designs_and_arrays_by_value():
