@@ -14,11 +14,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import lru_cache
 from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ...caching import cached
 from ...design import Design, InputError
 from ...design._validate import choice, instance_of, positive
 from ...design.plant import FrdPlant, LinearPlant, PlantBase
@@ -94,7 +94,7 @@ def plant_part(plant: PlantBase, ts: float | None, what: str = "the loop") -> Pa
     return _plant_part_cached(plant, ts)
 
 
-@lru_cache(maxsize=32)
+@cached(maxsize=32)
 def _plant_part_cached(plant: LinearPlant, ts: float | None) -> Part:
     """y/u from the plant's state space (with ``ts`` its ZOH form, :func:`~eadrc.design.discrete.zoh`). Cached per
     plant."""

@@ -14,15 +14,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ...errors import FrequencyWarning
+
 __all__ = ["FrequencyWarning", "StateSpaceResponse", "ZeroPoleGain", "ZpkPath", "zeros_poles"]
 
 # poles this close (relative) to the stability boundary are taken as lying on it (s = jω or |z| = 1): the
 # design puts them there exactly (integrator, resonant model, rigid-body mode); eigen-solvers return ~1e-16 off.
 BOUNDARY_RTOL = 1e-9
-
-
-class FrequencyWarning(UserWarning):
-    """A numerical fallback of the frequency analysis was taken (the result says which, e.g. :class:`ZpkPath`)."""
 
 
 @dataclass(frozen=True, eq=False)

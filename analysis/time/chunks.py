@@ -6,8 +6,6 @@ carrying the state (:func:`chunk_calls` gives the lengths of the calls).
 
 from __future__ import annotations
 
-import hashlib
-import pickle
 from collections import OrderedDict
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -15,6 +13,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
+from ...caching import cached
 from ...design import DiscreteDesign
 from .physical import PlantStructure
 from .step_graph import BLOCK, parametric_block_function
@@ -66,14 +65,12 @@ class _ChunkFunctions:
 MAX_DESIGNS = 16
 """Most designs :func:`simulate` and :func:`simulate_batch` keep built functions for (least recently used
 dropped)."""
-_CACHE: OrderedDict[bytes, OrderedDict[tuple, _ChunkFunctions]] = OrderedDict()
-
-
-def _design_key(dd: DiscreteDesign) -> bytes:
-    """A key of the design's value (its pickle's digest): equal designs, e.g. the copies a distributed run sends
-    to a worker with each task, share the built functions. Protocol 4: its arrays are pickled as bytes, in the
-    same form for an array and its copy (protocol 5 keeps a view's memory layout, which a copy does not)."""
-    return hashlib.sha256(pickle.dumps(dd, protocol=4)).digest()
+@cached(maxsize=MAX_DESIGNS)
+def _design_entries(dd: DiscreteDesign) -> OrderedDict[tuple, _ChunkFunctions]:
+    """The built functions of one design, by (plant structure, substeps, jit), least recently used first; kept
+    under the design's value, so that equal designs (e.g. the copies a distributed run sends to a worker with
+    each task) share them."""
+    return OrderedDict()
 
 
 def _chunk_functions(dd: DiscreteDesign, structure: PlantStructure, substeps: int, jit: bool) -> _ChunkFunctions:
@@ -84,11 +81,7 @@ def _chunk_functions(dd: DiscreteDesign, structure: PlantStructure, substeps: in
     functions, as does a sweep over seeds, references or loads. The cache is keyed by the design's value and
     bounded: at most :data:`MAX_DESIGNS` designs, :data:`MAX_KEYS_PER_DESIGN` (structure, substeps, jit) entries
     per design and :data:`MAX_CHUNK_FUNCTIONS` mapaccum lengths per entry, least recently used dropped first."""
-    dkey = _design_key(dd)
-    per_dd = _CACHE.setdefault(dkey, OrderedDict())
-    _CACHE.move_to_end(dkey)
-    while len(_CACHE) > MAX_DESIGNS:
-        _CACHE.popitem(last=False)
+    per_dd = _design_entries(dd)
     key = (structure, int(substeps), bool(jit))
     if key in per_dd:
         per_dd.move_to_end(key)
@@ -109,14 +102,14 @@ def _chunk_functions(dd: DiscreteDesign, structure: PlantStructure, substeps: in
 
 def clear_cache() -> None:
     """Drop every function :func:`simulate` and :func:`simulate_batch` keep built (the next run builds again)."""
-    _CACHE.clear()
+    _design_entries.cache_clear()
 
 
 def cached_lengths(dd: DiscreteDesign) -> list[int]:
     """What :func:`simulate` keeps built for ``dd``: per (plant structure, substeps, jit) entry, least recently used
     first, the number of ``mapaccum`` lengths (at most :data:`MAX_KEYS_PER_DESIGN` entries of at most
     :data:`MAX_CHUNK_FUNCTIONS` each; empty when nothing is cached)."""
-    return [len(entry.maps) for entry in _CACHE.get(_design_key(dd), {}).values()]
+    return [len(entry.maps) for entry in (_design_entries.lookup(dd) or {}).values()]
 
 
 def chunk_calls(n_blocks: int, chunk_blocks: int) -> list[int]:
