@@ -26,18 +26,19 @@ __all__ = ["Limit", "LIMITS", "check", "markdown_table"]
 
 @dataclass(frozen=True)
 class Limit:
-    """An allowed range ``lo … hi`` (``lo`` excluded when ``open_lo``), its unit and why it is there.
+    """An allowed range ``lo … hi`` (either end excluded when ``open_lo``, ``open_hi``), its unit and why it is
+    there.
 
     Attributes
     ----------
     lo, hi : float
-        Bounds; ``hi`` is always included.
+        Bounds.
     unit : str
         Unit of the value ("" for counts).
     integer : bool
         Only integers (``bool`` refused).
-    open_lo : bool
-        ``lo`` itself is not allowed.
+    open_lo, open_hi : bool
+        ``lo`` (``hi``) itself is not allowed.
     why : str
         What the bound protects (shown in the README's table).
     """
@@ -47,14 +48,21 @@ class Limit:
     unit: str = ""
     integer: bool = False
     open_lo: bool = False
+    open_hi: bool = False
     why: str = ""
 
-    def describe(self) -> str:
-        """The range as text, e.g. ``(0, 1e+06] rad/s`` or ``an integer in [1, 8]``."""
+    def describe(self, unit: str | None = None) -> str:
+        """The range as text, e.g. ``in (0, 1e+06] rad/s`` or ``an integer in [1, 8]`` (``unit``: another text for
+        the unit)."""
+        unit = self.unit if unit is None else unit
         if self.integer:
-            return f"an integer in [{int(self.lo)}, {int(self.hi)}]" + (f" {self.unit}" if self.unit else "")
-        left = "(" if self.open_lo else "["
-        return f"in {left}{self.lo:g}, {self.hi:g}]" + (f" {self.unit}" if self.unit else "")
+            return f"an integer in [{int(self.lo)}, {int(self.hi)}]" + (f" {unit}" if unit else "")
+        left, right = "(" if self.open_lo else "[", ")" if self.open_hi else "]"
+        return f"in {left}{self.lo:g}, {self.hi:g}{right}" + (f" {unit}" if unit else "")
+
+    def contains(self, v: float) -> bool:
+        """Whether the finite number ``v`` lies in the range."""
+        return (self.lo < v if self.open_lo else self.lo <= v) and (v < self.hi if self.open_hi else v <= self.hi)
 
 
 LIMITS: dict[str, Limit] = {
@@ -90,11 +98,24 @@ LIMITS: dict[str, Limit] = {
     "check_samples": Limit(0, 100_000, integer=True,
                            why="draws of the out-of-sample check of scenario tuning (about 40 ms per draw and design)"),
     "fs": Limit(0.0, 1e9, "Hz", open_lo=True, why="sampling frequency of a CSV signal (`eadrc identify --fs`)"),
+    "disk_margin": Limit(0.0, 2.0, open_lo=True, open_hi=True,
+                         why="the tuner's balanced disk margin minimum (α = 2: every gain and phase)"),
+    "gm_db": Limit(0.01, 100.0, "dB", why="the tuner's +GM minimum"),
+    "gm_lower_db": Limit(-100.0, -0.01, "dB", why="the tuner's −GM maximum"),
+    "pm_deg": Limit(0.01, 90.0, "deg", open_hi=True, why="the tuner's PM minimum"),
+    "noise_std": Limit(0.0, 1e3, "output unit", open_lo=True, why="the tuner's sensor-noise std"),
+    "noise_rms": Limit(0.0, 1e9, "input unit", open_lo=True, why="the tuner's control-noise RMS bound"),
+    "noise_gain_db": Limit(-200.0, 200.0, "dB re 1 input unit per output unit",
+                           why="the tuner's bound on the noise gain |Gc S| above the noise corner"),
+    "decay": Limit(0.0, 1e6, "1/s", open_lo=True, why="the tuner's closed-loop pole-decay margin"),
+    "wo_ts": Limit(0.0, 3.0, open_lo=True, why="the tuner's bound on wo·Ts"),
+    "ipopt_iterations": Limit(1, 100_000, integer=True, why="IPOPT iterations of one tuner solve (time)"),
+    "ipopt_tol": Limit(0.0, 1.0, open_lo=True, why="IPOPT's tolerances in the tuner"),
 }
 """The table of limits, by key."""
 
 
-def check(key: str, value: object, name: str | None = None) -> float | int:
+def check(key: str, value: object, name: str | None = None, unit: str | None = None) -> float | int:
     """Return ``value`` if it lies within ``LIMITS[key]``, else raise :class:`InputError` naming ``name``.
 
     Parameters
@@ -105,6 +126,8 @@ def check(key: str, value: object, name: str | None = None) -> float | int:
         The value to check (numbers only; ``bool`` is refused).
     name : str, optional
         The parameter, flag or TOML key named in the message (default ``key``).
+    unit : str, optional
+        The unit as the message gives it (default the limit's).
 
     Returns
     -------
@@ -115,12 +138,12 @@ def check(key: str, value: object, name: str | None = None) -> float | int:
     name = key if name is None else name
     if isinstance(value, bool) or not isinstance(value, (int, float)) or (lim.integer and not isinstance(value, int)):
         kind = "an integer" if lim.integer else "a number"
-        expected = f"{kind} {lim.describe().removeprefix('an integer ')}"
+        expected = f"{kind} {lim.describe(unit).removeprefix('an integer ')}"
         not_text(name, value, expected)  # a string is never converted here: the caller converts a flag's text
         raise InputError(f"{name} must be {expected}, got {value!r}")
     v = value if lim.integer else float(value) if abs(value) < 1e300 else math.inf  # float(10**400) overflows
-    if not math.isfinite(v) or v > lim.hi or v < lim.lo or (lim.open_lo and v == lim.lo):
-        raise InputError(f"{name} must be {lim.describe()}, got {value!r}")
+    if not (math.isfinite(v) and lim.contains(v)):
+        raise InputError(f"{name} must be {lim.describe(unit)}, got {value!r}")
     return v
 
 

@@ -24,7 +24,12 @@ def test_each_limit_accepts_its_bounds_and_refuses_beyond(key):
     lim = LIMITS[key]
     step = 1 if lim.integer else abs(lim.hi) * 1e-9 + 1e-12
     cast = int if lim.integer else float
-    assert check(key, cast(lim.hi)) == lim.hi
+    if lim.open_hi:
+        with pytest.raises(InputError, match=rf"^{key} must be .*\)"):
+            check(key, cast(lim.hi))
+        assert check(key, cast(lim.hi - step)) == lim.hi - step
+    else:
+        assert check(key, cast(lim.hi)) == lim.hi
     with pytest.raises(InputError, match=rf"^{key} must be .*got"):
         check(key, cast(lim.hi + step))
     if lim.open_lo:

@@ -9,7 +9,7 @@ import pytest
 from eadrc.analysis.frequency import margins
 from eadrc.analysis.robust import MARGIN_KEYS, robust, sensitivity_envelope
 from eadrc.analysis.time.physical import ECP205A_PHYSICAL
-from eadrc.analysis.tuning import TuneSpec
+from eadrc.analysis.tuning import TuneSpec, resolve_spec
 from eadrc.analysis.tuning.verify import constraint_values
 from eadrc.design import as_design
 from eadrc.design.uncertainty import Uncertainty
@@ -38,7 +38,7 @@ def run12(setup):
 
 def test_sample_equals_margins_and_constraints_of_the_perturbed_design(setup, run12):
     p, d, unc = setup
-    spec = TuneSpec().resolved(p, d)
+    spec = resolve_spec(TuneSpec(), p, d)
     for s in (run12.samples[0], run12.samples[7]):
         di = d.replace(plant=unc.plant(s.index))
         assert di.b0 == d.b0 and di.wo == d.wo  # the controller is the nominal one

@@ -14,7 +14,7 @@ import json
 import control
 import numpy as np
 import pytest
-from eadrc.analysis.tuning import InfeasibleSpec, TuneSpec, constraint_values, tune
+from eadrc.analysis.tuning import InfeasibleSpec, TuneSpec, constraint_values, resolve_spec, tune
 from eadrc.analysis.tuning import nlp as nlp_module
 from eadrc.analysis.tuning.scenarios import fresh_uncertainty, out_of_sample, worst_values
 from eadrc.design import Design
@@ -176,7 +176,7 @@ def test_cli_scenarios_and_out_of_sample_counts(tmp_path, capsys):
     oos = doc["out_of_sample"]
     assert oos["seed"] == 2 and oos["draws"] == [0, 11] and oos["samples"] == 12
     unc = fresh_uncertainty(Uncertainty.from_table(SPREAD, ECP))
-    spec = TuneSpec().resolved(ECP, Design(plant=ECP))
+    spec = resolve_spec(TuneSpec(), ECP, Design(plant=ECP))
     nom = oos["nominal_design"]
     designs = {"nominal": Design(plant=ECP, wc=nom["wc"], wo=nom["wo"], wr=tuple(nom["wr"]), b0=nom["b0"]),
                "scenario": Design(plant=ECP, wc=doc["design"]["wc"], wo=doc["design"]["wo"],

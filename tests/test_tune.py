@@ -43,7 +43,7 @@ def _sampled_loop(d, ts):
 def test_casadi_controller_coefficients_match_state_space(obs, wc, wo, wr):
     # the NLP's Gc(jω) (symbolic TF lambdified) against the numeric state space of the design stage
     d = as_design(obs, wc=wc, wo=wo, wr=None if wr is None else (wr,))
-    prob = T.Problem(T.TuneSpec(free=("wo",)), d)
+    prob = T.Problem(T.resolve_spec(T.TuneSpec(free=("wo",)), d.plant, d), d)
     num, den = prob.gc_coeffs(prob.values([math.log(wo)]))
     w = np.logspace(-1, 4, 50)
     ours = np.polyval(np.array(num, float), 1j * w) / np.polyval(np.array(den, float), 1j * w)
@@ -54,7 +54,7 @@ def test_casadi_controller_coefficients_match_state_space(obs, wc, wo, wr):
 @pytest.mark.parametrize("wo,wr,sigma", [(150, 15.33, 0.2), (150, 15.33, 0.6), (40, 30.0, 0.1), (600, 5.0, 0.3)])
 def test_routh_column_sign_matches_roots(wo, wr, sigma):
     d = Design(wo=wo, wr=(wr,))
-    prob = T.Problem(T.TuneSpec(), d)
+    prob = T.Problem(T.resolve_spec(T.TuneSpec(), d.plant, d), d)
     cp = np.array(T.char_poly(prob, prob.values([math.log(wo), math.log(wr)])), float)
     q = T.shift_scale_matrix(len(cp) - 1, sigma, 50.0) @ cp
     col = np.array(T.routh_first_column(list(q / q[0])))
@@ -187,7 +187,7 @@ def test_spec_validation(kw, word):
 def test_required_disk_margin_is_the_disk_constraint_only():
     spec = T.TuneSpec(min_disk_margin=None, min_pm_deg=30.0, min_gm_db=6.0)
     assert spec.required_disk_margin() is None
-    assert set(spec.margin_rays()) == {"pm", "gm_upper"}
+    assert {c.name for k in (T.GmUpper, T.GmLower, T.Pm) if (c := k.from_spec(spec))} == {"pm", "gm_upper"}
     for name, val in (("gm_upper", 6.0), ("gm_lower", -9.0), ("pm", 30.0)):
         assert T.ray_value(name, T.ray_start(name, val)) == pytest.approx(val, rel=1e-12)
 
@@ -198,7 +198,7 @@ def test_ray_constraints_match_the_margin_finder(ts):
     # stable-gain range ends and at its phase margin (continuous loop: exactly; the sampled loop differs little)
     d = Design()
     m = margins(d, ts=ts)
-    spec = T.TuneSpec().resolved(d.plant, d)
+    spec = T.resolve_spec(T.TuneSpec(), d.plant, d)
     prob = T.Problem(spec.replace(free=("wo",)), d)
     wm = T.margin_grid(spec, d.plant)
     zr, zi = T.z_plane(prob, prob.values([math.log(d.wo)]), wm, T.NUMPY)
@@ -241,7 +241,7 @@ def _coarse_feasible_grid(spec, n=6):
 @pytest.mark.slow
 @pytest.mark.parametrize("kw,name", [({"min_pm_deg": 60.0}, "pm"), ({"max_gm_lower_db": -40.0}, "gm_lower")])
 def test_infeasible_gm_pm_best_is_not_beaten(kw, name):
-    spec = T.TuneSpec(**kw).resolved(Plant(), Design())
+    spec = T.resolve_spec(T.TuneSpec(**kw), Plant(), Design())
     e = _infeasible(1, **kw)
     assert e.constraint == name and f"constraint {name}" in str(e)
     pick = {"pm": lambda m: m.pm_deg, "gm_lower": lambda m: -m.gain_interval_db[0]}[name]
@@ -374,10 +374,10 @@ def test_cli_infeasible_decay_names_the_best_value(capsys):
 def test_ts_too_long_for_the_wo_range_is_named():
     d = Design()  # the ECP 205a's wo_range = (20, 1000) rad/s, known once the spec is resolved for it
     with pytest.raises(ValueError, match=r"ts=0\.5 s .*max_wo_ts/ts = 1\.2 .*wo_range\[0\] = 20"):
-        T.TuneSpec(ts=0.5).resolved(d.plant, d)
-    T.TuneSpec(ts=0.029).resolved(d.plant, d)  # 0.6/0.029 = 20.7 rad/s > 20: allowed
+        T.resolve_spec(T.TuneSpec(ts=0.5), d.plant, d)
+    T.resolve_spec(T.TuneSpec(ts=0.029), d.plant, d)  # 0.6/0.029 = 20.7 rad/s > 20: allowed
     with pytest.raises(ValueError, match="ts=0.03 s"):
-        T.TuneSpec(ts=0.03).resolved(d.plant, d)  # the bound equals wo_range[0]: no interval left
+        T.resolve_spec(T.TuneSpec(ts=0.03), d.plant, d)  # the bound equals wo_range[0]: no interval left
     with pytest.raises(ValueError, match="ts=0.5 s"):  # a given range is checked at once
         T.TuneSpec(ts=0.5, wo_range=(20.0, 1000.0))
 
@@ -473,7 +473,7 @@ def test_spec_docstring_states_the_noise_default():
     assert T.TuneSpec().max_noise_gain_db is T.FROM_PLANT and T.TuneSpec().min_decay is T.FROM_PLANT
     doc = " ".join(T.TuneSpec.__doc__.split())
     assert "the ECP 205a: 50 dB" in doc and "start design's peak + 6 dB" in doc
-    assert T.TuneSpec().resolved(Plant(), Design()).max_noise_gain_db == 50.0
+    assert T.resolve_spec(T.TuneSpec(), Plant(), Design()).max_noise_gain_db == 50.0
     assert "tried" not in T.__doc__
 
 
@@ -503,7 +503,7 @@ def test_failed_drop_one_solves_count_as_unknown(monkeypatch):
 
 
 def test_analysis_start_set_is_deterministic_and_independent_of_n_starts():
-    prob = T.Problem(T.TuneSpec(), Design())
+    prob = T.Problem(T.resolve_spec(T.TuneSpec(), Plant(), Design()), Design())
     a, b = infeasibility.analysis_points(prob), infeasibility.analysis_points(prob)
     assert len(a) == 1 + 8 * 8 and all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
     lo, hi = prob.bounds()
@@ -535,7 +535,7 @@ def test_every_constraint_field_has_a_switch():
 def test_none_switches_the_constraint_off(field):
     name, on = _SWITCHES[field]
     d = Design()
-    spec_on = T.TuneSpec(n_grid=50, **on).resolved(d.plant, d)
+    spec_on = T.resolve_spec(T.TuneSpec(n_grid=50, **on), d.plant, d)
     spec_off = spec_on.replace(**{field: None})
     assert getattr(spec_off, field) is None
     assert name in {c.name for c in T.constraint_values(d, spec_on)}
@@ -604,7 +604,8 @@ def test_b0_range_resulting_b0_is_checked():
 
     b, hi = Design().plant.b, LIMITS["b0"].hi
     with pytest.raises(InputError, match=rf"^b0_range must be in .*, {hi:g}\]".replace("+", r"\+")):
-        T.Problem(T.TuneSpec(free=("wo", "b0"), b0_range=(1.0, 2 * hi / b)), Design())
+        T.Problem(T.resolve_spec(T.TuneSpec(free=("wo", "b0"), b0_range=(1.0, 2 * hi / b)), Plant(), Design()),
+                  Design())
 
 
 # -- any plant ---------------------------------------------------------------------------------------------------
@@ -644,7 +645,7 @@ def test_cli_tune_on_the_default_plant_gives_the_recorded_tuning(capsys):
 @pytest.mark.parametrize("plant", [Plant(), load_plant("ecp205a")], ids=["Plant()", "ecp205a"])
 def test_the_ecp205a_spec_comes_from_its_plant_defaults(plant):
     d = Design(plant=plant)
-    s = T.TuneSpec().resolved(plant, d)
+    s = T.resolve_spec(T.TuneSpec(), plant, d)
     tune = dict(plant.defaults.tune)
     assert s.is_resolved and not T.TuneSpec().is_resolved
     for key in ("wo_range", "wr_range", "wc_range", "w_ref", "w_d", "noise_corner", "max_noise_rms",
@@ -652,7 +653,7 @@ def test_the_ecp205a_spec_comes_from_its_plant_defaults(plant):
         assert getattr(s, key) == pytest.approx(tune[key], rel=1e-15), key
     assert s.w_lf == pytest.approx(0.2 * tune["w_d"]) and s.b0_range == (0.5, 2.0) and s.min_decay == 0.2
     assert s.max_noise_gain_db == 50.0 and tune["max_noise_gain_db"] == 50.0 and tune["min_decay"] == 0.2
-    assert s.resolved(plant, d) is s
+    assert T.resolve_spec(s, plant, d) is s
 
 
 def test_the_ecp205a_plant_file_gives_the_python_defaults():
@@ -676,7 +677,7 @@ def _noise_peak_db_and_decay(d, ts, corner):
 
 def test_noise_gain_and_decay_rules_follow_the_start_design():
     d = Design(plant=STAND_IN.replace(input_limit=3.0), wc=6.0, wo=90.0, wr=(12.0,))
-    s = T.TuneSpec(ts=1e-3).resolved(d.plant, d)
+    s = T.resolve_spec(T.TuneSpec(ts=1e-3), d.plant, d)
     peak_db, decay = _noise_peak_db_and_decay(d, 1e-3, s.noise_corner)
     assert s.noise_corner == 45.0
     assert s.max_noise_gain_db == pytest.approx(peak_db + 6.0, abs=1e-3)  # the start design + 6 dB
@@ -686,9 +687,9 @@ def test_noise_gain_and_decay_rules_follow_the_start_design():
     cons = {c.name: c for c in T.constraint_values(d, s)}
     assert cons["noise_gain"].value == pytest.approx(peak_db, abs=1e-3) and cons["noise_gain"].holds
     assert cons["decay"].value == pytest.approx(decay, rel=1e-6) and cons["decay"].holds
-    given = T.TuneSpec(ts=1e-3, max_noise_gain_db=30.0, min_decay=None).resolved(d.plant, d)
+    given = T.resolve_spec(T.TuneSpec(ts=1e-3, max_noise_gain_db=30.0, min_decay=None), d.plant, d)
     assert given.max_noise_gain_db == 30.0 and given.min_decay is None
-    assert T.TuneSpec(ts=1e-3, noise_corner=None).resolved(d.plant, d).max_noise_gain_db is None
+    assert T.resolve_spec(T.TuneSpec(ts=1e-3, noise_corner=None), d.plant, d).max_noise_gain_db is None
 
 
 def test_an_unstable_start_design_needs_a_noise_gain_bound_and_gets_stability_only():
@@ -696,24 +697,24 @@ def test_an_unstable_start_design_needs_a_noise_gain_bound_and_gets_stability_on
     assert not margins(d).stable
     assert np.max(control.feedback(d.controller_ss() * STAND_IN.state_space(), 1).poles().real) > 1.0
     with pytest.raises(InputError, match="^max_noise_gain_db must be given .*unstable"):
-        T.TuneSpec().resolved(d.plant, d)
-    s = T.TuneSpec(max_noise_gain_db=40.0).resolved(d.plant, d)
+        T.resolve_spec(T.TuneSpec(), d.plant, d)
+    s = T.resolve_spec(T.TuneSpec(max_noise_gain_db=40.0), d.plant, d)
     assert s.min_decay is None and "stability" in [c.name for c in (T.Stability.from_spec(s),)]
 
 
 def test_the_rules_follow_a_plant_without_defaults():
     d = Design(plant=STAND_IN.replace(input_limit=3.0), wc=6.0, wo=90.0, wr=(12.0,))
-    s = T.TuneSpec().resolved(d.plant, d)
+    s = T.resolve_spec(T.TuneSpec(), d.plant, d)
     assert s.wo_range == pytest.approx((90 / 8, 720)) and s.wc_range == pytest.approx((1.5, 24.0))
     assert s.wr_range == pytest.approx((4.0, 36.0)) and s.w_ref == 12.0 and s.w_d == 3.0
     assert s.w_lf == pytest.approx(0.6) and s.noise_corner == 45.0 and s.max_noise_rms == pytest.approx(0.075)
-    assert T.TuneSpec().resolved(STAND_IN, d.replace(plant=STAND_IN)).max_noise_rms is None  # no input limit
+    assert T.resolve_spec(T.TuneSpec(), STAND_IN, d.replace(plant=STAND_IN)).max_noise_rms is None  # no input limit
     # given values stay; GPIO without a resonance needs w_ref
-    assert T.TuneSpec(w_ref=7.0, wo_range=(10.0, 50.0)).resolved(d.plant, d).wo_range == (10.0, 50.0)
+    assert T.resolve_spec(T.TuneSpec(w_ref=7.0, wo_range=(10.0, 50.0)), d.plant, d).wo_range == (10.0, 50.0)
     g = as_design("gpio", plant=STAND_IN, wc=6.0, wo=90.0)  # unstable: no noise-gain rule, stability only
     with pytest.raises(InputError, match="^w_ref must be given"):
-        T.TuneSpec(free=("wo",), max_noise_gain_db=40.0).resolved(g.plant, g)
-    sg = T.TuneSpec(free=("wo",), w_ref=5.0, max_noise_gain_db=40.0).resolved(g.plant, g)
+        T.resolve_spec(T.TuneSpec(free=("wo",), max_noise_gain_db=40.0), g.plant, g)
+    sg = T.resolve_spec(T.TuneSpec(free=("wo",), w_ref=5.0, max_noise_gain_db=40.0), g.plant, g)
     assert sg.wr_range == pytest.approx((5 / 3, 15.0)) and sg.min_decay is None
 
 
@@ -822,12 +823,12 @@ def _frd_of(plant, w):
 def test_frd_plant_refuses_what_needs_a_model_by_name():
     frd = _frd_of(Plant(), np.logspace(-2, 4, 600))
     d = Design(plant=frd, wc=8.0, wo=150.0, wr=(PAPER_WR,), b0=Plant().b)
-    s = T.TuneSpec().resolved(frd, d)
-    assert s.min_decay is None and [c.name for c in s.constraints()] == ["disk_margin", "noise_gain"]
+    s = T.resolve_spec(T.TuneSpec(), frd, d)
+    assert s.min_decay is None and [c.name for c in T.constraints_of(s)] == ["disk_margin", "noise_gain"]
     for kw, word in (({"min_decay": 0.2}, "min_decay"), ({"noise_std": 1e-4}, "noise_std"),
                      ({"objective": "ise"}, "objective 'ise'"), ({"w_lf": 1e-2}, "w_lf")):
         with pytest.raises(InputError, match=f"^{word}"):
-            T.TuneSpec(**kw).resolved(frd, d)
+            T.resolve_spec(T.TuneSpec(**kw), frd, d)
     assert s.band(frd)[0] >= 1e-2 and s.grid(frd)[-1] <= 1e4
 
 
@@ -889,7 +890,7 @@ def test_noise_units_follow_the_plant():
     p = load_plant("buck-dc-motor")  # input V, output rad/s
     d = as_design("reso", plant=p, wc=50.0, wo=5000.0, wr=(4 * math.pi,))
     ts = 5e-5
-    s = T.TuneSpec(ts=ts, noise_std=1e-3, max_noise_rms=1.0).resolved(p, d)
+    s = T.resolve_spec(T.TuneSpec(ts=ts, noise_std=1e-3, max_noise_rms=1.0), p, d)
     cons = {c.name: c for c in T.constraint_values(d, s)}
     assert cons["noise_rms"].unit == "V" and cons["decay"].unit == "1/s" and cons["disk_margin"].unit == ""
     # the RMS itself, independently: sigma^2 (Ts/pi) * integral of |Gn|^2 over the Nyquist band (python-control)
@@ -922,7 +923,7 @@ def test_verification_failure_reports_the_best_value_among_designs_failing_that_
     from eadrc.analysis.tuning import solve
     from eadrc.analysis.tuning.base import ConstraintValue as CV
 
-    spec = T.TuneSpec(ts=1e-3).resolved(Plant(), Design())
+    spec = T.resolve_spec(T.TuneSpec(ts=1e-3), Plant(), Design())
     prob = T.Problem(spec, Design())
     d1, d2, d3 = (Design(wo=w) for w in (150.0, 160.0, 170.0))
     failures = [  # d1 fails the noise gain only (its disk margin 0.4663 meets 0.45): no evidence on the margin
@@ -940,7 +941,7 @@ def test_buck_verification_failure_never_reports_a_best_that_meets_the_bound():
     p = load_plant("buck-dc-motor")
     d = as_design("reso", plant=p, wc=50.0, wo=10000.0, wr=(4 * math.pi,))
     # the bounds the tuner once gave every plant (50 dB, 0.2 1/s): the exact check keeps failing here
-    spec = T.TuneSpec(ts=5e-5, free=("wo", "wr", "wc"), max_noise_gain_db=50.0, min_decay=0.2).resolved(p, d)
+    spec = T.resolve_spec(T.TuneSpec(ts=5e-5, free=("wo", "wr", "wc"), max_noise_gain_db=50.0, min_decay=0.2), p, d)
     try:
         res = T.tune(spec, d, n_starts=2)
     except T.InfeasibleSpec as e:
@@ -957,7 +958,8 @@ def test_infeasibility_best_reachable_is_not_below_the_start_design():
     p = load_plant("buck-dc-motor")
     d = as_design("reso", plant=p, wc=50.0, wo=5000.0, wr=(4 * math.pi,))
     # the bounds the tuner once gave every plant (with the rules, 55.3 dB, the disk margin 0.3 is reachable)
-    spec = T.TuneSpec(ts=5e-5, free=("wo",), min_disk_margin=0.3, max_noise_gain_db=50.0, min_decay=0.2).resolved(p, d)
+    spec = T.resolve_spec(T.TuneSpec(ts=5e-5, free=("wo",), min_disk_margin=0.3, max_noise_gain_db=50.0,
+                                     min_decay=0.2), p, d)
     start = {c.name: c for c in T.constraint_values(d, spec)}  # the start design meets all but the disk margin
     assert [n for n, c in start.items() if not c.holds] == ["disk_margin"] and margins(d, ts=5e-5).stable
     with pytest.raises(T.InfeasibleSpec) as ei:
@@ -1005,7 +1007,7 @@ def test_exp1_comparison_uses_one_reference_for_both_designs():
     assert p.defaults.reference_hz is None
     tuned = Design(plant=p, wc=2.0, wo=40.0, wr=(15.0,))
     base = tuned.replace(wr=(25.0,))
-    spec = T.TuneSpec(ts=1e-3).resolved(p, tuned)
+    spec = T.resolve_spec(T.TuneSpec(ts=1e-3), p, tuned)
     assert spec.w_ref == 15.0
     cmp = T.exp1_comparison(SimpleNamespace(design=tuned, baseline=base, spec=spec), amplitude=0.1)
     assert cmp.reference_hz == pytest.approx(15.0 / (2 * math.pi), rel=1e-15)

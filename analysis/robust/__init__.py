@@ -39,6 +39,7 @@ from ...design import Design, InputError
 from ...design._validate import integer_at_least, positive
 from ...design.uncertainty import Uncertainty
 from ..frequency import margins
+from ..tuning.resolve import resolve_spec
 from ..tuning.spec import TuneSpec
 from ..tuning.verify import constraint_values
 
@@ -441,7 +442,7 @@ def robust(design: Design, uncertainty: Uncertainty, n_samples: int, *, ts: floa
     if spec is not None:
         if spec.ts != ts:
             raise InputError(f"the spec's ts ({spec.ts!r} s) must equal the analysed loop's ts ({ts!r} s)")
-        spec = spec.resolved(design.plant, design)
+        spec = resolve_spec(spec, design.plant, design)
     if ts is not None:
         design.discretize(ts, method=method)  # validates ts (Nyquist, wo·ts) before any work
     if simulate:

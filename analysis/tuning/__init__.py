@@ -5,7 +5,10 @@ parameters, over the *symbolic* controller transfer function with the closed-for
 package, one topic per module:
 
 ``spec``
-    :class:`TuneSpec`: constraints, objective and solver options (its field names are the TOML and CLI keys).
+    :class:`TuneSpec`: :class:`ConstraintBounds`, :class:`ObjectiveOptions` and :class:`SolverOptions` (IPOPT's
+    options among them); each field declared once with its TOML key, flag, limit and help (:class:`Key`).
+``resolve``
+    :func:`resolve_spec`: the fields that follow the plant, filled for a plant and a start design (:data:`RULES`).
 ``constraints``
     One class per constraint behind one protocol (:class:`~.constraints.Constraint`): ``disk_margin``,
     ``gm_upper``, ``gm_lower``, ``pm``, ``noise_gain``, ``noise_rms``, ``decay``, ``wo_ts`` — each with its NLP
@@ -13,11 +16,12 @@ package, one topic per module:
 ``objectives``
     ``rejection`` (default), ``tracking`` and ``ise``, each 1 per term for the paper's hand tuning;
     :func:`evaluate` on a dense grid.
-``ops``, ``loop``
-    The numpy/CasADi operations (:data:`NUMPY`, :data:`CASADI`) and the loop's formulas written over them.
+``ops``, ``loop``, ``nlp_loop``
+    The numpy/CasADi operations (:data:`NUMPY`, :data:`CASADI`), the loop's formulas written over them, and the
+    loop's CasADi expressions in the NLP's variables.
 ``nlp``
     The NLP assembled from a list of constraints and an objective.
-``verify``
+``verified``, ``verify``
     Every constraint rechecked by independent paths (exact margin finder, python-control state spaces, a
     refined peak search); a violated constraint raises :class:`VerificationError` — never a result.
 ``infeasibility``
@@ -31,8 +35,11 @@ package, one topic per module:
     that end at a range bound, the :class:`Verdict` against the start design) and the Exp1 comparison
     (:func:`exp1_comparison`).
 
+The names below are loaded on first use (each from its module): ``from eadrc.analysis.tuning import TuneSpec``
+imports :mod:`.spec` alone, no CasADi, SymPy, python-control or matplotlib.
+
 Every constraint field of :class:`TuneSpec` accepts ``None`` (off); nominal stability is always imposed. The
-ranges and frequencies that depend on the plant follow it (:meth:`TuneSpec.resolved`, :data:`RULES`): the tuner
+ranges and frequencies that depend on the plant follow it (:func:`resolve_spec`, :data:`RULES`): the tuner
 serves any plant of :mod:`eadrc.design.plant` (a measured response: the frequency-domain constraints only).
 
 Examples
@@ -43,140 +50,38 @@ Examples
 ['disk_margin', 'noise_gain', 'decay']
 """
 
-from ...design import PAPER_WR
-from .candidates import Candidate, Candidates
-from .constraints import (
-    CONSTRAINTS,
-    RAY_KAPPA,
-    Constraint,
-    ConstraintValue,
-    Decay,
-    DiskGuarantee,
-    DiskMargin,
-    GmLower,
-    GmUpper,
-    NoiseGain,
-    NoiseRms,
-    Pm,
-    Stability,
-    WoTs,
-    disk_gm_db,
-    ray_gap,
-    ray_start,
-    ray_value,
-)
-from .loop import (
-    Problem,
-    char_poly,
-    margin_grid,
-    plant_response,
-    quantities,
-    routh_first_column,
-    shift_scale_matrix,
-    z_plane,
-)
-from .nlp import Nlp, build_nlp, make_nlp
-from .objectives import ISE_AMPLITUDE, ISE_DOUBLINGS, ISE_DT, OBJECTIVE_TYPES, Evaluation, evaluate, ise
-from .ops import CASADI, NUMPY, ArrayOps
-from .result import (
-    EXP1_KEYS,
-    Exp1Comparison,
-    GridSearchResult,
-    ParameterAtBound,
-    TuneResult,
-    Verdict,
-    baseline_label,
-    constraint_unit,
-    exp1_comparison,
-    is_paper_hand_tuning,
-)
-from .solve import VERIFY_REFINEMENTS, grid_search, tune, verification_frequencies
-from .spec import (
-    CONSTRAINT_FIELDS,
-    DECAY_FRACTION,
-    FREE_NAMES,
-    FROM_PLANT,
-    NOISE_GAIN_HEADROOM_DB,
-    OBJECTIVES,
-    PLANT_FIELDS,
-    RULES,
-    InfeasibleSpec,
-    TuneSpec,
-    VerificationError,
-    spec_units,
-)
-from .verify import constraint_values, peak_abs, verify
+from __future__ import annotations
 
-__all__ = [
-    "TuneSpec",
-    "ConstraintValue",
-    "TuneResult",
-    "Verdict",
-    "Candidate",
-    "Candidates",
-    "Evaluation",
-    "InfeasibleSpec",
-    "VerificationError",
-    "tune",
-    "evaluate",
-    "verify",
-    "grid_search",
-    "GridSearchResult",
-    "disk_gm_db",
-    "DiskGuarantee",
-    "constraint_values",
-    "ise",
-    "exp1_comparison",
-    "Exp1Comparison",
-    "EXP1_KEYS",
-    "FREE_NAMES",
-    "OBJECTIVES",
-    "OBJECTIVE_TYPES",
-    "CONSTRAINT_FIELDS",
-    "CONSTRAINTS",
-    "Constraint",
-    "DiskMargin",
-    "GmUpper",
-    "GmLower",
-    "Pm",
-    "NoiseGain",
-    "NoiseRms",
-    "Decay",
-    "Stability",
-    "WoTs",
-    "RAY_KAPPA",
-    "ray_start",
-    "ray_value",
-    "ray_gap",
-    "margin_grid",
-    "Problem",
-    "quantities",
-    "z_plane",
-    "char_poly",
-    "shift_scale_matrix",
-    "routh_first_column",
-    "peak_abs",
-    "Nlp",
-    "build_nlp",
-    "make_nlp",
-    "ArrayOps",
-    "NUMPY",
-    "CASADI",
-    "ISE_DT",
-    "ISE_DOUBLINGS",
-    "ISE_AMPLITUDE",
-    "PAPER_WR",
-    "FROM_PLANT",
-    "spec_units",
-    "constraint_unit",
-    "NOISE_GAIN_HEADROOM_DB",
-    "DECAY_FRACTION",
-    "PLANT_FIELDS",
-    "RULES",
-    "ParameterAtBound",
-    "baseline_label",
-    "is_paper_hand_tuning",
-    "VERIFY_REFINEMENTS",
-    "verification_frequencies",
-    "plant_response",
-]
+import importlib
+
+_EXPORTS = {
+    "spec": ("TuneSpec", "ConstraintBounds", "ObjectiveOptions", "SolverOptions", "Key", "InfeasibleSpec",
+             "VerificationError", "FREE_NAMES", "OBJECTIVES", "CONSTRAINT_FIELDS", "PLANT_FIELDS", "FROM_PLANT",
+             "spec_units"),
+    "resolve": ("resolve_spec", "RULES", "NOISE_GAIN_HEADROOM_DB", "DECAY_FRACTION"),
+    "candidates": ("Candidate", "Candidates"),
+    "constraints": ("CONSTRAINTS", "RAY_KAPPA", "Constraint", "ConstraintValue", "Decay", "DiskGuarantee",
+                    "DiskMargin", "GmLower", "GmUpper", "NoiseGain", "NoiseRms", "Pm", "Stability", "WoTs",
+                    "constraints_of", "disk_gm_db", "ray_gap", "ray_start", "ray_value"),
+    "loop": ("Problem", "char_poly", "margin_grid", "plant_response", "quantities", "routh_first_column",
+             "shift_scale_matrix", "z_plane"),
+    "nlp": ("Nlp", "build_nlp", "make_nlp"),
+    "objectives": ("ISE_AMPLITUDE", "ISE_DOUBLINGS", "ISE_DT", "OBJECTIVE_TYPES", "Evaluation", "evaluate", "ise"),
+    "ops": ("CASADI", "NUMPY", "ArrayOps"),
+    "result": ("EXP1_KEYS", "Exp1Comparison", "GridSearchResult", "ParameterAtBound", "TuneResult", "Verdict",
+               "baseline_label", "constraint_unit", "exp1_comparison", "is_paper_hand_tuning"),
+    "solve": ("VERIFY_REFINEMENTS", "grid_search", "tune", "verification_frequencies"),
+    "verified": ("peak_abs",),
+    "verify": ("constraint_values",),
+}
+"""Each module and the names it gives the package."""
+_WHERE = {name: mod for mod, names in _EXPORTS.items() for name in names}
+_WHERE["PAPER_WR"] = "...design"
+__all__ = [*_WHERE]
+
+
+def __getattr__(name: str):
+    mod = _WHERE.get(name)
+    if mod is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    return getattr(importlib.import_module(f".{mod}" if mod[0] != "." else mod, __name__), name)

@@ -9,10 +9,10 @@ from typing import TYPE_CHECKING, Any, ClassVar
 
 if TYPE_CHECKING:
     from ...design.plant import PlantBase
-    from .nlp import NlpLoop
+    from .nlp_loop import NlpLoop
     from .objectives import Evaluation
     from .spec import TuneSpec
-    from .verify import VerifiedLoop
+    from .verified import VerifiedLoop
 
 __all__ = ["Constraint", "Rows", "Push", "ConstraintValue"]
 

@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import casadi as ca
 import numpy as np
@@ -44,9 +45,12 @@ from ...design._validate import positive
 from .base import Constraint, ConstraintValue, Push, Rows
 from .rays import RAY_KAPPA, GmLower, GmUpper, Pm, ray_gap, ray_start, ray_value
 
+if TYPE_CHECKING:
+    from .spec import TuneSpec
+
 __all__ = ["Constraint", "Rows", "Push", "ConstraintValue", "DiskMargin", "GmUpper", "GmLower", "Pm", "NoiseGain",
            "NoiseRms", "Decay", "Stability", "WoTs", "CONSTRAINTS", "RAY_KAPPA", "ray_start", "ray_value",
-           "ray_gap", "DiskGuarantee", "disk_gm_db"]
+           "ray_gap", "DiskGuarantee", "disk_gm_db", "constraints_of"]
 
 
 def _slack(expr) -> Push:
@@ -139,6 +143,10 @@ class NoiseRms(Constraint):
         return _slack(self._expr(loop) - t)
 
     def verified(self, vl):
+        if not vl.spec.ts:  # the continuous loop: the dense-grid integral
+            from .objectives import evaluate
+
+            return evaluate(vl.design, vl.spec).noise_rms
         return vl.noise_rms(self.std)
 
     def tighten(self, target, value):
@@ -201,6 +209,13 @@ class WoTs(Constraint):
 
 CONSTRAINTS: tuple[type[Constraint], ...] = (DiskMargin, GmUpper, GmLower, Pm, NoiseGain, NoiseRms, Decay, WoTs)
 """The reported constraints, in report order (:class:`Stability` is the NLP's alone)."""
+
+
+def constraints_of(spec: TuneSpec) -> tuple[Constraint, ...]:
+    """The constraint objects ``spec`` imposes, in report order (:data:`CONSTRAINTS`; ``spec`` resolved)."""
+    spec.require_resolved("constraints_of(spec)")
+    return tuple(c for c in (k.from_spec(spec) for k in CONSTRAINTS) if c is not None)
+
 
 @dataclass(frozen=True)
 class DiskGuarantee:

@@ -25,7 +25,7 @@ import numpy as np
 
 from ...design import Design
 from .candidates import Candidate, Candidates
-from .constraints import Constraint
+from .constraints import Constraint, constraints_of
 from .loop import Problem
 from .nlp import Nlp, build_nlp, nlp_constraints, starts
 from .spec import InfeasibleSpec
@@ -228,7 +228,7 @@ def analyse_infeasibility(prob: Problem, w: np.ndarray, norm: dict, candidates: 
         of ``candidates``, wherever it was verified).
     """
     say = say or (lambda _msg: None)
-    pushed = [c for c in prob.spec.constraints() if c.pushable]
+    pushed = [c for c in constraints_of(prob.spec) if c.pushable]
     grid = analysis_points(prob)
     searches = []
     for c in pushed:

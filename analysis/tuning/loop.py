@@ -117,7 +117,7 @@ class Problem:
     """
 
     def __init__(self, spec: TuneSpec, base: Design, scenarios: Sequence[PlantBase] = ()):
-        spec = spec.resolved(base.plant, base)
+        spec.require_resolved("Problem")
         self.spec, self.base = spec, base
         self.plant = base.plant
         plants = [base.plant]

@@ -11,79 +11,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import cached_property
 
 import casadi as ca
 import numpy as np
 
-from .constraints import RAY_KAPPA, Constraint, Push, Rows, Stability
-from .loop import (
-    LoopQuantities,
-    Problem,
-    char_poly,
-    margin_grid,
-    noise_weights,
-    quantities,
-    routh_first_column,
-    routh_scale,
-    shift_scale_matrix,
-    z_plane,
-)
+from .constraints import RAY_KAPPA, Constraint, Push, Rows, Stability, constraints_of
+from .loop import Problem
+from .nlp_loop import NlpLoop
 from .objectives import objective_of
 from .ops import CASADI
 
-__all__ = ["NlpLoop", "Nlp", "build_nlp", "make_nlp", "nlp_constraints", "starts", "NLP_CACHE_SIZE"]
-
-
-class NlpLoop:
-    """The loop's CasADi expressions in the log-variables ``x``, built when a constraint asks for them.
-
-    Attributes
-    ----------
-    prob : Problem
-    w : ndarray
-        The frequency grid.
-    x : casadi.SX
-        The log-variables; ``v`` the parameter values.
-    kappa : float
-        The ray constraints' grid-spacing factor (:data:`~.constraints.RAY_KAPPA`).
-    x : casadi.SX, optional
-        Log-variables to build on (the scenarios of one NLP share them); new symbols when omitted.
-    """
-
-    def __init__(self, prob: Problem, w: np.ndarray, kappa: float = RAY_KAPPA, x=None):
-        self.prob, self.w, self.kappa = prob, w, kappa
-        self.x = ca.SX.sym("x", len(prob.free)) if x is None else x
-        self.v = prob.values(self.x, CASADI)
-
-    @cached_property
-    def q(self) -> LoopQuantities:
-        """The squared magnitudes on the grid."""
-        return quantities(self.prob, self.v, self.w, CASADI)
-
-    @cached_property
-    def z(self) -> tuple:
-        """Re, Im of ``Z = S − T`` on the margin grid (:func:`~.loop.margin_grid`)."""
-        return z_plane(self.prob, self.v, margin_grid(self.prob.spec, self.prob.base.plant), CASADI)
-
-    @cached_property
-    def noise_weights(self) -> np.ndarray:
-        """The noise-RMS trapezoid weights on the grid."""
-        return noise_weights(self.prob.spec, self.w)
-
-    @cached_property
-    def _char_poly(self) -> list:
-        return char_poly(self.prob, self.v)
-
-    def routh(self, sigma):
-        """The Routh array's first column (after the first entry) of the characteristic polynomial shifted by
-        ``σ`` (a float or a CasADi symbol) and frequency-scaled by :func:`~.loop.routh_scale` (50 rad/s for the ECP
-        205a's hand design): all > 0 ⇔ every pole left of −σ."""
-        cp = self._char_poly
-        deg = len(cp) - 1
-        q = ca.mtimes(shift_scale_matrix(deg, sigma, routh_scale(self.prob.base), CASADI), ca.vertcat(*cp))
-        q = q / q[0]
-        return ca.vertcat(*routh_first_column([q[i] for i in range(deg + 1)])[1:])
+__all__ = ["Nlp", "build_nlp", "make_nlp", "nlp_constraints", "starts", "NLP_CACHE_SIZE"]
 
 
 @dataclass
@@ -156,7 +94,7 @@ def nlp_constraints(spec, plant=None) -> tuple[Constraint, ...]:
     """The constraints of the NLP: the spec's, and :class:`~.constraints.Stability` without a decay margin (not
     for a ``plant`` without a model: its stability is verified by the Nyquist count of the margin finder)."""
     stab = Stability.from_spec(spec) if plant is None or plant.has_model else None
-    return tuple(c for c in (*spec.constraints(), stab) if c is not None)
+    return tuple(c for c in (*constraints_of(spec), stab) if c is not None)
 
 
 class _Rows:
@@ -200,8 +138,8 @@ def make_nlp(prob: Problem, w: np.ndarray, norm: dict, *, drop: str | None = Non
         Internal targets by constraint name (default: the bounds).
     """
     targets = targets or {}
-    loop = NlpLoop(prob, w)
-    loops = [loop] + [NlpLoop(q, w, x=loop.x) for q in prob.scenario_problems()[1:]]
+    loop = NlpLoop(prob, w, RAY_KAPPA)
+    loops = [loop] + [NlpLoop(q, w, RAY_KAPPA, x=loop.x) for q in prob.scenario_problems()[1:]]
     rows = _Rows()
     pushed, p = None, None
     for c in nlp_constraints(prob.spec, prob.plant):
@@ -222,8 +160,8 @@ def make_nlp(prob: Problem, w: np.ndarray, norm: dict, *, drop: str | None = Non
         rows.add("slack", p.slack.expr, p.slack.lo, p.slack.hi)
         lbx, ubx = np.append(lbx, p.t_bounds[0]), np.append(ubx, p.t_bounds[1])
     G = ca.vertcat(*rows.g)
-    opts = {"ipopt.print_level": 5 if verbose else 0, "ipopt.sb": "yes", "print_time": False, "ipopt.max_iter": 300,
-            "ipopt.tol": 1e-8, "ipopt.acceptable_tol": 1e-6}
+    opts = {"ipopt.print_level": 5 if verbose else 0, "ipopt.sb": "yes", "print_time": False,
+            **prob.spec.ipopt_options()}
     if prob.spec.objective == "ise":  # the doubling graph's exact Hessian costs more than it saves
         opts["ipopt.hessian_approximation"] = "limited-memory"
     solver = ca.nlpsol("tune", "ipopt", {"x": x, "f": f, "g": G}, opts)

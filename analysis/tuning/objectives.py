@@ -99,12 +99,14 @@ def ise(design: Design, w_ref: float | None = None) -> float:
     """The ISE objective's value for ``design`` (closed-form gains): ∫_0^T e² dt [output unit² s], T = 4.1 s.
 
     ``w_ref`` [rad/s]: the reference frequency (None: the tuner's default for the design's plant,
-    :meth:`~.spec.TuneSpec.resolved`; the ECP 205a: 2π·2.44 rad/s)."""
+    :func:`~.resolve.resolve_spec`; the ECP 205a: 2π·2.44 rad/s)."""
     if design.poles is not None:
         raise InputError("design.poles must be None for ise (closed-form gains)")
     design.plant.require_model("the ISE objective")
     if w_ref is None:
-        w_ref = TuneSpec().resolved(design.plant, design).w_ref
+        from .resolve import resolve_spec
+
+        w_ref = resolve_spec(TuneSpec(), design.plant, design).w_ref
     fn = _ise_function(design.observer, design.plant, float(w_ref))
     return float(fn(design.wc, design.wo, *design.wr, design.b0))
 
@@ -193,11 +195,13 @@ def evaluate(design: Design, spec: TuneSpec, n_dense: int = 20000) -> Evaluation
 
     The formulas are those of the closed-form gains (all observer poles at −ω_o); a design with explicit
     ``poles`` is rejected (use :func:`~.verify.constraint_values`, which is numeric). A spec with fields that
-    follow the plant is resolved against ``design`` (:meth:`TuneSpec.resolved`). ``decay`` is nan for a plant
+    follow the plant is resolved against ``design`` (:func:`~.resolve.resolve_spec`). ``decay`` is nan for a plant
     without a model."""
     if design.poles is not None:
         raise InputError("design.poles must be None for evaluate (closed-form gains); use constraint_values")
-    spec = spec.resolved(design.plant, design)
+    from .resolve import resolve_spec
+
+    spec = resolve_spec(spec, design.plant, design)
     prob = Problem(spec.replace(free=("wo",)), design)
     v = prob.values([math.log(design.wo)])
     w = dense_grid(spec, n_dense, design.plant)

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from .base import ConstraintValue
+from .constraints import constraints_of
 from .result import ScenarioCheck
 from .verify import constraint_values
 
@@ -171,7 +172,7 @@ def _pass_rate(label: str, design: Design, spec: TuneSpec, uncertainty: Uncertai
     from ..robust import robust
 
     res = robust(design, uncertainty, samples, ts=spec.ts, spec=spec)
-    names = [c.name for c in spec.constraints()]
+    names = [c.name for c in constraints_of(spec)]
     failures = {"stability": 0, **{n: 0 for n in names}}
     for smp in res.samples:
         failures["stability"] += not smp.stable

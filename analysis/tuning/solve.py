@@ -37,10 +37,12 @@ from ...design import Design
 from ...design._validate import InputError, integer_at_least
 from ...design.limits import check
 from .candidates import Candidates
+from .constraints import constraints_of
 from .infeasibility import analyse_infeasibility
 from .loop import Problem, quantities
 from .nlp import Nlp, build_nlp, nlp_constraints, starts
 from .objectives import dense_grid, evaluate
+from .resolve import resolve_spec
 from .result import GridSearchResult, ParameterAtBound, ScenarioCheck, TuneResult, Verdict, baseline_label
 from .scenarios import scenario_checks, scenario_values, worst_values
 from .spec import InfeasibleSpec, TuneSpec, VerificationError, python_scalar
@@ -125,7 +127,7 @@ def _from_analysis(prob: Problem, w0: np.ndarray, w: np.ndarray, norm: dict, tar
 def _tighten(d: Design, spec: TuneSpec, targets: dict, plants: Sequence[PlantBase] = ()) -> list[str]:
     """Tighten the targets of the constraints whose verified values miss their bounds (on the worst scenario of
     ``plants``; none: ``d``'s own plant); their names."""
-    by_name = {c.name: c for c in spec.constraints()}
+    by_name = {c.name: c for c in constraints_of(spec)}
     tightened = []
     for v in worst_values(scenario_values(d, spec, plants or (d.plant,))):
         if v.holds:
@@ -163,7 +165,7 @@ def tune(spec: TuneSpec | Design | None = None, design: Design | TuneSpec | None
     ----------
     spec : TuneSpec, optional
         Constraints, objective and settings (default :class:`TuneSpec()`); resolved against the start design's
-        plant (:meth:`TuneSpec.resolved`).
+        plant (:func:`~.resolve.resolve_spec`).
     design : Design, optional
         Start and fixed values of the parameters that are not free; the baseline the result is compared to. Its
         ``plant`` is the plant tuned for (any kind; a measured response: the frequency-domain constraints only).
@@ -197,7 +199,7 @@ def tune(spec: TuneSpec | Design | None = None, design: Design | TuneSpec | None
     spec, design = _spec_and_design(spec, design)
     user_start = design is not None
     base = design or Design()
-    spec = (spec or TuneSpec()).resolved(base.plant, base)
+    spec = resolve_spec(spec or TuneSpec(), base.plant, base)
     n_starts = int(check("n_starts", python_scalar(n_starts), "n_starts"))
     say = progress or (lambda _msg: None)
     prob = Problem(spec, base, tuple(scenarios or ()))
@@ -266,7 +268,7 @@ def _rounds(prob: Problem, w: np.ndarray, norm: dict, x0s: list[np.ndarray], tar
         for p in prob.plants:
             ds = d if p == d.plant else d.replace(plant=p)
             ev = evaluate(ds, spec)
-            miss = [c.name.replace("_", " ") for c in spec.constraints() if c.misses_dense(ev, targets[c.name])]
+            miss = [c.name.replace("_", " ") for c in constraints_of(spec) if c.misses_dense(ev, targets[c.name])]
             if miss:
                 missed += [m for m in miss if m not in missed]
                 extra.append(peak_frequencies(ds, spec))
@@ -382,7 +384,7 @@ def verification_frequencies(d: Design, spec: TuneSpec) -> np.ndarray:
 
 def peak_frequencies(d: Design, spec: TuneSpec, n_dense: int = 20000) -> np.ndarray:
     """The dense-grid frequencies of the largest ``|S − T|`` and ``|Gn|`` (above the noise corner), ±0.1 %."""
-    spec = spec.resolved(d.plant, d)
+    spec = resolve_spec(spec, d.plant, d)
     prob = Problem(spec.replace(free=("wo",)), d)
     v = prob.values([math.log(d.wo)])
     w = dense_grid(spec, n_dense, d.plant)
@@ -412,7 +414,7 @@ def grid_search(spec: TuneSpec, design: Design | None = None, n: int = 50) -> Gr
     """
     n = integer_at_least("n", python_scalar(n), 2)
     base = design or Design()
-    spec = spec.resolved(base.plant, base).replace(free=("wo", "wr"))
+    spec = resolve_spec(spec, base.plant, base).replace(free=("wo", "wr"))
     prob = Problem(spec, base)
     nlp = build_nlp(prob, spec.grid(base.plant), evaluate(base, spec).terms)
     lo, hi = prob.bounds()

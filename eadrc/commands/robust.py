@@ -171,11 +171,12 @@ def robust_units(job) -> dict[str, str]:
     """The units of every number of the ``--json`` document and the ``--out`` rows (in the ECP 205a's words;
     :func:`eadrc.export.with_plant` rewrites them into the plant's)."""
     from eadrc.analysis.robust import MARGIN_KEYS, PERCENTILES
+    from eadrc.analysis.tuning.constraints import constraints_of
     from eadrc.export import B0_UNIT, MARGINS_UNITS, METRIC_UNITS
 
     margin = {k: MARGINS_UNITS[k] for k in MARGIN_KEYS}
     plant = job.design.plant
-    cons = {c.name: (c.unit_for(plant) or "1") for c in job.spec.constraints()} if job.spec is not None else {}
+    cons = {c.name: (c.unit_for(plant) or "1") for c in constraints_of(job.spec)} if job.spec is not None else {}
     params = {d.key: _param_unit(job.uncertainty.nominal, d.key) for d in job.uncertainty.distributions}
     named = {**margin, **{f"constraint.{k}": u for k, u in cons.items()},
              **({f"metric.{k}": u for k, u in METRIC_UNITS.items()} if job.simulate else {})}
@@ -323,10 +324,11 @@ def run(args) -> int:
 
 def _execute(args, design, unc, n, ts, spec, duration, batch, workers, scheduler, plot, out_path) -> int:
     from eadrc.analysis.robust import RobustJob, robust
+    from eadrc.analysis.tuning.resolve import resolve_spec
     from eadrc.export import with_plant
 
     nord = design.observer.n
-    job = RobustJob(design, unc, ts, "zoh", spec.resolved(design.plant, design), args.simulate, duration)
+    job = RobustJob(design, unc, ts, "zoh", resolve_spec(spec, design.plant, design), args.simulate, duration)
     units = robust_units(job)
     keep = MAX_JSON_SAMPLES if args.json else (min(n, 2000) if plot is not None else 0)
     with Outputs() as outputs:

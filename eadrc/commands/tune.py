@@ -27,7 +27,7 @@ verified constraint values) and ``out_of_sample``. An ``[uncertainty]`` table wi
 
 The plant is the file's ``[plant]`` table or ``--plant NAME|FILE.toml`` (not both: an error), else the ECP 205a.
 ``[design]`` values the plant has no default for are required; the tuner's ranges and frequencies follow the plant
-(:meth:`eadrc.analysis.tuning.TuneSpec.resolved`). Constraint keys set to ``false`` switch that constraint off
+(:func:`eadrc.analysis.tuning.resolve_spec`). Constraint keys set to ``false`` switch that constraint off
 (e.g. ``max_noise_gain_db = false``).
 
 ``--emit-c DIR`` writes the controller that the Exp1 comparison simulates: the tuned design discretised at
@@ -354,14 +354,14 @@ def build(args) -> TuneJob:
     """The tuning job from the file and the flags (flags override the file).
 
     Every value is checked (type, limits) before the tuner runs; an error names the flag (``--ts``) or the key
-    (``tune.ts``). The spec is resolved against the start design's plant (:meth:`TuneSpec.resolved`).
+    (``tune.ts``). The spec is resolved against the start design's plant (:func:`~eadrc.analysis.tuning.resolve_spec`).
 
     Raises
     ------
     CliError, InputError
         A value of the wrong type or out of range, named by its flag or key.
     """
-    from eadrc.analysis.tuning import TuneSpec
+    from eadrc.analysis.tuning import TuneSpec, resolve_spec
 
     data = read_spec_file(args.file) if args.file else {}
     kw: dict = {}
@@ -376,7 +376,7 @@ def build(args) -> TuneJob:
     design = _start_design(dict(data.get("design", {})), kw, names, plant, args)
     uncertainty = _uncertainty(data, design.plant, counts, names)
     try:
-        spec = TuneSpec(**kw).resolved(design.plant, design)
+        spec = resolve_spec(TuneSpec(**kw), design.plant, design)
     except InputError as exc:  # name the flag or the key the value came from
         msg = str(exc)
         key = msg.split(" ", 1)[0]
