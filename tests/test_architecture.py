@@ -59,25 +59,27 @@ def _is_type_checking(test: ast.expr) -> bool:
         isinstance(test, ast.Attribute) and test.attr == "TYPE_CHECKING")
 
 
-def _import_nodes(tree: ast.AST) -> Iterator[ast.Import | ast.ImportFrom]:
-    """Every import in ``tree``, at any depth, except the bodies of ``if TYPE_CHECKING:``."""
+def _import_nodes(tree: ast.AST, type_checking: bool = False) -> Iterator[ast.Import | ast.ImportFrom]:
+    """Every import in ``tree``, at any depth, except the bodies of ``if TYPE_CHECKING:`` (unless
+    ``type_checking``)."""
     stack = [tree]
     while stack:
         node = stack.pop()
         if isinstance(node, (ast.Import, ast.ImportFrom)):
             yield node
         children = list(ast.iter_child_nodes(node))
-        if isinstance(node, ast.If) and _is_type_checking(node.test):
+        if isinstance(node, ast.If) and _is_type_checking(node.test) and not type_checking:
             children = node.orelse
         stack.extend(children)
 
 
-def imports_of(module: str) -> list[Import]:
-    """The imports ``module`` runs, resolved to module names (own modules by their full dotted name)."""
+def imports_of(module: str, type_checking: bool = False) -> list[Import]:
+    """The imports ``module`` runs (``type_checking``: and those for the type checker only), resolved to module
+    names (own modules by their full dotted name)."""
     path = FILES[module]
     package = module if path.name == "__init__.py" else module.rpartition(".")[0]
     out = []
-    for node in _import_nodes(ast.parse(path.read_text(encoding="utf-8"), str(path))):
+    for node in _import_nodes(ast.parse(path.read_text(encoding="utf-8"), str(path)), type_checking):
         if isinstance(node, ast.Import):
             out += [Import(alias.name, node.lineno) for alias in node.names]
             continue
@@ -163,6 +165,74 @@ def test_the_reader_sees_function_level_imports_and_skips_type_checking_ones():
 
 def test_import_graph_is_acyclic():
     assert find_cycle(GRAPH) is None, " -> ".join(find_cycle(GRAPH))
+
+
+TUNING = "eadrc.analysis.tuning"
+
+
+def test_the_tuning_package_has_no_cycle_even_with_type_checking_imports():
+    """Inside the tuner every import counts, function-level and ``if TYPE_CHECKING:`` ones too: the spec at the
+    bottom, the constraints above it, the verification and the solver on top (no module needs one above it)."""
+    inside = [m for m in FILES if m.startswith(TUNING + ".")]
+    graph = {m: sorted({t for i in imports_of(m, type_checking=True) if (t := own(i.target)) and t != m
+                        and t.startswith(TUNING + ".")}) for m in inside}
+    assert "eadrc.analysis.tuning.spec" in graph and not graph["eadrc.analysis.tuning.spec"]
+    assert find_cycle(graph) is None, " -> ".join(find_cycle(graph))
+
+
+def _module_level(tree: ast.Module) -> Iterator[ast.stmt]:
+    """The statements that run when the module is imported (not in functions; class bodies and the branches of
+    module-level ``if``/``try``/``with`` included; ``if __name__ == "__main__":`` left out)."""
+    stack: list[ast.stmt] = list(reversed(tree.body))
+    while stack:
+        node = stack.pop()
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            continue
+        if isinstance(node, ast.If) and ast.unparse(node.test) in ("__name__ == '__main__'",):
+            continue
+        yield node
+        inner = [s for name in ("body", "orelse", "finalbody") for s in getattr(node, name, None) or []]
+        inner += [s for h in getattr(node, "handlers", None) or [] for s in h.body]
+        stack.extend(reversed(inner))
+
+
+def registrations(module: str) -> list[str]:
+    """Module-level statements of ``module`` that act on something else at import: a bare call (its only purpose
+    is a side effect, e.g. registering into another module) or an assignment into an imported name."""
+    path = FILES[module]
+    tree = ast.parse(path.read_text(encoding="utf-8"), str(path))
+    imported = {(a.asname or a.name).split(".")[0] for n in _import_nodes(tree, True) for a in n.names}
+    out = []
+    for node in _module_level(tree):
+        if isinstance(node, ast.Expr) and isinstance(node.value, ast.Call):
+            out.append(f"{node.lineno}: {ast.unparse(node)}")
+        targets = node.targets if isinstance(node, ast.Assign) else [node.target] if isinstance(
+            node, (ast.AugAssign, ast.AnnAssign)) else []
+        for t in targets:
+            base = t
+            while isinstance(base, (ast.Attribute, ast.Subscript)):
+                base = base.value
+            if base is not t and isinstance(base, ast.Name) and base.id in imported:
+                out.append(f"{node.lineno}: {ast.unparse(node)}")
+    return out
+
+
+@pytest.mark.parametrize("module", sorted(FILES))
+def test_no_registration_at_import(module):
+    """Importing a module changes nothing elsewhere: who needs a function imports it (no module fills another's
+    table when it is imported)."""
+    assert not registrations(module), f"{module}: {registrations(module)}"
+
+
+def test_the_registration_finder_finds_one(tmp_path):
+    src = "from .spec import register, TABLE\nregister(f)\nTABLE[:] = [f]\nif __name__ == '__main__':\n    main()\n"
+    f = tmp_path / "m.py"
+    f.write_text(src)
+    FILES["tmp.m"] = f
+    try:
+        assert registrations("tmp.m") == ["2: register(f)", "3: TABLE[:] = [f]"]
+    finally:
+        del FILES["tmp.m"]
 
 
 def test_the_cycle_finder_finds_a_cycle():

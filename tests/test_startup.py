@@ -60,6 +60,18 @@ def test_margins_imports_neither_sympy_nor_control_and_prints_the_margins():
     assert row["gm_upper_db"] == pytest.approx(11.02, abs=0.01)
 
 
+def test_the_tuner_spec_imports_no_heavy_library():
+    """``TuneSpec`` (and its parts, keys and limits) is for writing a specification: no CasADi, SymPy,
+    python-control or matplotlib until something is tuned."""
+    code = ("import sys\nfrom eadrc.analysis.tuning import ConstraintBounds, TuneSpec\n"
+            "from eadrc.analysis.tuning.spec import markdown_table\n"
+            "TuneSpec(ts=1e-3, min_decay=0.5, free=['wo']), ConstraintBounds(), markdown_table()\n"
+            "print(sorted(m for m in ('casadi', 'sympy', 'control', 'matplotlib') if m in sys.modules))")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=120)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert proc.stdout.strip() == "[]"
+
+
 def test_derive_is_the_command_that_imports_sympy():
     names, out = imported_modules(["derive", "--format", "json"])
     assert "sympy" in names

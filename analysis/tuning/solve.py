@@ -28,7 +28,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -207,47 +207,71 @@ def tune(spec: TuneSpec | Design | None = None, design: Design | TuneSpec | None
         say(f"scenario tuning: {len(prob.plants)} plants (the nominal and {len(prob.plants) - 1} more)")
     t0 = time.perf_counter()
     norm = evaluate(base, spec).terms
-    w = spec.grid(base.plant)
-    x0s = starts(prob, n_starts)
-    targets = {c.name: c.bound for c in nlp_constraints(spec, base.plant)}
-    history: list[dict] = []
-    failures: list[tuple[Design, tuple]] = []  # (design, its verified constraint values) of each failed round
-    w0, targets0 = w, dict(targets)
+    path = _MainPath(spec.grid(base.plant), starts(prob, n_starts),
+                     {c.name: c.bound for c in nlp_constraints(spec, base.plant)})
+    w0, targets0 = path.w, dict(path.targets)
     main0 = build_nlp(prob, w0, norm, targets=targets0)
     candidates = Candidates(prob, lambda x: float(main0.ffun(x)))  # every verified point of this tuning
     try:
-        for refinement in range(VERIFY_REFINEMENTS + 1):
-            best, w = _rounds(prob, w, norm, x0s, targets, history, max_refine, say)
-            x, objective = best.x, best.f
-            if not verify_result:
-                break
-            checked = _verified(prob.design(x), spec, prob.plants)
-            if checked is None:
-                break
-            failures.append((prob.design(x), checked[1]))
-            name = checked[0]
-            if refinement == VERIFY_REFINEMENTS:
-                raise _NotFound(_verification_failure(name, spec, failures, prob))
-            extra = verification_frequencies(prob.design(x).replace(plant=prob.plants[checked[2]]), spec)
-            w = np.union1d(w, extra)
-            x0s = [best.x]
-            say(f"verification: {name} fails on the exact check; grid refined around "
-                f"{len(np.unique(np.round(extra, 6))) // REFINE_POINTS or 1} frequency(ies): {len(w)} points "
-                f"(refinement {refinement + 1}/{VERIFY_REFINEMENTS})")
+        x, objective = _main_path(prob, path, norm, max_refine, verify_result, say)
     except _NotFound as exc:
-        x, objective = _from_analysis(prob, w0, w, norm, targets, candidates, say, exc.report)
-    tuned = prob.design(x)
-    verdict = None
+        x, objective = _from_analysis(prob, w0, path.w, norm, path.targets, candidates, say, exc.report)
+    tuned, verdict = prob.design(x), None
     if verify_result:
-        start = candidates.check(prob.start())
-        if start.meets() and not objective < start.objective:
-            say("no verified design beats the start design, which meets every constraint: the result is the start")
-            tuned, objective = base, start.objective
-        verdict = Verdict(start_violations=start.violated() if start.stable else (), start_stable=start.stable,
-                          start_kept=tuned is base, objective=objective, start_objective=start.objective)
-    return _result(spec, base, tuned, objective, norm, n_starts, time.perf_counter() - t0, history, verify_result,
-                   refinements=len(failures), grid_points=len(w), prob=prob,
+        tuned, objective, verdict = _against_start(candidates.check(prob.start()), base, tuned, objective, say)
+    return _result(spec, base, tuned, objective, norm, n_starts, time.perf_counter() - t0, path.history,
+                   verify_result, refinements=len(path.failures), grid_points=len(path.w), prob=prob,
                    label=baseline_label(base, user_start), verdict=verdict)
+
+
+@dataclass
+class _MainPath:
+    """The state of :func:`tune`'s main path: the grid, the starts, the internal targets, the solves so far and
+    the (design, verified constraint values) of each round that failed the exact check."""
+
+    w: np.ndarray
+    x0s: list[np.ndarray]
+    targets: dict
+    history: list[dict] = field(default_factory=list)
+    failures: list[tuple[Design, tuple]] = field(default_factory=list)
+
+
+def _main_path(prob: Problem, path: _MainPath, norm: dict, max_refine: int, verify_result: bool,
+               say: Callable[[str], None]) -> tuple[np.ndarray, float]:
+    """Rounds of solves (:func:`_rounds`), then the exact check; where it fails, the grid is refined there and
+    the rounds run again (at most :data:`VERIFY_REFINEMENTS` times, then :class:`_NotFound`); the best point and
+    its objective (``path`` updated in place)."""
+    spec = prob.spec
+    for refinement in range(VERIFY_REFINEMENTS + 1):
+        best, path.w = _rounds(prob, path.w, norm, path.x0s, path.targets, path.history, max_refine, say)
+        if not verify_result:
+            break
+        checked = _verified(prob.design(best.x), spec, prob.plants)
+        if checked is None:
+            break
+        path.failures.append((prob.design(best.x), checked[1]))
+        name = checked[0]
+        if refinement == VERIFY_REFINEMENTS:
+            raise _NotFound(_verification_failure(name, spec, path.failures, prob))
+        extra = verification_frequencies(prob.design(best.x).replace(plant=prob.plants[checked[2]]), spec)
+        path.w = np.union1d(path.w, extra)
+        path.x0s = [best.x]
+        say(f"verification: {name} fails on the exact check; grid refined around "
+            f"{len(np.unique(np.round(extra, 6))) // REFINE_POINTS or 1} frequency(ies): {len(path.w)} points "
+            f"(refinement {refinement + 1}/{VERIFY_REFINEMENTS})")
+    return best.x, best.f
+
+
+def _against_start(start, base: Design, tuned: Design, objective: float,
+                   say: Callable[[str], None]) -> tuple[Design, float, Verdict]:
+    """The start design (its verified candidate ``start``) against the result: the start itself when it meets
+    every constraint and no verified design beats it; the design, its objective and the :class:`Verdict`."""
+    if start.meets() and not objective < start.objective:
+        say("no verified design beats the start design, which meets every constraint: the result is the start")
+        tuned, objective = base, start.objective
+    verdict = Verdict(start_violations=start.violated() if start.stable else (), start_stable=start.stable,
+                      start_kept=tuned is base, objective=objective, start_objective=start.objective)
+    return tuned, objective, verdict
 
 
 def _rounds(prob: Problem, w: np.ndarray, norm: dict, x0s: list[np.ndarray], targets: dict, history: list[dict],

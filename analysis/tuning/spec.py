@@ -17,6 +17,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import sys
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
@@ -30,7 +31,7 @@ if TYPE_CHECKING:
 
 __all__ = ["TuneSpec", "ConstraintBounds", "ObjectiveOptions", "SolverOptions", "Key", "InfeasibleSpec",
            "VerificationError", "FREE_NAMES", "OBJECTIVES", "CONSTRAINT_FIELDS", "OBJECTIVE_FIELDS", "SOLVER_FIELDS",
-           "PLANT_FIELDS", "FROM_PLANT", "python_scalar", "spec_units", "keys", "markdown_table"]
+           "PLANT_FIELDS", "PARTS", "FROM_PLANT", "python_scalar", "spec_units", "keys", "markdown_table"]
 
 FREE_NAMES = ("wo", "wr", "wc", "b0")
 OBJECTIVES = ("rejection", "tracking", "ise")
@@ -343,7 +344,7 @@ class SolverOptions(_Part):
 
 
 @dataclass(frozen=True)
-class TuneSpec(ObjectiveOptions, SolverOptions, ConstraintBounds):
+class TuneSpec(ConstraintBounds, ObjectiveOptions, SolverOptions):
     """What the tuner must meet and what it optimises: :class:`ConstraintBounds`, :class:`ObjectiveOptions` and
     :class:`SolverOptions` in one frozen object (their fields, flat: ``TuneSpec(ts=1e-3, min_decay=0.5)``).
 
@@ -442,6 +443,8 @@ def keys(part: type = TuneSpec) -> dict[str, Key]:
     return {f.name: f.metadata["key"] for f in dataclasses.fields(part)}
 
 
+PARTS = (ConstraintBounds, SolverOptions, ObjectiveOptions)
+"""The parts of :class:`TuneSpec`, in the order the command line and the README list their keys."""
 CONSTRAINT_FIELDS = tuple(keys(ConstraintBounds))
 """The constraint fields of :class:`TuneSpec`; ``None`` switches the constraint they belong to off."""
 OBJECTIVE_FIELDS = tuple(keys(ObjectiveOptions))
@@ -484,15 +487,19 @@ def _default_text(name: str, key: Key) -> str:
     return "off" if v is None else f"{v:g}" if isinstance(v, float) else str(v)
 
 
-def markdown_table() -> str:
-    """The tuner's TOML keys and flags as a Markdown table (the README shows this text)."""
+def markdown_table(extra: Mapping[str, tuple[Key, str]] | None = None) -> str:
+    """The tuner's TOML keys and flags as a Markdown table: the constraints, the solver options, the objective,
+    then ``extra`` (more keys and their defaults' text, e.g. the command line's job settings)."""
     rows = ["| key | flag | allowed | default | what it is |", "|---|---|---|---|---|"]
-    for name, key in keys().items():
+    items = [(n, k, _default_text(n, k)) for part in PARTS for n, k in keys(part).items()]
+    items += [(n, k, d) for n, (k, d) in (extra or {}).items()]
+    for name, key, default in items:
         if key.section is None:
             continue
         allowed = LIMITS[key.limit].describe().removeprefix("in ") if key.limit else (
             "[lo, hi], 0 < lo < hi" if name.endswith("_range") else
             "names among " + ", ".join(FREE_NAMES) if name == "free" else " \\| ".join(OBJECTIVES))
         flag = f"`{key.flag}`" if key.flag else ""
-        rows.append(f"| `{key.section}.{name}` | {flag} | {allowed} | {_default_text(name, key)} | {key.help} |")
+        what = key.help.replace("|", "\\|")
+        rows.append(f"| `{key.section}.{name}` | {flag} | {allowed} | {default} | {what} |")
     return "\n".join(rows)

@@ -47,28 +47,70 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from eadrc.analysis.tuning.spec import PARTS, Key, TuneSpec, keys
+from eadrc.analysis.tuning.spec import markdown_table as spec_key_table
 from eadrc.cli import CliError, InputError, Outputs, read_toml, warn, warn_unstable
 from eadrc.design._validate import not_text
+from eadrc.design.limits import LIMITS
 
 if TYPE_CHECKING:
-    from eadrc.analysis.tuning import TuneResult, TuneSpec
+    from eadrc.analysis.tuning import TuneResult
     from eadrc.design import Design, DiscreteDesign
     from eadrc.design.uncertainty import Uncertainty
 
 DESIGN_KEYS = ("observer", "wc", "wo", "wr", "b0")
-CONSTRAINT_KEYS = ("min_disk_margin", "min_gm_db", "max_gm_lower_db", "min_pm_deg", "noise_std", "max_noise_rms",
-                   "max_noise_gain_db", "noise_corner", "min_decay", "max_wo_ts")
-TUNE_KEYS = ("ts", "free", "objective", "w_ref", "w_d", "w_lf", "wo_range", "wr_range", "wc_range", "b0_range",
-             "n_grid", "n_starts", "scenarios", "check_samples")
+SPEC_KEYS: dict[str, Key] = {k: v for part in PARTS for k, v in keys(part).items() if v.section is not None}
+"""The :class:`~eadrc.analysis.tuning.TuneSpec` fields a file or a flag sets: their keys (field metadata)."""
+JOB_KEYS: dict[str, Key] = {
+    "n_starts": Key("tune", "--starts", "n_starts", "multi-start runs"),
+    "scenarios": Key("tune", "--scenarios", "scenarios", "scenario tuning on M plants: the nominal and draws 0 ... "
+                                                         "M-2 of the TOML's [uncertainty]"),
+    "check_samples": Key("tune", "--check-samples", "check_samples",
+                         "with --scenarios: out-of-sample draws 0 ... N-1 with the uncertainty's seed + 1 (0: no "
+                         "check)"),
+}
+"""The ``[tune]`` keys of the job rather than of the spec (:class:`TuneJob`), in the same form."""
+JOB_DEFAULTS = {"n_starts": 4, "scenarios": "off (plain tuning)", "check_samples": 1000}
+"""The defaults of :data:`JOB_KEYS`."""
+COUNT_KEYS = ("scenarios", "check_samples")
+"""The scenario-tuning counts of :data:`JOB_KEYS` (read into the job, not the spec)."""
+CONSTRAINT_KEYS = tuple(k for k, v in SPEC_KEYS.items() if v.section == "constraints")
+TUNE_KEYS = (*(k for k, v in SPEC_KEYS.items() if v.section == "tune"), *JOB_KEYS)
 SECTIONS = {"design": DESIGN_KEYS, "constraints": CONSTRAINT_KEYS, "tune": TUNE_KEYS}
 PLANT_SECTIONS = ("plant", "defaults", "uncertainty")
 """Sections checked by their own readers (the plant reader :func:`eadrc.plants.plant_from_document`, the
 uncertainty :meth:`eadrc.design.uncertainty.Uncertainty.from_table`), not by key lists here."""
+FLAG_KEYS = {k: v.flag for k, v in (*SPEC_KEYS.items(), *JOB_KEYS.items()) if v.flag}
+"""TuneSpec field (or job key) -> the flag that sets it."""
+_METAVARS = {"scenarios": "M", "check_samples": "N"}
 
-COUNT_LIMITS = {"scenarios": (1, 64, "scenario plants of one tuning (NLP size and time grow with it)"),
-                "check_samples": (0, 100_000, "draws of the out-of-sample check (time: about 40 ms per draw and "
-                                              "design)")}
-"""``scenarios`` and ``check_samples``: integer ranges (lo, hi, why), used until the limits table has the key."""
+
+def markdown_table() -> str:
+    """The keys of ``eadrc tune`` (TOML and flags) as a Markdown table (the README shows this text)."""
+    return spec_key_table({k: (v, str(JOB_DEFAULTS[k])) for k, v in JOB_KEYS.items()})
+
+
+def _flag_help(name: str, key: Key) -> str:
+    """A flag's help: its key's, with a number default of the spec's (``(0.45)``) or the job's range."""
+    if name in JOB_KEYS:
+        lim = LIMITS[key.limit]
+        if name == "n_starts":
+            return f"{key.help} (default {JOB_DEFAULTS[name]})"
+        default = "" if name == "scenarios" else f" (default {JOB_DEFAULTS[name]})"
+        return f"{key.help}, {_METAVARS[name]} in [{lim.lo}, {lim.hi}]{default}"
+    default = TuneSpec.__dataclass_fields__[name].default
+    return f"{key.help} ({default:g})" if isinstance(default, float) else key.help
+
+
+def _add_key_flags(p) -> None:
+    """The flags of :data:`FLAG_KEYS` (a constraint's takes a number; the others' text is parsed later)."""
+    for name, key in (*SPEC_KEYS.items(), *JOB_KEYS.items()):
+        if key.flag is None:
+            continue
+        kw = {"type": float} if key.section == "constraints" else {}
+        if name in _METAVARS:
+            kw["metavar"] = _METAVARS[name]
+        p.add_argument(key.flag, default=None, help=_flag_help(name, key), **kw)
 
 
 C_NAME = "eadrc_tuned"
@@ -109,34 +151,7 @@ def register(sub) -> None:
 
     add_design_flags(p)  # --plant and the start design: --observer --wc --wo --wr --b0 (override [design])
     p.set_defaults(observer=None)  # not given: the file's [design] observer, else reso
-    p.add_argument("--min-disk-margin", type=float, default=None, help="balanced disk margin minimum (0.45)")
-    p.add_argument("--min-gm-db", type=float, default=None, help="+GM minimum [dB]: stable for gains up to X dB")
-    p.add_argument("--max-gm-lower-db", type=float, default=None,
-                   help="-GM maximum [dB] (< 0): stable for gains down to Y dB")
-    p.add_argument("--min-pm-deg", type=float, default=None, help="PM minimum [deg] at every gain crossing")
-    p.add_argument("--noise-std", type=float, default=None,
-                   help="sensor-noise std [output unit; rad for the ECP 205a] (with --max-noise-rms: a "
-                        "control-noise RMS bound)")
-    p.add_argument("--max-noise-rms", type=float, default=None,
-                   help="control-noise RMS bound [input unit] (default: the plant's; the ECP 205a: 0.05 N m; "
-                        "else 0.025 input_limit)")
-    p.add_argument("--max-noise-gain-db", type=float, default=None,
-                   help="|Gn| bound above the noise corner [dB re 1 input unit per output unit] (default: the "
-                        "plant's; the ECP 205a: 50 dB re 1 N m/rad; else the start design's peak + 6 dB)")
-    p.add_argument("--min-decay", type=float, default=None,
-                   help="closed-loop pole-decay margin [1/s] (default: the plant's; the ECP 205a: 0.2; else half "
-                        "the start design's decay)")
-    p.add_argument("--ts", default=None, help="sampling time [s]: verify on the sampled loop")
-    p.add_argument("--free", default=None,
-                   help="free parameters, comma list of wo,wr,wc,b0 (default wo,wr; wo for gpio)")
-    p.add_argument("--objective", default=None, help="rejection (default), tracking or ise")
-    p.add_argument("--starts", default=None, help="multi-start runs (default 4)")
-    p.add_argument("--scenarios", default=None, metavar="M",
-                   help="scenario tuning on M plants in [1, 64]: the nominal and draws 0 ... M-2 of the TOML's "
-                        "[uncertainty]")
-    p.add_argument("--check-samples", default=None, metavar="N",
-                   help="with --scenarios: out-of-sample draws 0 ... N-1 with the uncertainty's seed + 1, N in "
-                        "[0, 100000] (default 1000; 0: no check)")
+    _add_key_flags(p)  # the spec's and the job's flags (FLAG_KEYS)
     p.add_argument("--no-simulate", action="store_true", help="skip the simulated Exp1 comparison")
     p.add_argument("--amplitude", default=None,
                    help="reference amplitude of the Exp1 comparison, in the plant's output unit (default: the plant "
@@ -168,14 +183,6 @@ def read_spec_file(path: str) -> dict[str, dict]:
     return data
 
 
-FLAG_KEYS = {"min_disk_margin": "--min-disk-margin", "min_gm_db": "--min-gm-db",
-             "max_gm_lower_db": "--max-gm-lower-db", "min_pm_deg": "--min-pm-deg", "noise_std": "--noise-std",
-             "max_noise_rms": "--max-noise-rms", "max_noise_gain_db": "--max-noise-gain-db",
-             "min_decay": "--min-decay", "ts": "--ts", "objective": "--objective", "free": "--free",
-             "n_starts": "--starts", "scenarios": "--scenarios", "check_samples": "--check-samples"}
-"""TuneSpec field (or n_starts) -> the flag that sets it."""
-
-
 def _number(name: str, v: object) -> float:
     not_text(name, v, "a finite number")
     if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
@@ -184,16 +191,13 @@ def _number(name: str, v: object) -> float:
 
 
 def _tune_value(key: str, v: object, name: str) -> object:
-    """A [tune] value of the right type (a number is a TOML number, never a string) and, where the limits table
-    has one, within its range."""
+    """A [tune] value of the right type (a number is a TOML number, never a string) and, where its key has a limit
+    (:data:`SPEC_KEYS`, :data:`JOB_KEYS`), within its range."""
     from eadrc.cli import toml_int, toml_number
 
-    if key == "ts":
-        return toml_number(name, v, "ts")
-    if key in ("n_grid", "n_starts", *COUNT_LIMITS):
-        return toml_int(name, v, key)
-    if key in ("w_ref", "w_d", "w_lf"):
-        return toml_number(name, v, "frequency")
+    limit = (SPEC_KEYS.get(key) or JOB_KEYS[key]).limit
+    if limit is not None:
+        return (toml_int if LIMITS[limit].integer else toml_number)(name, v, limit)
     if key == "objective":
         if not isinstance(v, str):
             raise CliError(f"{name} must be a string, got {v!r}")
@@ -271,7 +275,7 @@ def _file_values(data: dict, kw: dict, names: dict[str, str], counts: dict | Non
         val = _tune_value(key, val, f"tune.{key}")
         if key == "n_starts":
             n_starts = val
-        elif key in COUNT_LIMITS:
+        elif key in COUNT_KEYS:
             if counts is not None:
                 counts[key] = val
         else:
@@ -283,8 +287,7 @@ def _flag_values(args, kw: dict, names: dict[str, str], n_starts: int) -> int:
     """The flags' values into ``kw`` (they override the file); ``n_starts`` from ``--starts``."""
     from eadrc.cli import parse_int, parse_number
 
-    for key in ("min_disk_margin", "min_gm_db", "max_gm_lower_db", "min_pm_deg", "noise_std", "max_noise_rms",
-                "max_noise_gain_db", "min_decay"):
+    for key in (k for k in CONSTRAINT_KEYS if k in FLAG_KEYS):
         v = getattr(args, key)
         if v is not None:
             kw[key], names[key] = _number(FLAG_KEYS[key], v), FLAG_KEYS[key]
@@ -361,14 +364,14 @@ def build(args) -> TuneJob:
     CliError, InputError
         A value of the wrong type or out of range, named by its flag or key.
     """
-    from eadrc.analysis.tuning import TuneSpec, resolve_spec
+    from eadrc.analysis.tuning import resolve_spec
 
     data = read_spec_file(args.file) if args.file else {}
     kw: dict = {}
     names: dict[str, str] = {}
     counts: dict = {}
     n_starts = _flag_values(args, kw, names, _file_values(data, kw, names, counts))
-    for key in COUNT_LIMITS:
+    for key in COUNT_KEYS:
         v = getattr(args, key, None)
         if v is not None:
             counts[key], names[key] = parse_count(FLAG_KEYS[key], v, key), FLAG_KEYS[key]
@@ -565,4 +568,5 @@ def result_lines(doc: dict) -> list[str]:
 
 
 __all__ = ["register", "run", "build", "TuneJob", "read_spec_file", "emitted_controller", "result_lines", "C_NAME",
-           "constraints_from_table", "CONSTRAINT_KEYS"]
+           "constraints_from_table", "CONSTRAINT_KEYS", "TUNE_KEYS", "SPEC_KEYS", "JOB_KEYS", "FLAG_KEYS",
+           "markdown_table"]
