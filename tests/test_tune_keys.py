@@ -84,7 +84,7 @@ def test_plant_defaults_take_the_fields_that_follow_the_plant():
         keys = plants.TUNE_DEFAULT_KEYS
     except (ImportError, AttributeError):
         keys = importlib.import_module("eadrc.design.plant").TUNE_DEFAULT_KEYS
-    assert set(keys) == set(S.PLANT_FIELDS) and len(keys) == len(S.PLANT_FIELDS)
+    assert tuple(keys) == S.PLANT_FIELDS
     assert all(S.keys()[k].follows_plant for k in keys)
     assert all(getattr(S.TuneSpec(), k) is S.FROM_PLANT for k in keys)
     from eadrc.analysis.tuning.resolve import RULES

@@ -181,6 +181,8 @@ class ConstraintBounds(_Part):
         Sensor-noise std [output unit, rad for the ECP 205a] in (0, 1000] (white, sampled at ``ts`` or 1 ms);
         with ``max_noise_rms`` a control-noise RMS bound. None (the default): no ``noise_rms`` constraint. Needs a
         plant model (refused for an frd plant).
+    noise_corner : float or None or FROM_PLANT
+        Noise corner [rad/s] in (0, 1e6]; None: no ``noise_gain`` constraint.
     max_noise_rms : float or None or FROM_PLANT
         Control-noise RMS bound [input unit, N m for the ECP 205a] in (0, 1e9], used when ``noise_std`` is given;
         None: no ``noise_rms`` constraint.
@@ -188,8 +190,6 @@ class ConstraintBounds(_Part):
         Bound on ``20 log10 |Gn(jω)|`` [dB re 1 input unit per output unit; N m/rad for the ECP 205a] in
         [−200, 200] for ω >= ``noise_corner``. Default: the plant's (the ECP 205a: 50 dB), else the start
         design's peak + 6 dB. None: no ``noise_gain`` constraint.
-    noise_corner : float or None or FROM_PLANT
-        Noise corner [rad/s] in (0, 1e6]; None: no ``noise_gain`` constraint.
     min_decay : float or None or FROM_PLANT
         Closed-loop pole-decay margin [1/s] in (0, 1e6]; None: no ``decay`` constraint (stability only). Default:
         the plant's (the ECP 205a: 0.2 1/s), else half the start design's decay; it needs a plant model: for an
@@ -210,6 +210,8 @@ class ConstraintBounds(_Part):
     noise_std: float | None = _key(None, "constraints", flag="--noise-std", limit="noise_std",
                                    help="sensor-noise std [output unit; rad for the ECP 205a] (with --max-noise-rms: "
                                         "a control-noise RMS bound)")
+    noise_corner: float | None = _key(None, "constraints", limit="frequency", plant=True,
+                                      help="noise corner [rad/s]: the noise-gain bound holds above it")
     max_noise_rms: float | None = _key(None, "constraints", flag="--max-noise-rms", limit="noise_rms", plant=True,
                                        help="control-noise RMS bound [input unit] (default: the plant's; the ECP "
                                             "205a: 0.05 N m; else 0.025 input_limit)")
@@ -218,8 +220,6 @@ class ConstraintBounds(_Part):
                                            help="|Gn| bound above the noise corner [dB re 1 input unit per output "
                                                 "unit] (default: the plant's; the ECP 205a: 50 dB re 1 N m/rad; else "
                                                 "the start design's peak + 6 dB)")
-    noise_corner: float | None = _key(None, "constraints", limit="frequency", plant=True,
-                                      help="noise corner [rad/s]: the noise-gain bound holds above it")
     min_decay: float | None = _key(None, "constraints", flag="--min-decay", limit="decay", plant=True,
                                    help="closed-loop pole-decay margin [1/s] (default: the plant's; the ECP 205a: "
                                         "0.2; else half the start design's decay)")
