@@ -54,9 +54,10 @@ def test_one_call_clears_every_cache():
 
 def test_the_margin_grid_is_read_only_and_stays_as_computed():
     from eadrc.analysis.tuning import TuneSpec, loop
+    from eadrc.analysis.tuning.resolve import resolve_spec
 
     d = Design()
-    spec, plant = TuneSpec().resolved(d.plant, d), d.plant
+    spec, plant = resolve_spec(TuneSpec(), d.plant, d), d.plant
     w = loop.margin_grid(spec, plant)
     before = w.copy()
     with pytest.raises(ValueError, match="read-only"):

@@ -34,6 +34,7 @@ from collections.abc import Callable
 from ...design import Design, InputError
 from ...design._validate import integer_at_least, positive
 from ...design.uncertainty import Uncertainty
+from ..tuning.resolve import resolve_spec
 from ..tuning.spec import TuneSpec
 from .distributed import WORKER_LOST, _distributed
 from .envelope import SensitivityEnvelope, sensitivity_envelope
@@ -171,7 +172,7 @@ def _job(design: Design, uncertainty: Uncertainty, ts: float | None, method: str
     if spec is not None:
         if spec.ts != ts:
             raise InputError(f"the spec's ts ({spec.ts!r} s) must equal the analysed loop's ts ({ts!r} s)")
-        spec = spec.resolved(design.plant, design)
+        spec = resolve_spec(spec, design.plant, design)
     if ts is not None:
         design.discretize(ts, method=method)  # validates ts (Nyquist, wo·ts) before any work
     if simulate:
