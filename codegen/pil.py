@@ -48,7 +48,7 @@ import numpy as np
 
 from ..design import InputError
 from ..design.discrete import DiscreteDesign, zoh
-from ..design.plant import Plant
+from ..design.plants.ecp205a import Plant
 from .files import write
 from .source import C_FLAGS, emit, is_ecp205a
 

@@ -111,7 +111,7 @@ def plant_lines(plant) -> list[str]:
 
     Examples
     --------
-    >>> from eadrc.design.plant import TfPlant
+    >>> from eadrc.design.plants import TfPlant
     >>> plant_lines(TfPlant(num=(2500.0,), den=(1.0, 50.0, 0.0), input_unit="V"))[0]
     'plant          tf: num = (2500.0), den = (1.0, 50.0, 0.0) (descending powers of s), V to rad'
     """

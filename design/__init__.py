@@ -2,15 +2,16 @@
 
 The stage's public objects::
 
-    Chain, TfPlant,       plant descriptions: N-disc chains (Plant() is the ECP 205a), transfer functions,
-    FrdPlant              measured frequency responses (module ``plant``; from_control, as_plant)
+    Chain, TfPlant,       plant kinds (package ``plants``, one module each): N-disc chains (Plant() is the
+    ZpkPlant, SsPlant,    ECP 205a, module ``plants.ecp205a``), transfer functions, zeros/poles/gain, state
+    FrdPlant              spaces, measured frequency responses (from_control, as_plant)
     ObserverStructure     the family (n, m, resonances); reso(), gpio(), eso()
     Design                frozen numeric design; .discretize(ts) -> DiscreteDesign
     step / step_program   the single discrete step definition (module ``program``)
 
 The names below are loaded on first use (as in :mod:`eadrc.analysis`), so ``import eadrc.design`` costs
 nothing: the numeric design and the command line never import SymPy (only the symbolic derivations of
-:mod:`~eadrc.design.observer`, :mod:`~eadrc.design.controller` and :mod:`~eadrc.design.plant` do, when called).
+:mod:`~eadrc.design.observer`, :mod:`~eadrc.design.controller` and :mod:`~eadrc.design.plants` do, when called).
 """
 
 from __future__ import annotations
@@ -24,12 +25,13 @@ _EXPORTS = {
     "discrete": ("DiscreteDesign",),
     "numeric": ("PAPER_WR", "Design", "as_design"),
     "observer": ("ObserverStructure", "controller_gains", "eso", "gpio", "reso"),
-    "plant": ("Modes", "Plant", "PlantBase", "LinearPlant", "Chain", "TfPlant", "FrdPlant", "PlantDefaults",
-              "from_control", "as_plant"),
+    "plants": ("Modes", "PlantBase", "LinearPlant", "Chain", "TfPlant", "FrdPlant", "PlantDefaults",
+               "from_control", "as_plant", "ZpkPlant", "SsPlant"),
+    "plants.ecp205a": ("Plant",),
     "program": ("ControllerState", "StepOps", "initial_state", "reset", "step", "step_program"),
 }
 _WHERE = {name: mod for mod, names in _EXPORTS.items() for name in names}
-_MODULES = ("controller", "discrete", "limits", "numeric", "observer", "plant", "program")
+_MODULES = ("controller", "discrete", "limits", "numeric", "observer", "plant", "plants", "program")
 
 
 def __getattr__(name: str):
@@ -57,6 +59,8 @@ __all__ = [
     "Chain",
     "TfPlant",
     "FrdPlant",
+    "ZpkPlant",
+    "SsPlant",
     "PlantDefaults",
     "from_control",
     "as_plant",

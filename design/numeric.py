@@ -28,7 +28,8 @@ from ._validate import InputError, distinct_positive, finite, positive
 from .discrete import DiscreteDesign, _readonly
 from .limits import check
 from .observer import ObserverStructure, controller_gains_numeric, reso
-from .plant import Plant, PlantBase, as_plant
+from .plants import PlantBase, as_plant
+from .plants.ecp205a import Plant
 
 if TYPE_CHECKING:  # python-control is imported where it is used: it costs seconds at start-up
     import control
@@ -64,7 +65,7 @@ class Design:
     plant : PlantBase or python-control system
         The plant the design is for (ECP 205a by default); its relative degree must equal the observer's plant
         order n. A python-control ``TransferFunction``/``StateSpace``/``FrequencyResponseData`` is converted
-        (:func:`~eadrc.design.plant.from_control`).
+        (:func:`~eadrc.design.plants.from_control`).
     poles : sequence of complex or None
         Observer poles instead of all at −ω_o (conjugate pairs, negative real parts).
     """
@@ -204,7 +205,7 @@ class Design:
 
     def to_dict(self) -> dict:
         """A plain-data summary (for JSON and headers); ``plant_kind`` names the plant's kind (chain, tf, frd), the
-        plant's own table is :meth:`~eadrc.design.plant.PlantBase.table`."""
+        plant's own table is :meth:`~eadrc.design.plants.PlantBase.table`."""
         return {
             "observer": self.observer.name,
             "n": self.observer.n,
@@ -229,7 +230,7 @@ def as_design(observer: str | ObserverStructure = "reso", wc: float | None = Non
               wr: Sequence[float] | None = None, b0: float | None = None, plant=None) -> Design:
     """Convenience constructor by observer name: ``reso`` (m = 1, one resonance) or ``gpio`` (m = 3), with the
     plant order n = the plant's relative degree; ``wr`` ignored for GPIO. ``wc``, ``wo`` default to the plant's
-    :class:`~eadrc.design.plant.PlantDefaults` (the ECP 205a: 8 and 150 rad/s), required for a plant without them."""
+    :class:`~eadrc.design.plants.PlantDefaults` (the ECP 205a: 8 and 150 rad/s), required for a plant without them."""
     if not isinstance(observer, (str, ObserverStructure)):
         raise InputError(f"observer must be reso, gpio or an ObserverStructure, got {observer!r}")
     plant = Plant() if plant is None else as_plant(plant)

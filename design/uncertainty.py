@@ -42,7 +42,7 @@ from scipy.special import ndtr, ndtri
 
 from ._validate import InputError, finite
 from .limits import check
-from .plant import PlantBase
+from .plants import PlantBase
 
 __all__ = ["Distribution", "Uncertainty", "PHYSICAL_BOUNDS", "physical_bound"]
 

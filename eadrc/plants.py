@@ -1,9 +1,10 @@
 """Plant files: the built-in plants by name and the user's ``[plant]`` tables (file I/O of the plant input).
 
-A plant file is TOML with a ``[plant]`` table (:data:`eadrc.design.plant.TABLE_KEYS`) and an optional
-``[defaults]`` table (:data:`eadrc.design.plant.DEFAULTS_KEYS`). ``--plant`` takes a built-in name
+A plant file is TOML with a ``[plant]`` table (:data:`eadrc.design.plants.TABLE_KEYS`) and an optional
+``[defaults]`` table (:data:`eadrc.design.plants.DEFAULTS_KEYS`). ``--plant`` takes a built-in name
 (:func:`builtin_names`) or the path of such a file; the ``tune`` command also reads ``[plant]`` inside its own
-TOML file. A ``kind = "frd"`` table names a CSV file (header exactly ``w,mag,phase_deg``) relative to the TOML.
+TOML file. A kind whose ``file`` names measured data (``frd``) has its CSV file (header exactly
+``w,mag,phase_deg``) read relative to the TOML.
 
 Examples
 --------
@@ -17,13 +18,12 @@ from __future__ import annotations
 import csv
 import math
 from collections.abc import Mapping
-from functools import cache
-from importlib import resources
 from pathlib import Path
 
 from .design import InputError
 from .design.limits import LIMITS
-from .design.plant import PlantBase, defaults_from_table, from_table
+from .design.plants import PlantBase, defaults_from_table, from_table, kind_class
+from .design.plants._builtin import BUILTIN_FILES, builtin_names, builtin_plant, builtin_text
 from .inputs import open_input, read_toml
 
 __all__ = ["DEFAULT_PLANT", "builtin_names", "builtin_description", "load_plant", "plant_from_document",
@@ -32,33 +32,16 @@ __all__ = ["DEFAULT_PLANT", "builtin_names", "builtin_description", "load_plant"
 DEFAULT_PLANT = "ecp205a"
 """The plant of every command when ``--plant`` is not given."""
 
-_FILES = {"ecp205a": "ecp205a.toml", "two-mass": "two_mass.toml", "buck-dc-motor": "buck_dc_motor.toml"}
-
-
-def builtin_names() -> tuple[str, ...]:
-    """The names ``--plant`` accepts besides a file path (the files shipped with the package)."""
-    root = resources.files("eadrc") / "plantfiles"
-    return tuple(n for n, f in _FILES.items() if (root / f).is_file())
-
 
 def builtin_description(name: str) -> str:
     """The first comment line of a built-in plant file (what it is and where its numbers come from)."""
-    text = (resources.files("eadrc") / "plantfiles" / _FILES[name]).read_text(encoding="utf-8")
+    text = builtin_text(name)
     return next((ln.lstrip("# ").strip() for ln in text.splitlines() if ln.startswith("#")), name)
 
 
-@cache
-def _builtin(name: str) -> PlantBase:
-    ref = resources.files("eadrc") / "plantfiles" / _FILES[name]
-    with resources.as_file(ref) as path:
-        return _load_file(Path(path), f"plant {name}")
-
-
 def builtin_name_of(plant: PlantBase) -> str | None:
-    """The built-in name of ``plant`` when its linear model is one of them (equal in every field once the physical
-    effects are removed: ``Plant()`` is the ``ecp205a`` file without its assumed friction and limits), else None."""
-    lin = plant.linear()
-    return next((n for n in builtin_names() if _builtin(n) == plant or _builtin(n).linear() == lin), None)
+    """``plant.builtin_name`` (:attr:`~eadrc.design.plants.PlantBase.builtin_name`)."""
+    return plant.builtin_name
 
 
 def load_plant(spec: str | Path, name: str = "--plant") -> PlantBase:
@@ -72,8 +55,8 @@ def load_plant(spec: str | Path, name: str = "--plant") -> PlantBase:
         A file that cannot be read.
     """
     spec_s = str(spec)
-    if spec_s in _FILES and spec_s in builtin_names():
-        return _builtin(spec_s)
+    if spec_s in BUILTIN_FILES and spec_s in builtin_names():
+        return builtin_plant(spec_s)
     path = Path(spec_s)
     if path.suffix != ".toml":
         raise InputError(f"{name} must be a built-in plant ({', '.join(builtin_names())}) or a .toml plant file, "
@@ -100,7 +83,7 @@ def plant_from_document(doc: Mapping, folder: Path, where: str = "[plant]") -> P
         raise InputError(f"{where} must be a table, got {table!r}")
     defaults = defaults_from_table(doc.get("defaults"))
     response = None
-    if table.get("kind") == "frd":
+    if kind_class(table.get("kind"), where).DATA_FILE:
         file = table.get("file")
         if not isinstance(file, str) or not file:
             raise InputError(f"{where} file must be the path of a CSV file (w,mag,phase_deg), got {file!r}")

@@ -65,7 +65,7 @@ for text, needle in (
     (PCHAIN + "inertias = [1.0]\nstiffness = []\nbogus = 1\n", "unknown key 'bogus'"),
     (PCHAIN + "stiffness = [1.0]\n", "needs the key 'inertias'"),
     (PCHAIN + "inertias = \"x\"\nstiffness = []\n", "inertias must be a list of numbers"),
-    ('[plant]\nkind = "beam"\n', "kind must be one of chain, tf, frd"),
+    ('[plant]\nkind = "beam"\n', "kind must be one of chain, frd, ss, tf, zpk"),
     (PTF + "num = [1.0, 0.0, 0.0]\nden = [1.0, 0.0]\n", "improper"),
     (PTF + "num = [1.0, 0.0]\nden = [1.0, 0.0]\n", "relative degree 0"),
     (PTF + "num = [1.0]\nden = [0.0, 1.0, 0.0]\n", "leading denominator coefficient"),

@@ -5,7 +5,7 @@ Every run tracks a harmonic reference (:func:`~eadrc.analysis.time.references.pl
 with its assumed physical effects), for 20 s by default; the designs are made for the same plant, so the
 command limits of the controller match the drive's. Nothing of the ECP 205a is assumed for another plant:
 
-* ω_c, ω_o and ω̂_r: given, else the plant's :class:`~eadrc.design.plant.PlantDefaults` (the ECP 205a: 8, 150
+* ω_c, ω_o and ω̂_r: given, else the plant's :class:`~eadrc.design.plants.PlantDefaults` (the ECP 205a: 8, 150
   and 2π·2.44 rad/s), else :class:`~eadrc.design.InputError`;
 * the reference: amplitude (output unit) and frequency (Hz) given, else the plant's ``reference_amplitude`` and
   ``reference_hz`` (the ECP 205a: 0.5 rad at 2.44 Hz); without a ``reference_hz`` the frequency is the design's

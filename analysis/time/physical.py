@@ -1,7 +1,7 @@
 """The physical plant: any chain (N discs) with the non-ideal effects of §2.1, or a transfer function's linear
 model with an input limit, as CasADi and NumPy functions.
 
-Chain (:class:`~eadrc.design.plant.Chain`; state ``x = [θ1 … θN, ω1 … ωN]``, commanded torque τ, load torques
+Chain (:class:`~eadrc.design.plants.Chain`; state ``x = [θ1 … θN, ω1 … ωN]``, commanded torque τ, load torques
 ``l = [l1 … lN]``, spring torques ``s_i = κ_i (θ_i − θ_{i+1}) + d_i (ω_i − ω_{i+1})``)::
 
     τ_a   = sat(τ, ±τ_max) · (1 + r·sin(n·θ1 + φ))                   limit, then commutation ripple
@@ -11,7 +11,7 @@ Chain (:class:`~eadrc.design.plant.Chain`; state ``x = [θ1 … θN, ω1 … ωN
 For the ECP 205a (N = 3, no spring damping) this is eq. (1) with the effects listed below, term by term the
 arithmetic of the three-disc model this module held before (the tests compare its Exp1–Exp4 metrics).
 
-Transfer function (:class:`~eadrc.design.plant.TfPlant`; state of its ``matrices()``, the observable canonical
+Transfer function (:class:`~eadrc.design.plants.TfPlant`; state of its ``matrices()``, the observable canonical
 form, one load: an input disturbance ``l1`` in the input's unit)::
 
     x' = A x + B (sat(u, ±u_max) + l1),    y = C x

@@ -4,7 +4,7 @@ plant's transfer function.
 The plant (``--plant``, default the ECP 205a) sets the observer's plant order n (its relative degree; an explicit
 ``--plant-order`` that differs is an error naming both, unless no ``--plant`` is given: then the structure alone is
 derived, without a plant) and the numeric design's defaults. A chain's transfer function θ_sensor/τ is derived
-symbolically (:func:`~eadrc.design.plant.chain_transfer_function`, up to :data:`SYMBOLIC_DISCS` discs) and shown with
+symbolically (:func:`~eadrc.design.plants.chain_transfer_function`, up to :data:`SYMBOLIC_DISCS` discs) and shown with
 the plant's numbers; a tf plant's is the given one; a measured (frd) response has none.
 """
 
@@ -121,7 +121,7 @@ numbers only (the symbolic cofactors grow fast: 6 discs with spring damping take
 
 def _plant_values(plant) -> dict[str, float]:
     """The chain's parameters by symbol name (``J_1``, ``kappa_1``, ``c_1``, ``d_1``, …), SI units."""
-    from eadrc.design.plant import chain_symbols
+    from eadrc.design.plants import chain_symbols
 
     sy = chain_symbols(plant.n_discs)
     keys = (*sy["J"], *sy["kappa"], *sy["c"], *sy["d"])
@@ -134,7 +134,7 @@ def plant_derivation(plant) -> dict:
     ``num_symbolic`` and ``den_symbolic`` (SymPy; None when not derived), ``num`` and ``den`` with the plant's numbers
     (floats, highest power of s first; None for a measured response), ``values`` (the symbols' numbers) and a
     ``note`` on how it was obtained."""
-    from eadrc.design.plant import chain_transfer_function
+    from eadrc.design.plants import chain_transfer_function
 
     out = {"kind": plant.kind, "name": "y/u", "num_symbolic": None, "den_symbolic": None, "num": None, "den": None,
            "values": {}, "note": ""}

@@ -145,7 +145,7 @@ def plant_line(plant) -> str:
 
     Examples
     --------
-    >>> from eadrc.design.plant import TfPlant
+    >>> from eadrc.design.plants import TfPlant
     >>> plant_line(TfPlant(num=(2.0,), den=(1.0, 3.0, 0.0), input_unit="V", output_unit="rad/s"))
     'plant: tf of order 2, relative degree 2; input V, output rad/s'
     """

@@ -1,0 +1,315 @@
+"""What every plant kind gives: the abstract :class:`PlantBase`, the models' :class:`LinearPlant`, the
+:class:`PlantDefaults` a plant file carries, and the validators the kinds share.
+
+A kind is one class in one module of :mod:`eadrc.design.plants`: it sets :attr:`PlantBase.kind` (its ``kind``
+string in a ``[plant]`` table), :attr:`PlantBase.TABLE_KEYS` and :attr:`PlantBase.REQUIRED`, and implements
+:meth:`PlantBase.from_table`, :meth:`PlantBase.table`, :meth:`PlantBase.linear`,
+:meth:`PlantBase.frequency_response` and :meth:`PlantBase.description`; a kind with a model derives from
+:class:`LinearPlant` and gives :meth:`LinearPlant.matrices` (and :meth:`LinearPlant.tf_coefficients`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, ClassVar
+
+import numpy as np
+
+from .._validate import InputError, integer_at_least, nonnegative
+from ..limits import LIMITS, check
+from ._values import (  # noqa: F401 - the kinds'
+    COMMON_KEYS,
+    NO_DEFAULTS,
+    UNIT_KEYS,
+    PlantDefaults,
+    coefficient,
+    floats,
+    nonnegative_coefficient,
+    physical,
+    positive_coefficient,
+    trim,
+    unit,
+    with_parameters,
+)
+
+if TYPE_CHECKING:  # python-control is imported where it is used: it costs seconds at start-up
+    import control
+
+__all__ = ["PlantBase", "LinearPlant", "PlantDefaults", "NO_DEFAULTS", "LinearModel", "COMMON_KEYS"]
+
+@dataclass(frozen=True)
+class LinearModel:
+    """The physical model of a linear plant for simulation: ``x' = A x + B (sat(u) + d)``, ``y = C x``.
+
+    Attributes
+    ----------
+    A, B, C : tuple of tuple of float, tuple of float, tuple of float
+        The realisation (rows of A; the columns B and Cᵀ as flat tuples).
+    """
+
+    A: tuple[tuple[float, ...], ...]
+    B: tuple[float, ...]
+    C: tuple[float, ...]
+
+
+
+class PlantBase(ABC):
+    """What every plant kind gives (:class:`~eadrc.design.plants.chain.Chain`, ``TfPlant``, ``FrdPlant``, …).
+
+    Fields common to all (each kind is a frozen dataclass): ``input_limit`` (|u| bound in the input's unit, or
+    None), ``encoder_counts``, ``noise_std``, ``measuring_range``, ``input_unit``, ``output_unit``, ``defaults``;
+    properties :attr:`relative_degree`, :attr:`b` (the high-frequency gain, None without a model),
+    :attr:`has_model`, :attr:`output_name`, :attr:`input_name`, :attr:`n_inputs`.
+
+    A kind declares its ``[plant]`` table: :attr:`kind`, :attr:`TABLE_KEYS` (every key it takes),
+    :attr:`REQUIRED`, :attr:`DATA_FILE` (True when ``file`` names a measured response the reader loads) and
+    :meth:`from_table`.
+    """
+
+    kind: ClassVar[str] = ""
+    TABLE_KEYS: ClassVar[tuple[str, ...]] = ()
+    REQUIRED: ClassVar[tuple[str, ...]] = ()
+    DATA_FILE: ClassVar[bool] = False
+    has_model: ClassVar[bool] = True
+    is_chain: ClassVar[bool] = False
+
+    input_limit: float | None
+    encoder_counts: int | None
+    noise_std: float
+    measuring_range: float | None
+    input_unit: str
+    output_unit: str
+    defaults: PlantDefaults
+
+    # -- the [plant] table -----------------------------------------------------------------------------------
+    @classmethod
+    def from_table(cls, args: dict, *, defaults: PlantDefaults = NO_DEFAULTS, response: tuple | None = None,
+                   source: str = "") -> PlantBase:
+        """The plant of a ``[plant]`` table's entries ``args`` (without ``kind``; lists already tuples, keys
+        checked against :attr:`TABLE_KEYS`; ``response`` the measured data of a :attr:`DATA_FILE` kind)."""
+        return cls(defaults=defaults, **args)
+
+    @abstractmethod
+    def table(self) -> dict:
+        """The ``[plant]`` table that describes this plant (JSON outputs carry it as ``plant``)."""
+
+    @abstractmethod
+    def linear(self) -> PlantBase:
+        """The same plant without the effects its linear model leaves out (limit, quantisation, noise, friction)."""
+
+    @abstractmethod
+    def description(self) -> list[str]:
+        """Phrases describing the plant with its numbers (the C header's and the reports' plant lines)."""
+
+    @abstractmethod
+    def frequency_response(self, w) -> np.ndarray:
+        """G(jω) at the frequencies ``w`` [rad/s] (complex array)."""
+
+    def summary(self) -> str:
+        """One line: what the plant is (the margins command's plant line)."""
+        return f"{self.kind}, relative degree {self.relative_degree}"
+
+    # -- signals ---------------------------------------------------------------------------------------------
+    @property
+    def output_name(self) -> str:
+        """Name of the measured output signal (a chain: ``theta<sensor>``)."""
+        return "y"
+
+    @property
+    def input_name(self) -> str:
+        """Name of the input signal in generated code and figures (a chain: ``tau``)."""
+        return "u"
+
+    @property
+    def n_inputs(self) -> int:
+        """Load points of the physical model (a chain: one torque per disc; else one input disturbance)."""
+        return 1
+
+    def load_points_text(self) -> str:
+        """What a load index may be, for error messages."""
+        return "1 (the input of this plant)"
+
+    @property
+    def relative_degree(self) -> int:
+        """Denominator degree minus numerator degree of the measured output's transfer function."""
+        raise NotImplementedError
+
+    @property
+    def b(self) -> float | None:
+        """High-frequency gain (None: a measurement has no model)."""
+        return None
+
+    def margin_grid_frequencies(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """(characteristic frequencies, measured frequencies) [rad/s] the tuner's margin grid refines around."""
+        return (), ()
+
+    @property
+    def builtin_name(self) -> str | None:
+        """The built-in plant file (``ecp205a``, ``two-mass``, …) whose plant this is, its physical effects aside
+        (``Plant()`` is ``ecp205a``); None for any other plant."""
+        from ._builtin import builtin_name
+
+        return builtin_name(self)
+
+    # -- common behaviour ------------------------------------------------------------------------------------
+    @property
+    def torque_limit(self) -> float | None:
+        """The actuator limit (:attr:`input_limit`; the name of the chain's torque)."""
+        return self.input_limit
+
+    def replace(self, **changes) -> PlantBase:
+        """A copy with some fields changed (validated again)."""
+        return dataclasses.replace(self, **changes)  # type: ignore[type-var]
+
+    def require_model(self, what: str) -> None:
+        """Raise :class:`InputError` when the plant has no model (a measured response): ``what`` needs one."""
+        if not self.has_model:
+            raise InputError(f"{what} needs a plant model; plant kind {self.kind!r} is a measured frequency "
+                             "response (give a plant with a model: kind 'chain', 'tf', 'zpk' or 'ss')")
+
+    def physical_model(self) -> LinearModel:
+        """The model the simulator integrates (a chain has its own; a measurement has none)."""
+        self.require_model("simulate")
+        raise NotImplementedError
+
+    def _common_table(self) -> dict:
+        out: dict = {}
+        for key in ("input_limit", "encoder_counts"):
+            if getattr(self, key) is not None:
+                out[key] = getattr(self, key)
+        if self.noise_std:
+            out["noise_std"] = self.noise_std
+        if self.measuring_range is not None:
+            out["measuring_range"] = self.measuring_range
+        return out
+
+    def _check_common(self) -> None:
+        if self.input_limit is not None:
+            object.__setattr__(self, "input_limit", physical("input_limit", self.input_limit))
+        if self.encoder_counts is not None:
+            integer_at_least("encoder_counts", self.encoder_counts, 1)
+        object.__setattr__(self, "noise_std", nonnegative("noise_std", self.noise_std))
+        if self.measuring_range is not None:
+            object.__setattr__(self, "measuring_range",
+                               float(check("e_max", self.measuring_range, "measuring_range")))
+        if not isinstance(self.defaults, PlantDefaults):
+            raise InputError(f"defaults must be a PlantDefaults, got {self.defaults!r}")
+
+    def _check_units(self) -> None:
+        object.__setattr__(self, "input_unit", unit("input_unit", self.input_unit))
+        object.__setattr__(self, "output_unit", unit("output_unit", self.output_unit))
+
+    @property
+    def e_max(self) -> float:
+        """Default plausibility bound of the controller's input e: :attr:`measuring_range`, else the largest value of
+        the limits table (no bound beyond finiteness)."""
+        mr = self.measuring_range
+        return float(mr) if mr is not None else float(LIMITS["e_max"].hi)
+
+
+class LinearPlant(PlantBase):
+    """A plant with a linear model: state space, transfer function, poles (chain, tf, zpk, ss)."""
+
+    @abstractmethod
+    def matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Numeric (A, B, C) of the linear model from the input to the measured output (D = 0)."""
+
+    @abstractmethod
+    def tf_coefficients(self, output: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Numerator (padded to deg den) and denominator coefficients, highest power first."""
+
+    def frequency_response(self, w) -> np.ndarray:
+        """G(jω) at the frequencies ``w`` [rad/s] (complex array) from the polynomial coefficients."""
+        num, den = self.tf_coefficients()
+        s = 1j * np.asarray(w, dtype=float)
+        return np.polyval(num, s) / np.polyval(den, s)
+
+    @property
+    def relative_degree(self) -> int:
+        """Denominator degree minus numerator degree of the measured output's transfer function."""
+        num, den = self.tf_coefficients()
+        return len(trim(den)) - len(trim(num))
+
+    @property
+    def b(self) -> float:
+        """High-frequency gain: the ratio of the leading coefficients of G(s) (1/J1 for a collocated chain)."""
+        num, den = self.tf_coefficients()
+        return float(trim(num)[0] / trim(den)[0])
+
+    @property
+    def poles(self) -> np.ndarray:
+        """Open-loop poles (roots of the denominator; exact zeros kept as 0)."""
+        _, den = self.tf_coefficients()
+        den = trim(den)
+        k = self.integrators
+        rest = den[: len(den) - k]
+        return np.concatenate([np.roots(rest), np.zeros(k)]) if len(rest) > 1 else np.zeros(k, complex)
+
+    @property
+    def zeros(self) -> np.ndarray:
+        """Open-loop zeros of the measured output's transfer function."""
+        num, _ = self.tf_coefficients()
+        num = trim(num)
+        return np.roots(num) if len(num) > 1 else np.zeros(0)
+
+    @property
+    def integrators(self) -> int:
+        """Open-loop poles at s = 0 (exact zeros of the denominator's trailing coefficients)."""
+        _, den = self.tf_coefficients()
+        den = trim(den)
+        k = 0
+        while k < len(den) - 1 and den[len(den) - 1 - k] == 0.0:
+            k += 1
+        return k
+
+    @property
+    def unstable_poles(self) -> int:
+        """Open-loop poles with a positive real part."""
+        p = self.poles
+        return int(np.sum(np.real(p) > 1e-12 * max(1.0, float(np.max(np.abs(p), initial=0.0)))))
+
+    def characteristic_frequencies(self) -> tuple[float, ...]:
+        """|p| and |z| of the nonzero open-loop poles and zeros [rad/s], ascending, without repeats (grids
+        refine around them)."""
+        vals = np.abs(np.concatenate([self.poles, self.zeros]))
+        vals = np.unique(np.round(vals[vals > 0], 12))
+        return tuple(float(v) for v in vals)
+
+    def margin_grid_frequencies(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """The poles' and zeros' magnitudes (:meth:`characteristic_frequencies`), no measured points."""
+        return self.characteristic_frequencies(), ()
+
+    def summary(self) -> str:
+        """One line: kind, order and relative degree."""
+        return f"{self.kind} of order {self.matrices()[0].shape[0]}, relative degree {self.relative_degree}"
+
+    def physical_model(self) -> LinearModel:
+        """``x' = A x + B u``, ``y = C x`` of :meth:`matrices`."""
+        A, B, C = self.matrices()
+        return LinearModel(tuple(tuple(float(v) for v in row) for row in A), tuple(float(v) for v in B[:, 0]),
+                           tuple(float(v) for v in C[0]))
+
+    def state_space(self, output: int | None = None) -> control.StateSpace:
+        """The linear model as a python-control ``StateSpace`` from the input ``tau`` to ``y`` (a chain: the
+        disc ``output``, default the sensor's; signal ``theta<k>``)."""
+        import control
+
+        A, B, C = self.matrices() if output is None else self._matrices_for(output)
+        return control.ss(A, B, C, 0.0, inputs="tau", outputs=self._output_name(output), name="Gp")
+
+    def transfer_function(self, output: int | None = None) -> control.TransferFunction:
+        """The measured output's (or disc ``output``'s) transfer function as a python-control object."""
+        import control
+
+        num, den = self.tf_coefficients(output)
+        return control.tf(trim(num), trim(den), inputs="tau", outputs=self._output_name(output), name="Gp")
+
+    def _matrices_for(self, output: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        if output != 1:
+            raise InputError(f"output must be 1 for a {self.kind} plant, got {output!r}")
+        return self.matrices()
+
+    def _output_name(self, output: int | None) -> str:
+        return "y"
