@@ -50,7 +50,7 @@ from ..design import InputError
 from ..design.discrete import DiscreteDesign, zoh
 from ..design.plants.ecp205a import Plant
 from .files import write
-from .source import C_FLAGS, emit, is_ecp205a
+from .source import C_FLAGS, emit
 
 __all__ = [
     "CPU_FLAGS", "QEMU_MACHINE", "MODE_OPEN", "MODE_LOOP", "PilUnavailable", "Toolchain", "Agreement",
@@ -276,7 +276,7 @@ def require_ecp205a(dd: DiscreteDesign) -> None:
     """Raise :class:`InputError` unless ``dd`` is designed for the ECP 205a (its linear model, Appendix A): the
     harness's plant and reference are the ECP 205a's."""
     p = dd.design.plant
-    if not is_ecp205a(p):
+    if p.builtin_name != "ecp205a":
         raise InputError(f"the processor-in-the-loop harness closes the loop around the ECP 205a's model only; the "
                          f"design is for a {p.kind} plant that is not the ECP 205a")
 

@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 import re
 
-from ..design import InputError, Plant, step_program
+from ..design import InputError, step_program
 from ..design.discrete import DiscreteDesign
 from ..design.program import (
     STATUS_IMPLAUSIBLE,
@@ -72,19 +72,6 @@ def _wrap_sum(line: str, indent: str) -> list[str]:
     return out
 
 
-def is_ecp205a(plant) -> bool:
-    """True when ``plant``'s linear model is the ECP 205a's (Appendix A; physical effects aside)."""
-    ref = Plant()
-    return plant.kind == "chain" and all(getattr(plant, k) == getattr(ref, k) for k in _CHAIN_MODEL_FIELDS)
-
-
-_CHAIN_MODEL_FIELDS = ("inertias", "stiffness", "damping", "coupling_damping", "sensor")
-
-
-def _numbers(values) -> str:
-    return "(" + ", ".join(repr(float(v)) for v in values) + ")"
-
-
 def _wrapped(label: str, parts: list[str], width: int = 106) -> list[str]:
     """``label`` in 15 columns, then ``parts`` joined by ``", "``, wrapped after commas into lines of at most
     ``width`` characters (continuation lines indented 15 columns; a number keeps its unit on its line)."""
@@ -103,7 +90,7 @@ def _wrapped(label: str, parts: list[str], width: int = 106) -> list[str]:
 def signal_names(plant) -> tuple[str, str]:
     """The measured output's and the command's names in the generated comments: ``theta<k>`` and ``tau`` for
     a chain, ``y`` and ``u`` for any other plant."""
-    return (f"theta{plant.sensor}", "tau") if plant.kind == "chain" else ("y", "u")
+    return plant.output_name, plant.input_name
 
 
 def plant_lines(plant) -> list[str]:
@@ -115,29 +102,12 @@ def plant_lines(plant) -> list[str]:
     >>> plant_lines(TfPlant(num=(2500.0,), den=(1.0, 50.0, 0.0), input_unit="V"))[0]
     'plant          tf: num = (2500.0), den = (1.0, 50.0, 0.0) (descending powers of s), V to rad'
     """
-    y, u = plant.output_unit, plant.input_unit
-    if plant.kind == "chain":
-        n = plant.n_discs
-        head = (f"chain of {n} disc{'s' if n > 1 else ''}, disc 1 driven, sensor disc {plant.sensor}"
-                + (" (ECP 205a, Appendix A)" if is_ecp205a(plant) else ""))
-        parts = [f"J = {_numbers(plant.inertias)} kg m^2"]
-        if n > 1:
-            parts.append(f"kappa = {_numbers(plant.stiffness)} N m/rad")
-        parts.append(f"c = {_numbers(plant.damping)} N m s/rad")
-        if any(plant.coupling_damping):
-            parts.append(f"coupling damping d = {_numbers(plant.coupling_damping)} N m s/rad")
-        lines = _wrapped("plant", [head + ":"]) + _wrapped("", parts)
-    elif plant.kind == "tf":
-        lines = _wrapped("plant", [f"tf: num = {_numbers(plant.num)}", f"den = {_numbers(plant.den)} (descending "
-                                   f"powers of s), {u} to {y}"])
-    else:
-        w = plant.w
-        lines = _wrapped("plant", [f"frd: measured response {plant.source or '(no file)'!s}",
-                                   f"{len(w)} points in [{w[0]!r}, {w[-1]!r}] rad/s",
-                                   f"relative degree {plant.relative_degree}", f"integrators {plant.integrators}",
-                                   f"unstable poles {plant.unstable_poles}, {u} to {y} (no model)"])
+    first, *rest = plant.description()
+    lines = _wrapped("plant", first)
+    for part in rest:
+        lines += _wrapped("", part)
     if plant.input_limit is not None:
-        lines += _wrapped("", [f"input limit {plant.input_limit!r} {u}"])
+        lines += _wrapped("", [f"input limit {plant.input_limit!r} {plant.input_unit}"])
     return lines
 
 

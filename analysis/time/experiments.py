@@ -39,8 +39,8 @@ import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
-from ...design import Chain, Design, DiscreteDesign, InputError, as_design
-from ...design._validate import choice, finite, integer_at_least, positive
+from ...design import Design, DiscreteDesign, InputError, as_design
+from ...design._validate import choice, finite, positive
 from .physical import ECP205A_PHYSICAL, simulable
 from .references import Reference, plant_harmonic
 from .simulation import Load, SimResult, simulate, step_load
@@ -148,20 +148,6 @@ class _Spec:
     loads: tuple[Load, ...] = ()
 
 
-def _disc_name(plant, disc: int) -> str:
-    """``bottom`` (disc 1), ``top`` (disc N), ``middle`` (disc 2 of 3), else ``disc k``; a TF: ``input``."""
-    if not isinstance(plant, Chain):
-        return "input"
-    n = plant.n_discs
-    if n > 1 and disc == 1:
-        return "bottom"
-    if n > 1 and disc == n:
-        return "top"
-    if n == 3 and disc == 2:
-        return "middle"
-    return f"disc {disc}"
-
-
 def _exp1(obs, wc, wo, wr, b0, plant, duration, setup):
     return [_Spec(f"{obs} nominal", obs, wc, wo, wr, b0)]
 
@@ -180,10 +166,10 @@ def _exp3(obs, wc, wo, wr, b0, plant, duration, setup):
     out = [_Spec(f"{obs} no load", obs, wc, wo, wr, b0)]
     for disc in setup.load_discs:
         load = step_load(disc, setup.load, t_on, unit=plant.input_unit)
-        if not isinstance(plant, Chain):
+        if plant.input_disturbance:
             load = dataclasses.replace(load, name=f"{setup.load:g} {plant.input_unit} input-disturbance step at "
                                                   f"{t_on:g} s")
-        out.append(_Spec(f"{obs} load {_disc_name(plant, disc)}", obs, wc, wo, wr, b0, (load,)))
+        out.append(_Spec(f"{obs} load {plant.load_name(disc)}", obs, wc, wo, wr, b0, (load,)))
     return out
 
 
@@ -204,28 +190,6 @@ EXP3_TF = "robustness to a step of the input disturbance"
 """Exp3's description on a plant without discs (a tf plant: one load, at its input)."""
 
 
-def _load_discs(plant, load_discs: Sequence[int] | None) -> tuple[int, ...]:
-    if not isinstance(plant, Chain):
-        if load_discs is not None and tuple(load_discs) != (1,):
-            raise InputError(f"load_discs must be (1,) for a {plant.kind} plant (the input disturbance), got "
-                             f"{list(load_discs)!r}")
-        return (1,)
-    n = plant.n_discs
-    if load_discs is None:
-        return tuple(range(n, 0, -1))
-    if isinstance(load_discs, (str, bytes)) or not hasattr(load_discs, "__len__") or not len(load_discs):
-        raise InputError(f"load_discs must be a non-empty list of disc indices in [1, {n}], got {load_discs!r}")
-    out = []
-    for k in load_discs:
-        integer_at_least("load disc", k, 1)
-        if k > n:
-            raise InputError(f"load disc must be a disc index in [1, {n}] for this {n}-disc chain, got {k}")
-        if k in out:
-            raise InputError(f"load_discs must not repeat a disc, got {list(load_discs)!r}")
-        out.append(int(k))
-    return tuple(out)
-
-
 def experiment_setup(name: str, plant, wr: float | None = None, *, amplitude: float | None = None,
                      reference_hz: float | None = None, load: float | None = None,
                      load_discs: Sequence[int] | None = None, ts: float = 1e-3) -> ExperimentSetup:
@@ -237,7 +201,7 @@ def experiment_setup(name: str, plant, wr: float | None = None, *, amplitude: fl
     amp = plant.defaults.reference_amplitude if amplitude is None else finite("amplitude", amplitude)
     hz = reference_hz if reference_hz is not None else plant.defaults.reference_hz
     hz = positive("reference_hz", hz) if hz is not None else wr / (2.0 * math.pi)
-    discs = _load_discs(plant, load_discs)
+    discs = plant.load_points(load_discs)
     if name == "exp3":
         if load is None:
             load = plant.defaults.load
@@ -320,7 +284,7 @@ def plan_experiment(name: str, observer: str = "reso", wc: float | None = None, 
     setup = experiment_setup(name, plant, wr, amplitude=amplitude, reference_hz=reference_hz, load=load, ts=ts,
                              load_discs=load_discs)
     desc, build = EXPERIMENTS[name]
-    if name == "exp3" and not isinstance(plant, Chain):
+    if name == "exp3" and plant.input_disturbance:
         desc = EXP3_TF
     runs = []
     for sp in build(observer, wc, wo, wr, b0, plant, duration, setup):

@@ -6,7 +6,7 @@ import math
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
-from ...design import PAPER_WR, Design, Plant
+from ...design import PAPER_WR, Design
 from .constraints import ConstraintValue
 from .spec import TuneSpec
 
@@ -15,7 +15,7 @@ if TYPE_CHECKING:
     from ..frequency import MarginResult
 
 __all__ = ["TuneResult", "GridSearchResult", "Exp1Comparison", "exp1_comparison", "EXP1_KEYS", "constraint_unit",
-           "ParameterAtBound", "baseline_label", "is_ecp205a", "is_paper_hand_tuning", "PAPER_LABEL", "START_LABEL",
+           "ParameterAtBound", "baseline_label", "is_paper_hand_tuning", "PAPER_LABEL", "START_LABEL",
            "exp1_plant", "ScenarioCheck", "Verdict"]
 
 PAPER_LABEL = "hand tuning (paper)"
@@ -24,15 +24,10 @@ START_LABEL = "start design"
 """The baseline's label otherwise (the user's start design, or any design of another plant)."""
 
 
-def is_ecp205a(plant: PlantBase) -> bool:
-    """Whether ``plant``'s linear model is the ECP 205a's (:func:`eadrc.design.Plant`, physical effects aside)."""
-    return plant.kind == "chain" and plant.linear() == Plant().linear()
-
-
 def is_paper_hand_tuning(design: Design) -> bool:
     """Whether ``design`` is the paper's hand tuning: the ECP 205a, RESO, ωc = 8, ωo = 150, ωr = 2π·2.44 rad/s,
     b0 = 1/J1 of its plant, all observer poles at −ωo."""
-    return (is_ecp205a(design.plant) and design.observer.name == "reso" and design.poles is None
+    return (design.plant.builtin_name == "ecp205a" and design.observer.name == "reso" and design.poles is None
             and math.isclose(design.wc, 8.0) and math.isclose(design.wo, 150.0) and len(design.wr) == 1
             and math.isclose(design.wr[0], PAPER_WR) and math.isclose(design.b0, design.plant.b))
 
@@ -360,7 +355,7 @@ def exp1_plant(plant: PlantBase) -> PlantBase:
     (:data:`~eadrc.analysis.time.physical.ECP205A_PHYSICAL`) for the ECP 205a, else ``plant`` itself."""
     from ..time.physical import ECP205A_PHYSICAL
 
-    return ECP205A_PHYSICAL if is_ecp205a(plant) else plant
+    return ECP205A_PHYSICAL if plant.builtin_name == "ecp205a" else plant
 
 
 def exp1_comparison(res: TuneResult, amplitude: float | None = None) -> Exp1Comparison:

@@ -11,7 +11,9 @@ string in a ``[plant]`` table), :attr:`PlantBase.TABLE_KEYS` and :attr:`PlantBas
 from __future__ import annotations
 
 import dataclasses
+import math
 from abc import ABC, abstractmethod
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, ClassVar
 
@@ -37,22 +39,134 @@ from ._values import (  # noqa: F401 - the kinds'
 if TYPE_CHECKING:  # python-control is imported where it is used: it costs seconds at start-up
     import control
 
-__all__ = ["PlantBase", "LinearPlant", "PlantDefaults", "NO_DEFAULTS", "LinearModel", "COMMON_KEYS"]
+__all__ = ["PlantBase", "LinearPlant", "PlantDefaults", "NO_DEFAULTS", "PlantStructure", "PhysicalModel",
+           "LinearStructure", "physical_values", "dot", "COMMON_KEYS"]
+
+def dot(coeffs: Sequence, xs: Sequence):
+    """``Σ coeffs[j]·xs[j]`` over the coefficients that are not the float 0 (a coefficient 1.0 adds ``xs[j]``
+    itself; a symbol always counts); 0.0 if none."""
+    out = None
+    for c, x in zip(coeffs, xs, strict=True):
+        if isinstance(c, (int, float)) and c == 0.0:
+            continue
+        term = x if isinstance(c, float) and c == 1.0 else c * x
+        out = term if out is None else out + term
+    return 0.0 if out is None else out
+
 
 @dataclass(frozen=True)
-class LinearModel:
-    """The physical model of a linear plant for simulation: ``x' = A x + B (sat(u) + d)``, ``y = C x``.
+class PlantStructure(ABC):
+    """What a simulation graph of a plant fixes, apart from its parameter values: the size and which physical
+    effects are present (their terms are in the graph or not). Plants of one structure share one parametric step
+    function; :class:`PhysicalModel` pairs a structure with a plant's values.
+
+    The right-hand side is written over scalar operations (``ops``: ``sin``, ``tanh``, ``clip``) and parameter
+    entries that are floats or symbols (CasADi), so one definition serves the simulator's graph and plain floats.
 
     Attributes
     ----------
-    A, B, C : tuple of tuple of float, tuple of float, tuple of float
-        The realisation (rows of A; the columns B and Cᵀ as flat tuples).
+    n : int
+        The size (discs of a chain, order of a linear model).
+    limited, quantised : bool
+        An input limit (the parameter ``input_limit``) and an encoder (``quantum``) are present.
     """
 
-    A: tuple[tuple[float, ...], ...]
-    B: tuple[float, ...]
-    C: tuple[float, ...]
+    n: int
+    limited: bool = False
+    quantised: bool = False
 
+    @property
+    def names(self) -> tuple[str, ...]:
+        """Names of the parameter entries, in order (1-based indices, as the plant's keys)."""
+        return (*self.model_names(), *(("input_limit",) if self.limited else ()),
+                *(("quantum",) if self.quantised else ()))
+
+    def describe(self) -> str:
+        """One phrase for error messages."""
+        extras = [k for k, v in (("input limit", self.limited), ("encoder", self.quantised)) if v]
+        return self.what() + "".join(f", {k}" for k in extras)
+
+    def rhs(self, p: Sequence, x: Sequence, tau, load: Sequence, ops) -> list:
+        """The state's time derivative for the parameter entries ``p`` (:attr:`names` order)."""
+        m = len(self.model_names())
+        lim = p[m] if self.limited else None
+        u = tau if lim is None else ops.clip(tau, -lim, lim)
+        return self.model_rhs(list(p[:m]), x, u, load, ops)
+
+    @property
+    @abstractmethod
+    def sizes(self) -> tuple[int, int]:
+        """(states, load inputs)."""
+
+    @abstractmethod
+    def model_names(self) -> tuple[str, ...]:
+        """Names of the model's own parameter entries (before the limit and the quantum)."""
+
+    @abstractmethod
+    def what(self) -> str:
+        """The model in a phrase (``tf of order 2``, ``3-disc chain, sensor 1, …``)."""
+
+    @abstractmethod
+    def model_rhs(self, p: list, x: Sequence, u, load: Sequence, ops) -> list:
+        """The derivative with the limited input ``u`` and the model entries ``p``."""
+
+    @abstractmethod
+    def output(self, p: Sequence, x: Sequence):
+        """The true measured output of the state ``x``."""
+
+    def known_derivative(self, x: Sequence, f: Sequence, k: int):
+        """y^(k) when it is a state or a derivative entry itself (a chain's ω and ω'), else None."""
+        return None
+
+
+@dataclass(frozen=True)
+class PhysicalModel:
+    """A plant's model for simulation: its :class:`PlantStructure` and its parameter values (names order)."""
+
+    structure: PlantStructure
+    values: tuple[float, ...]
+
+
+def physical_values(plant, model: Sequence[float]) -> tuple[float, ...]:
+    """``model`` followed by the plant's input limit and quantum (2π/encoder_counts) when present."""
+    lim = () if plant.input_limit is None else (plant.input_limit,)
+    q = () if plant.encoder_counts is None else (2.0 * math.pi / plant.encoder_counts,)
+    return (*model, *lim, *q)
+
+
+@dataclass(frozen=True)
+class LinearStructure(PlantStructure):
+    """x' = A x + B (sat(u) + l1), y = C x with every entry of A, B, C a parameter (zpk, ss: one input disturbance).
+
+    ``label`` names the kind in :meth:`describe`."""
+
+    label: str = "ss"
+
+    @property
+    def sizes(self) -> tuple[int, int]:
+        """(n, 1)."""
+        return self.n, 1
+
+    def model_names(self) -> tuple[str, ...]:
+        """``A[i][j]``, ``B[i]``, ``C[j]`` (1-based)."""
+        n = range(1, self.n + 1)
+        return (*(f"A[{i}][{j}]" for i in n for j in n), *(f"B[{i}]" for i in n), *(f"C[{j}]" for j in n))
+
+    def what(self) -> str:
+        """``<label> of order n``."""
+        return f"{self.label} of order {self.n}"
+
+    def model_rhs(self, p: list, x: Sequence, u, load: Sequence, ops) -> list:
+        """Row by row ``A[i]·x + B[i]·(u + l1)``."""
+        n = self.n
+        xs = [x[i] for i in range(n)]
+        v = u + load[0]
+        return [dot([*p[i * n:(i + 1) * n], p[n * n + i]], [*xs, v]) for i in range(n)]
+
+    def output(self, p: Sequence, x: Sequence):
+        """C x."""
+        n = self.n
+        return dot(list(p[n * n + n:n * n + 2 * n]), [x[i] for i in range(n)])
 
 
 class PlantBase(ABC):
@@ -127,9 +241,23 @@ class PlantBase(ABC):
         """Load points of the physical model (a chain: one torque per disc; else one input disturbance)."""
         return 1
 
+    input_disturbance: ClassVar[bool] = True
+    """True when the model's one load enters at the input (an input disturbance); a chain has a load per disc."""
+
     def load_points_text(self) -> str:
         """What a load index may be, for error messages."""
-        return "1 (the input of this plant)"
+        return f"1 (the input disturbance) for a {self.kind} plant"
+
+    def load_name(self, point: int) -> str:
+        """The name of load point ``point`` in reports (``input``; a chain: ``bottom``, ``top``, …)."""
+        return "input"
+
+    def load_points(self, given: Sequence[int] | None) -> tuple[int, ...]:
+        """The load points of an experiment: ``given`` checked (None: every point, the last first)."""
+        if given is not None and tuple(given) != (1,):
+            raise InputError(f"load_discs must be (1,) for a {self.kind} plant (the input disturbance), got "
+                             f"{list(given)!r}")
+        return (1,)
 
     @property
     def relative_degree(self) -> int:
@@ -169,10 +297,19 @@ class PlantBase(ABC):
             raise InputError(f"{what} needs a plant model; plant kind {self.kind!r} is a measured frequency "
                              "response (give a plant with a model: kind 'chain', 'tf', 'zpk' or 'ss')")
 
-    def physical_model(self) -> LinearModel:
-        """The model the simulator integrates (a chain has its own; a measurement has none)."""
+    def physical_model(self) -> PhysicalModel:
+        """The model the simulator integrates (:class:`PhysicalModel`); a measurement has none (InputError)."""
         self.require_model("simulate")
         raise NotImplementedError
+
+    def nonlinear_rates(self) -> tuple[float, ...]:
+        """Rates [1/s] of the physical model's nonlinear terms the integrator must resolve (a chain: the smoothed
+        Coulomb friction's slopes); none for a linear model."""
+        return ()
+
+    def energy(self, x: np.ndarray) -> np.ndarray:
+        """Mechanical energy of states ``x`` (a chain's; other kinds have none: InputError)."""
+        raise InputError(f"energy is defined for a chain plant, got kind {self.kind!r}")
 
     def _common_table(self) -> dict:
         out: dict = {}
@@ -285,11 +422,11 @@ class LinearPlant(PlantBase):
         """One line: kind, order and relative degree."""
         return f"{self.kind} of order {self.matrices()[0].shape[0]}, relative degree {self.relative_degree}"
 
-    def physical_model(self) -> LinearModel:
-        """``x' = A x + B u``, ``y = C x`` of :meth:`matrices`."""
+    def physical_model(self) -> PhysicalModel:
+        """``x' = A x + B (sat(u) + l1)``, ``y = C x`` of :meth:`matrices` (:class:`LinearStructure`)."""
         A, B, C = self.matrices()
-        return LinearModel(tuple(tuple(float(v) for v in row) for row in A), tuple(float(v) for v in B[:, 0]),
-                           tuple(float(v) for v in C[0]))
+        s = LinearStructure(A.shape[0], self.input_limit is not None, self.encoder_counts is not None, self.kind)
+        return PhysicalModel(s, physical_values(self, [float(v) for v in (*A.ravel(), *B[:, 0], *C[0])]))
 
     def state_space(self, output: int | None = None) -> control.StateSpace:
         """The linear model as a python-control ``StateSpace`` from the input ``tau`` to ``y`` (a chain: the

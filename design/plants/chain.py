@@ -26,10 +26,13 @@ from .base import (
     COMMON_KEYS,
     NO_DEFAULTS,
     LinearPlant,
+    PhysicalModel,
     PlantDefaults,
+    PlantStructure,
     floats,
     nonnegative_coefficient,
     physical,
+    physical_values,
     trim,
     with_parameters,
 )
@@ -37,7 +40,7 @@ from .base import (
 if TYPE_CHECKING:
     import sympy as sp
 
-__all__ = ["Chain", "ChainModel", "Modes", "chain_symbols", "chain_transfer_function"]
+__all__ = ["Chain", "ChainStructure", "COULOMB_SMOOTHING", "Modes", "chain_symbols", "chain_transfer_function"]
 
 
 def _numbers(values) -> str:
@@ -76,11 +79,104 @@ class Modes:
 
 
 
-@dataclass(frozen=True)
-class ChainModel:
-    """The physical model of a chain for simulation (the chain's own fields: :class:`Chain`)."""
+COULOMB_SMOOTHING = 0.01
+"""ω_s [rad/s] of the smooth Coulomb friction ``fc·tanh(ω/ω_s)`` of the physical model."""
 
-    chain: Chain
+
+@dataclass(frozen=True)
+class ChainStructure(PlantStructure):
+    """The simulation structure of a chain: N discs, the sensor, and which of its physical effects are present.
+
+    ``coupling`` and ``coulomb`` flag the nonzero spring dampings and Coulomb frictions, ``cogging`` and ``ripple``
+    a nonzero cogging amplitude and ripple fraction. State ``[θ1 … θN, ω1 … ωN]``, one load torque per disc::
+
+        τ_a   = sat(τ, ±τ_max) · (1 + r·sin(n·θ1 + φ))                   limit, then commutation ripple
+        J1 ω1' = τ_a − c1 ω1 − s1 − fc1·tanh(ω1/ω_s) − k_c sin(n·θ1 + φ) + l1
+        Ji ωi' = −ci ωi + s_{i−1} − s_i − fci·tanh(ωi/ω_s) + li            (1 < i < N; the last disc has no s_N)
+
+    with the spring torques ``s_i = κ_i (θ_i − θ_{i+1}) + d_i (ω_i − ω_{i+1})``.
+    """
+
+    sensor: int = 1
+    coupling: tuple[bool, ...] = ()
+    coulomb: tuple[bool, ...] = ()
+    cogging: bool = False
+    ripple: bool = False
+
+    @property
+    def sizes(self) -> tuple[int, int]:
+        """(2N, N)."""
+        return 2 * self.n, self.n
+
+    def model_names(self) -> tuple[str, ...]:
+        """The chain's parameters present in the graph (the table's keys, 1-based)."""
+        n = self.n
+        out = [f"inertias[{i + 1}]" for i in range(n)] + [f"stiffness[{i + 1}]" for i in range(n - 1)]
+        out += [f"damping[{i + 1}]" for i in range(n)]
+        out += [f"coupling_damping[{i + 1}]" for i in range(n - 1) if self.coupling[i]]
+        out += [f"coulomb[{i + 1}]" for i in range(n) if self.coulomb[i]]
+        if self.cogging:
+            out.append("cogging_amplitude")
+        if self.ripple:
+            out.append("ripple_fraction")
+        if self.cogging or self.ripple:
+            out += ["cogging_harmonic", "cogging_phase"]
+        return tuple(out)
+
+    def what(self) -> str:
+        """``N-disc chain, sensor k, coupling […], coulomb […]`` and the effects present."""
+        effects = [f"coupling {list(map(int, self.coupling))}", f"coulomb {list(map(int, self.coulomb))}"]
+        effects += [k for k, v in (("cogging", self.cogging), ("ripple", self.ripple)) if v]
+        return f"{self.n}-disc chain, sensor {self.sensor}, {', '.join(effects)}"
+
+    def model_rhs(self, p: list, x, u, load, ops) -> list:
+        """The equations of the class docstring; absent effects are left out of the graph."""
+        n = self.n
+        it = iter(p)
+        take = lambda k: tuple(next(it) for _ in range(k))  # noqa: E731
+        masked = lambda mask: tuple(next(it) if on else 0.0 for on in mask)  # noqa: E731
+        J, K, C = take(n), take(n - 1), take(n)
+        Cc, Fc = masked(self.coupling), masked(self.coulomb)
+        kc = next(it) if self.cogging else 0.0
+        rf = next(it) if self.ripple else 0.0
+        h, ph = take(2) if (self.cogging or self.ripple) else (6, 0.0)
+        th = [x[i] for i in range(n)]
+        w = [x[n + i] for i in range(n)]
+        t = u
+        sin_angle = ops.sin(h * th[0] + ph) if (self.ripple or self.cogging) else 0.0
+        if self.ripple:
+            t = t * (1.0 + rf * sin_angle)
+        springs = []
+        for i in range(n - 1):
+            sp = K[i] * (th[i] - th[i + 1])
+            if self.coupling[i]:
+                sp = sp + Cc[i] * (w[i] - w[i + 1])
+            springs.append(sp)
+        out = []
+        for i in range(n):
+            m = t - C[0] * w[0] if i == 0 else (-C[i]) * w[i]
+            if i > 0:
+                m = m + springs[i - 1]
+            if i < n - 1:
+                m = m - springs[i]
+            m = m + load[i]
+            if self.coulomb[i]:
+                m = m - Fc[i] * ops.tanh(w[i] / COULOMB_SMOOTHING)
+            if i == 0 and self.cogging:
+                m = m - kc * sin_angle
+            out.append(m / J[i])
+        return w + out
+
+    def output(self, p, x):
+        """θ_sensor."""
+        return x[self.sensor - 1]
+
+    def known_derivative(self, x, f, k: int):
+        """y' = ω_sensor and y'' = ω_sensor' themselves."""
+        if k > 2:
+            return None
+        i = self.n + self.sensor - 1
+        return x[i] if k == 1 else f[i]
 
 
 @dataclass(frozen=True)
@@ -241,9 +337,39 @@ class Chain(LinearPlant):
         """One load torque per disc."""
         return self.n_discs
 
+    input_disturbance: ClassVar[bool] = False
+
     def load_points_text(self) -> str:
         """What a load index may be, for error messages."""
-        return f"a disc index in [1, {self.n_discs}]"
+        return f"a disc index in [1, {self.n_discs}] for this {self.n_discs}-disc chain"
+
+    def load_name(self, point: int) -> str:
+        """``bottom`` (disc 1), ``top`` (disc N), ``middle`` (disc 2 of 3), else ``disc k``."""
+        n = self.n_discs
+        if n > 1 and point == 1:
+            return "bottom"
+        if n > 1 and point == n:
+            return "top"
+        if n == 3 and point == 2:
+            return "middle"
+        return f"disc {point}"
+
+    def load_points(self, given: Sequence[int] | None) -> tuple[int, ...]:
+        """Disc indices of the loads: ``given`` checked (distinct, in [1, N]); None: every disc, the top first."""
+        n = self.n_discs
+        if given is None:
+            return tuple(range(n, 0, -1))
+        if isinstance(given, (str, bytes)) or not hasattr(given, "__len__") or not len(given):
+            raise InputError(f"load_discs must be a non-empty list of disc indices in [1, {n}], got {given!r}")
+        out: list[int] = []
+        for k in given:
+            integer_at_least("load disc", k, 1)
+            if k > n:
+                raise InputError(f"load disc must be a disc index in [1, {n}] for this {n}-disc chain, got {k}")
+            if k in out:
+                raise InputError(f"load_discs must not repeat a disc, got {list(given)!r}")
+            out.append(int(k))
+        return tuple(out)
 
     def summary(self) -> str:
         """One line: the number of discs and the sensor."""
@@ -268,9 +394,34 @@ class Chain(LinearPlant):
         m = self.modes()
         return (*m.frequencies, *m.antiresonances), ()
 
-    def physical_model(self) -> ChainModel:
-        """The chain itself: the simulator reads its friction, cogging and ripple."""
-        return ChainModel(self)
+    def physical_model(self) -> PhysicalModel:
+        """The chain with its friction, cogging, ripple, limit and encoder (:class:`ChainStructure`)."""
+        s = ChainStructure(self.n_discs, self.input_limit is not None, self.encoder_counts is not None, self.sensor,
+                           coupling=tuple(c != 0.0 for c in self.coupling_damping),
+                           coulomb=tuple(c != 0.0 for c in self.coulomb), cogging=self.cogging_amplitude != 0.0,
+                           ripple=self.ripple_fraction != 0.0)
+        vals = [*self.inertias, *self.stiffness, *self.damping]
+        vals += [c for c, on in zip(self.coupling_damping, s.coupling, strict=True) if on]
+        vals += [c for c, on in zip(self.coulomb, s.coulomb, strict=True) if on]
+        vals += [self.cogging_amplitude] if s.cogging else []
+        vals += [self.ripple_fraction] if s.ripple else []
+        vals += [float(self.cogging_harmonic), self.cogging_phase] if (s.cogging or s.ripple) else []
+        return PhysicalModel(s, physical_values(self, vals))
+
+    def nonlinear_rates(self) -> tuple[float, ...]:
+        """The smoothed Coulomb friction's slope ``fc/(ω_s·J)`` of each disc."""
+        return tuple(fc / (COULOMB_SMOOTHING * J) for fc, J in zip(self.coulomb, self.inertias, strict=True))
+
+    def energy(self, x: np.ndarray) -> np.ndarray:
+        """Mechanical energy ``½ Σ J_i ω_i² + ½ Σ κ_i (θ_i − θ_{i+1})²`` of chain states (… × 2N) [J]."""
+        x = np.asarray(x, dtype=float)
+        n = self.n_discs
+        if x.shape[-1] != 2 * n:
+            raise InputError(f"x must have {2 * n} states per row for a {n}-disc chain, got {x.shape[-1]}")
+        th, w = np.moveaxis(x[..., :n], -1, 0), np.moveaxis(x[..., n:], -1, 0)
+        kin = sum(J * wi**2 for J, wi in zip(self.inertias, w, strict=True))
+        pot = sum(k * (th[i] - th[i + 1]) ** 2 for i, k in enumerate(self.stiffness))
+        return 0.5 * (kin + pot)
 
     def table(self) -> dict:
         """The ``[plant]`` table that describes this plant (JSON outputs carry it as ``plant``)."""

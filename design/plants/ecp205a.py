@@ -4,7 +4,8 @@ its plant file ``eadrc/plantfiles/ecp205a.toml`` (the only place they are writte
 :func:`Plant` is the file's linear part (Appendix A: inertias, stiffnesses, viscous frictions; the measuring range
 and the ``[defaults]``) in the paper's parameter names; ``Design()`` uses it. The command line's default plant
 (``--plant ecp205a``) is the whole file: it adds the assumed Coulomb friction, cogging, torque ripple, the 2 N m
-drive limit, the 16000-count encoder and the sensor noise. :data:`ECP205A_DEFAULTS` is the file's ``[defaults]``.
+drive limit, the 16000-count encoder and the sensor noise. :data:`ECP205A_PHYSICAL` is the whole file,
+:data:`ECP205A_DEFAULTS` its ``[defaults]``.
 
 The linear model is eq. (1) of the paper with the viscous friction ``c_i`` of Appendix A:
 
@@ -41,7 +42,7 @@ from .chain import Chain, _symbols
 if TYPE_CHECKING:
     import sympy as sp
 
-__all__ = ["Plant", "ECP205A_DEFAULTS", "SYMBOLS", "symbolic_matrices",  # noqa: F822 - module __getattr__
+__all__ = ["Plant", "ECP205A_DEFAULTS", "ECP205A_PHYSICAL", "SYMBOLS", "symbolic_matrices",  # noqa: F822 - module __getattr__
            "symbolic_transfer_functions", "appendix_a_coefficients", "reduced_disturbance"]
 
 _NAMES = ("J_1", "J_2", "J_3", "kappa_1", "kappa_2", "c_1", "c_2", "c_3")
@@ -53,6 +54,8 @@ def __getattr__(name: str):
     parameters) and the symbols ``s, J1, J2, J3, K1, K2, C1, C2, C3``, made when first asked for."""
     if name == "ECP205A_DEFAULTS":
         return _file_chain().defaults
+    if name == "ECP205A_PHYSICAL":
+        return _file_chain()
     if name == "SYMBOLS":
         return dict(zip(_NAMES, _symbols()[1:], strict=True))
     if name in _MODULE_SYMBOLS:
@@ -67,6 +70,10 @@ def _file_chain() -> Chain:
     return plant
 
 
+ECP205A_PHYSICAL: Chain
+"""The ECP 205a as its plant file describes it: :func:`Plant` with the assumed physical effects (Coulomb friction,
+cogging, ripple, the 2 N m limit, the 16000-count encoder, sensor noise): the command line's default plant and
+the experiments' simulated plant."""
 ECP205A_DEFAULTS: PlantDefaults
 """The ECP 205a's defaults (its plant file's ``[defaults]``): the paper's ω̂_r = 2π·2.44 rad/s, its hand design
 ω_c = 8, ω_o = 150, the experiments' 0.5 rad 2.44 Hz reference and Exp3 load, and the tuner's ranges and weights."""

@@ -16,18 +16,56 @@ from .base import (
     NO_DEFAULTS,
     UNIT_KEYS,
     LinearPlant,
+    PhysicalModel,
     PlantDefaults,
+    PlantStructure,
     coefficient,
+    dot,
     floats,
+    physical_values,
     trim,
     with_parameters,
 )
 
-__all__ = ["TfPlant"]
+__all__ = ["TfPlant", "CompanionStructure"]
 
 
 def _numbers(values) -> str:
     return "(" + ", ".join(repr(float(v)) for v in values) + ")"
+
+
+@dataclass(frozen=True)
+class CompanionStructure(PlantStructure):
+    """The simulation structure of a transfer function: the observable canonical form of :meth:`TfPlant.matrices`,
+    ``x' = A x + B (sat(u) + l1)``, ``y = x1``, with ``A = [a | I]`` (its first column ``a[i]`` and ``B``'s entries
+    ``b[i]`` the parameters)."""
+
+    @property
+    def sizes(self) -> tuple[int, int]:
+        """(order, 1)."""
+        return self.n, 1
+
+    def model_names(self) -> tuple[str, ...]:
+        """``a[i]``, ``b[i]``: the first column of A and B (1-based)."""
+        n = self.n
+        return (*(f"a[{i + 1}]" for i in range(n)), *(f"b[{i + 1}]" for i in range(n)))
+
+    def what(self) -> str:
+        """``tf of order n``."""
+        return f"tf of order {self.n}"
+
+    def model_rhs(self, p: list, x, u, load, ops) -> list:
+        """Row i: ``a[i]·x1 + x_{i+1} + b[i]·(u + l1)``."""
+        n = self.n
+        a, b = p[:n], p[n:]
+        xs = [x[i] for i in range(n)]
+        v = u + load[0]
+        rows = [[a[i]] + [1.0 if j == i + 1 else 0.0 for j in range(1, n)] + [b[i]] for i in range(n)]
+        return [dot(rows[i], [*xs, v]) for i in range(n)]
+
+    def output(self, p, x):
+        """x1 (C = e1ᵀ)."""
+        return x[0]
 
 
 @dataclass(frozen=True)
@@ -102,6 +140,12 @@ class TfPlant(LinearPlant):
     def summary(self) -> str:
         """One line: order and relative degree."""
         return f"tf of order {len(self.den) - 1}, relative degree {self.relative_degree}"
+
+    def physical_model(self) -> PhysicalModel:
+        """The observable canonical form (:class:`CompanionStructure`) with limit and encoder."""
+        A, B, _ = self.matrices()
+        s = CompanionStructure(A.shape[0], self.input_limit is not None, self.encoder_counts is not None)
+        return PhysicalModel(s, physical_values(self, [float(v) for v in (*A[:, 0], *B[:, 0])]))
 
     def linear(self) -> TfPlant:
         """The same transfer function without limit, quantisation and noise."""
