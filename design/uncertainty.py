@@ -42,27 +42,13 @@ from scipy.special import ndtr, ndtri
 
 from ._validate import InputError, finite
 from .limits import check
-from .plants import PlantBase
+from .plants import PlantBase, kinds
 
-__all__ = ["Distribution", "Uncertainty", "PHYSICAL_BOUNDS", "physical_bound"]
+__all__ = ["Distribution", "Uncertainty"]
 
-#: Physical range of each indexed parameter by plant kind: "positive" (> 0), "nonnegative" (>= 0),
-#: "nonzero" (keeps its sign, never 0) or None (any real number).
-PHYSICAL_BOUNDS: dict[str, dict[str, str | None]] = {
-    "chain": {"inertias": "positive", "stiffness": "positive", "damping": "nonnegative",
-              "coupling_damping": "nonnegative", "coulomb": "nonnegative"},
-    "tf": {"num": None, "den": None},
-}
 _KEY = re.compile(r"^([a-z_]+)\[([1-9][0-9]*)\]$")
 _KINDS = ("relative", "uniform", "normal")
 _U_SCALE = 2.0 ** -53
-
-
-def physical_bound(kind: str, field: str, index: int) -> str | None:
-    """The physical range of ``field[index]`` (1-based) of a plant of ``kind`` (see :data:`PHYSICAL_BOUNDS`)."""
-    if kind == "tf" and index == 1:
-        return "nonzero"
-    return PHYSICAL_BOUNDS[kind][field]
 
 
 def _range_text(bound: str | None) -> str:
@@ -155,10 +141,10 @@ def _pair(key: str, kind: str, v) -> tuple[float, float]:
 
 def _distribution(key: str, entry, plant: PlantBase) -> Distribution:
     """Validate one table entry against ``plant`` and resolve it into a :class:`Distribution`."""
-    fields = PHYSICAL_BOUNDS.get(plant.kind)
-    if fields is None:
+    fields = plant.UNCERTAIN_PARAMETERS
+    if not fields:
         raise InputError(f"[uncertainty] a {plant.kind} plant has no parameters to vary (allowed kinds: "
-                         f"{', '.join(PHYSICAL_BOUNDS)})")
+                         f"{', '.join(k for k, c in kinds().items() if c.UNCERTAIN_PARAMETERS)})")
     m = _KEY.match(str(key))
     if m is None or m.group(1) not in fields:
         raise InputError(f"[uncertainty] unknown parameter {key!r} of a {plant.kind} plant (allowed: "
@@ -172,7 +158,7 @@ def _distribution(key: str, entry, plant: PlantBase) -> Distribution:
         raise InputError(f"[uncertainty] {key!r} must be a table with one of {', '.join(_KINDS)} (e.g. "
                          f"{{ relative = 0.2 }}), got {entry!r}")
     kind, v = next(iter(entry.items()))
-    bound = physical_bound(plant.kind, field, index)
+    bound = plant.parameter_bound(field, index)
     where = f"[uncertainty] {key!r}"
     if kind == "relative":
         if isinstance(v, bool):

@@ -52,6 +52,8 @@ for cmd, extra in (("simulate", " --experiment exp1 --duration 0.5"), ("codegen"
 # --- [plant] table (design stage: --plant FILE.toml, read by every command; here through margins) ------------
 PCHAIN = '[plant]\nkind = "chain"\n'
 PTF = '[plant]\nkind = "tf"\n'
+PZPK = '[plant]\nkind = "zpk"\n'
+PSS = '[plant]\nkind = "ss"\n'
 PFRD = '[plant]\nkind = "frd"\nfile = "s.csv"\nrelative_degree = 2\n'
 CSV_OK = "w,mag,phase_deg\n" + "".join(f"{1.0 + i},{1.0 / (1.0 + i) ** 2},-180\n" for i in range(10))
 for text, needle in (
@@ -74,6 +76,46 @@ for text, needle in (
     (PTF + "num = [1.0]\nden = [1.0, 0.0, 0.0]\ninertias = [1.0]\n", "unknown key 'inertias'"),
     (PTF + "num = [1.0]\nden = [1.0, 0.0, 0.0]\ninput_unit = \"\"\n", "input_unit"),
     (PTF + "num = [1.0]\nden = [1.0, 0.0, 0.0]\n[extra]\n", "unknown table 'extra'"),
+    # zpk: [re, im] pairs (a complex pair once, im > 0), the gain
+    (PZPK + "poles = [[-1.0, 2.0], [-1.0, -2.0]]\ngain = 1.0\n", "poles[2] = [-1, -2]: give a complex pair once"),
+    (PZPK + "poles = [[-1.0, 2.0, 0.0]]\ngain = 1.0\n", "poles[1] must be a pair [re, im]"),
+    (PZPK + "poles = [-1.0]\ngain = 1.0\n", "poles[1] must be a pair [re, im]"),
+    (PZPK + "poles = \"x\"\ngain = 1.0\n", "poles must be a list of [re, im] pairs"),
+    (PZPK + "poles = []\ngain = 1.0\n", "poles must have at least one entry"),
+    (PZPK + "zeros = [[-1.0, 0.0]]\npoles = [[-2.0, 0.0]]\ngain = 1.0\n", "must be strictly proper: 1 zeros"),
+    (PZPK + "poles = [[0.0, 0.0]]\ngain = 0.0\n", "gain must be nonzero"),
+    (PZPK + "poles = [[0.0, 0.0]]\ngain = 1e16\n", "gain"),
+    (PZPK + "poles = [[0.0, 0.0]]\ngain = \"1\"\n", "gain"),
+    (PZPK + "poles = [[\"a\", 0.0]]\ngain = 1.0\n", "poles[1] re"),
+    (PZPK + "poles = [[0.0, 0.0]]\n", "needs the key 'gain'"),
+    (PZPK + "gain = 1.0\n", "needs the key 'poles'"),
+    (PZPK + "poles = [[0.0, 0.0]]\ngain = 1.0\nnum = [1.0]\n", "unknown key 'num'"),
+    (PZPK + "poles = [" + ", ".join(["[-1.0, 1.0]"] * 13) + "]\ngain = 1.0\n", "the number of poles"),
+    (PZPK + "poles = [[0.0, 0.0]]\ngain = 1.0\noutput_unit = \"\"\n", "output_unit"),
+    # ss: A n x n, B n x 1, C 1 x n, D = [[0]]
+    (PSS + "A = [[0.0, 1.0]]\nB = [[0.0], [1.0]]\nC = [[1.0, 0.0]]\n", "A must be n × n (square): row 1 has 2"),
+    (PSS + "A = [[0.0, 1.0], [0.0]]\nB = [[0.0], [1.0]]\nC = [[1.0, 0.0]]\n", "row 2 has 1 value(s), expected 2"),
+    (PSS + "A = []\nB = [[0.0]]\nC = [[1.0]]\n", "A must be a nested list of n × n"),
+    (PSS + "A = [[0.0, 1.0], [0.0, 0.0]]\nB = [0.0, 1.0]\nC = [[1.0, 0.0]]\n", "B must be a nested list of 2 × 1"),
+    (PSS + "A = [[0.0, 1.0], [0.0, 0.0]]\nB = [[0.0]]\nC = [[1.0, 0.0]]\n", "B must have 2 row(s)"),
+    (PSS + "A = [[0.0, 1.0], [0.0, 0.0]]\nB = [[0.0, 1.0], [1.0, 0.0]]\nC = [[1.0, 0.0]]\n",
+     "B must be 2 × 1 (one input"),
+    (PSS + "A = [[0.0, 1.0], [0.0, 0.0]]\nB = [[0.0], [1.0]]\nC = [[1.0, 0.0], [0.0, 1.0]]\n",
+     "C must have 1 row(s) (1 × 2 (one output"),
+    (PSS + "A = [[0.0, 1.0], [0.0, 0.0]]\nB = [[0.0], [1.0]]\nC = [[1.0]]\n", "C must be 1 × 2"),
+    (PSS + "A = [[0.0, 1.0], [0.0, 0.0]]\nB = [[0.0], [1.0]]\nC = [[1.0, 0.0]]\nD = [[1.0]]\n",
+     "D must be [[0]] (the observer needs a strictly proper plant"),
+    (PSS + "A = [[0.0, 1.0], [0.0, 0.0]]\nB = [[0.0], [1.0]]\nC = [[1.0, 0.0]]\nD = [[0.0, 0.0]]\n",
+     "D must be 1 × 1"),
+    (PSS + "A = [[0.0, 1.0], [0.0, 0.0]]\nB = [[0.0], [0.0]]\nC = [[1.0, 0.0]]\n",
+     "transfer function C (sI − A)⁻¹ B is zero"),
+    (PSS + "A = [[0.0, 1.0], [0.0, \"x\"]]\nB = [[0.0], [1.0]]\nC = [[1.0, 0.0]]\n", "A[2][2]"),
+    (PSS + "A = [[0.0, 1.0], [0.0, 1e16]]\nB = [[0.0], [1.0]]\nC = [[1.0, 0.0]]\n", "A[2][2]"),
+    (PSS + "B = [[0.0], [1.0]]\nC = [[1.0, 0.0]]\n", "needs the key 'A'"),
+    (PSS + "A = [[0.0, 1.0], [0.0, 0.0]]\nC = [[1.0, 0.0]]\n", "needs the key 'B'"),
+    (PSS + "A = [[0.0, 1.0], [0.0, 0.0]]\nB = [[0.0], [1.0]]\n", "needs the key 'C'"),
+    (PSS + "A = [[0.0]]\nB = [[1.0]]\nC = [[1.0]]\nden = [1.0]\n", "unknown key 'den'"),
+    (PSS + "A = [[0.0]]\nB = [[1.0]]\nC = [[1.0]]\ninput_unit = \"\"\n", "input_unit"),
 ):
     row("margins --plant {d}/p.toml", needle, files={"p.toml": text})
 row("margins --plant {d}/p.toml", "header must be exactly w,mag,phase_deg",

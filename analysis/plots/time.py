@@ -61,10 +61,8 @@ def _names(run: Run) -> _Names:
     p = run.design.plant
     n = run.design.observer.n
     sup = {1: "", 2: "²", 3: "³", 4: "⁴"}.get(n, f"^{n}")
-    if run.result.kind == "chain":
-        return _Names(f"θ{p.sensor}", p.output_unit, "τ", "N·m" if p.input_unit == "N m" else p.input_unit,
-                      f"{p.output_unit}/s{sup}")
-    return _Names("y", p.output_unit, "u", p.input_unit, f"{p.output_unit}/s{sup}")
+    lab = p.signal_labels
+    return _Names(lab.output, p.output_unit, lab.input, lab.input_unit, f"{p.output_unit}/s{sup}")
 
 
 def _run_title(run: Run, fields: Sequence[str] | None = None) -> str:
@@ -117,6 +115,7 @@ def plot_run(run: Run, path: str | None = None) -> Figure:
     """
     s = run.result
     nm = _names(run)
+    traces = run.design.plant.signal_labels.traces
     win = _steady_window(s.t, s.r)
     z = s.t >= win[0]
     fig, ax = _grid_axes(5, 12.5)
@@ -125,7 +124,7 @@ def plot_run(run: Run, path: str | None = None) -> Figure:
         a = ax[0, j]
         a.plot(t, s.r[m], "k--", lw=1.2, label=f"{nm.y}* (reference)", zorder=4)
         for i in range(s.theta.shape[1]):
-            a.plot(t, s.theta[m, i], color=f"C{i % 10}", lw=0.8, label=f"θ{i + 1}" if s.kind == "chain" else "y")
+            a.plot(t, s.theta[m, i], color=f"C{i % 10}", lw=0.8, label=traces[i])
         a = ax[1, j]
         a.plot(t, s.e_hat[m], color="C1", lw=2.6, alpha=0.55, label="ê (observer estimate)", zorder=2)
         a.plot(t, s.e[m], color="navy", lw=0.8, label=f"e = {nm.y}* − {nm.y} (true)", zorder=3)
@@ -143,7 +142,7 @@ def plot_run(run: Run, path: str | None = None) -> Figure:
                    (2, f"RMS e − ê (steady state) = {met.est_error_rms:.3g} {nm.y_unit}")):
         ax[i, 1].text(0.01, 0.03, txt, transform=ax[i, 1].transAxes, va="bottom", fontsize=7, zorder=6,
                       bbox=dict(fc="white", ec="none", alpha=0.8))
-    labels = ("angle [rad]" if s.kind == "chain" else f"output [{nm.y_unit}]", f"error [{nm.y_unit}]",
+    labels = (run.design.plant.signal_labels.quantity, f"error [{nm.y_unit}]",
               f"e − ê [{nm.y_unit}]", f"{nm.u} [{nm.u_unit}]", f"F [{nm.F_unit}]")
     for i, lab in enumerate(labels):
         ax[i, 0].set_ylabel(lab)

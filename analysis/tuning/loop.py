@@ -56,19 +56,16 @@ def _gc_coefficients(structure: ObserverStructure) -> Callable:
 @cache
 def _plant_polys(plant: PlantBase) -> tuple[np.ndarray, np.ndarray]:
     """The measured output's transfer-function numerator and denominator coefficients (highest power first,
-    without leading zeros); empty arrays for a plant without a model."""
-    if not plant.has_model:
-        return np.zeros(0), np.zeros(0)
-    num, den = plant.tf_coefficients()  # type: ignore[attr-defined]
-    num, den = np.asarray(num, float), np.asarray(den, float)
-    return np.trim_zeros(num, "f") if np.any(num) else num[-1:], np.trim_zeros(den, "f")
+    without leading zeros); empty arrays for a plant without a model
+    (:meth:`~eadrc.design.plants.PlantBase.polynomials`)."""
+    return plant.polynomials()
 
 
 @cache
 def plant_ss(plant: PlantBase) -> control.StateSpace:
     """The plant (input to the measured output) as a state space (cached; a model is required)."""
     plant.require_model("the verification's state-space loop")
-    return plant.state_space()  # type: ignore[attr-defined]
+    return plant.state_space()
 
 
 def plant_response(plant: PlantBase, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -364,13 +361,7 @@ def margin_grid(spec: TuneSpec, plant: PlantBase) -> np.ndarray:
     response its own points instead. On the hand tuning the restriction (κ = 0.3) then costs
     <= 0.3 dB of stable-gain range and <= 0.3 deg of phase margin (tests/test_tune.py)."""
     lo, hi = spec.band(plant)
-    if plant.kind == "chain":
-        m = plant.modes()  # type: ignore[attr-defined]
-        modes, measured = (*m.frequencies, *m.antiresonances), ()
-    elif plant.has_model:
-        modes, measured = plant.characteristic_frequencies(), ()  # type: ignore[attr-defined]
-    else:
-        modes, measured = (), tuple(float(x) for x in plant.w)  # type: ignore[attr-defined]
+    modes, measured = plant.margin_grid_frequencies()
     return _margin_grid_cached(float(lo), float(hi), 3 * int(spec.n_grid),
                                (1.5 * spec.wo_range[0], float(spec.wo_range[1])), tuple(float(x) for x in modes),
                                measured)

@@ -39,8 +39,8 @@ from ._values import (  # noqa: F401 - the kinds'
 if TYPE_CHECKING:  # python-control is imported where it is used: it costs seconds at start-up
     import control
 
-__all__ = ["PlantBase", "LinearPlant", "PlantDefaults", "NO_DEFAULTS", "PlantStructure", "PhysicalModel",
-           "LinearStructure", "physical_values", "dot", "COMMON_KEYS"]
+__all__ = ["PlantBase", "LinearPlant", "SignalLabels", "PlantDefaults", "NO_DEFAULTS", "PlantStructure",
+           "PhysicalModel", "LinearStructure", "physical_values", "dot", "COMMON_KEYS"]
 
 def dot(coeffs: Sequence, xs: Sequence):
     """``Σ coeffs[j]·xs[j]`` over the coefficients that are not the float 0 (a coefficient 1.0 adds ``xs[j]``
@@ -169,6 +169,33 @@ class LinearStructure(PlantStructure):
         return dot(list(p[n * n + n:n * n + 2 * n]), [x[i] for i in range(n)])
 
 
+@dataclass(frozen=True)
+class SignalLabels:
+    """How figures name a plant's signals.
+
+    Attributes
+    ----------
+    output, input : str
+        The measured output's and the input's symbols (``y``, ``u``; a chain ``θk``, ``τ``).
+    input_unit : str
+        The input's unit as printed (a chain's ``N·m``).
+    quantity : str
+        The output axis' label with its unit (``output [rad/s]``; a chain ``angle [rad]``).
+    traces : tuple of str
+        Labels of the simulated output traces (``y``; a chain ``θ1 … θN``).
+    tex_output, tex_input : str
+        The symbols in TeX (``$y$``, ``$u$``; a chain ``$\\theta_k$``, ``$\\tau$``).
+    """
+
+    output: str
+    input: str
+    input_unit: str
+    quantity: str
+    traces: tuple[str, ...]
+    tex_output: str
+    tex_input: str
+
+
 class PlantBase(ABC):
     """What every plant kind gives (:class:`~eadrc.design.plants.chain.Chain`, ``TfPlant``, ``FrdPlant``, …).
 
@@ -187,7 +214,6 @@ class PlantBase(ABC):
     REQUIRED: ClassVar[tuple[str, ...]] = ()
     DATA_FILE: ClassVar[bool] = False
     has_model: ClassVar[bool] = True
-    is_chain: ClassVar[bool] = False
 
     input_limit: float | None
     encoder_counts: int | None
@@ -237,9 +263,22 @@ class PlantBase(ABC):
         return "u"
 
     @property
+    def signal_labels(self) -> SignalLabels:
+        """How figures name the signals (:class:`SignalLabels`): ``y`` and ``u`` in the plant's units."""
+        return SignalLabels("y", "u", self.input_unit, f"output [{self.output_unit}]", ("y",), "$y$", "$u$")
+
+    @property
     def n_inputs(self) -> int:
         """Load points of the physical model (a chain: one torque per disc; else one input disturbance)."""
         return 1
+
+    UNCERTAIN_PARAMETERS: ClassVar[dict[str, str | None]] = {}
+    """The indexed parameters an ``[uncertainty]`` table may vary (:meth:`with_parameters`) and their physical
+    range: "positive" (> 0), "nonnegative" (>= 0), "nonzero" (keeps its sign) or None (any real number)."""
+
+    def parameter_bound(self, field: str, index: int) -> str | None:
+        """The physical range of ``field[index]`` (1-based; :attr:`UNCERTAIN_PARAMETERS`)."""
+        return self.UNCERTAIN_PARAMETERS[field]
 
     input_disturbance: ClassVar[bool] = True
     """True when the model's one load enters at the input (an input disturbance); a chain has a load per disc."""
@@ -272,6 +311,11 @@ class PlantBase(ABC):
     def margin_grid_frequencies(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
         """(characteristic frequencies, measured frequencies) [rad/s] the tuner's margin grid refines around."""
         return (), ()
+
+    def polynomials(self) -> tuple[np.ndarray, np.ndarray]:
+        """The transfer function's numerator and denominator (highest power first, no leading zeros); empty arrays
+        without a model."""
+        return np.zeros(0), np.zeros(0)
 
     @property
     def builtin_name(self) -> str | None:
@@ -413,6 +457,12 @@ class LinearPlant(PlantBase):
         vals = np.abs(np.concatenate([self.poles, self.zeros]))
         vals = np.unique(np.round(vals[vals > 0], 12))
         return tuple(float(v) for v in vals)
+
+    def polynomials(self) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`tf_coefficients` without leading zeros (a zero numerator keeps its last entry)."""
+        num, den = self.tf_coefficients()
+        num, den = np.asarray(num, float), np.asarray(den, float)
+        return np.trim_zeros(num, "f") if np.any(num) else num[-1:], np.trim_zeros(den, "f")
 
     def margin_grid_frequencies(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
         """The poles' and zeros' magnitudes (:meth:`characteristic_frequencies`), no measured points."""

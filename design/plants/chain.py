@@ -29,6 +29,7 @@ from .base import (
     PhysicalModel,
     PlantDefaults,
     PlantStructure,
+    SignalLabels,
     floats,
     nonnegative_coefficient,
     physical,
@@ -242,7 +243,9 @@ class Chain(LinearPlant):
         "inertias", "stiffness", "damping", "coupling_damping", "sensor", *COMMON_KEYS, "coulomb",
         "cogging_amplitude", "cogging_harmonic", "cogging_phase", "ripple_fraction")
     REQUIRED: ClassVar[tuple[str, ...]] = ("inertias", "stiffness")
-    is_chain: ClassVar[bool] = True
+    UNCERTAIN_PARAMETERS: ClassVar[dict[str, str | None]] = {
+        "inertias": "positive", "stiffness": "positive", "damping": "nonnegative", "coupling_damping": "nonnegative",
+        "coulomb": "nonnegative"}
 
     def __post_init__(self) -> None:
         J = floats("inertias", self.inertias, None, physical)
@@ -331,6 +334,13 @@ class Chain(LinearPlant):
     def input_name(self) -> str:
         """``tau``: the torque on disc 1."""
         return "tau"
+
+    @property
+    def signal_labels(self) -> SignalLabels:
+        """θ_sensor and τ, the angle in rad, one trace per disc."""
+        k = self.sensor
+        return SignalLabels(f"θ{k}", "τ", "N·m" if self.input_unit == "N m" else self.input_unit, "angle [rad]",
+                            tuple(f"θ{i + 1}" for i in range(self.n_discs)), rf"$\theta_{{{k}}}$", r"$\tau$")
 
     @property
     def n_inputs(self) -> int:

@@ -99,15 +99,18 @@ class SsPlant(LinearPlant):
         self._check_common()
 
     def _markov(self) -> tuple[int, float]:
-        """(relative degree r, C A^(r−1) B): the first Markov parameter above rounding."""
+        """(relative degree r, C A^(r−1) B): the first Markov parameter above its rounding bound.
+
+        The bound is the componentwise one of the product, ``8·n·r·ε·|C| |A|^(r−1) |B|`` (ε the float64 epsilon):
+        a parameter below it cannot be told from an exact zero of the realisation."""
         A, B, C = self.matrices()
-        scale = max(float(np.max(np.abs(A))), 1.0)
-        v, size = B, float(np.max(np.abs(B))) * float(np.max(np.abs(C)))
-        for r in range(1, A.shape[0] + 1):
+        n = A.shape[0]
+        v, bound = B, np.abs(B)
+        for r in range(1, n + 1):
             m = float((C @ v)[0, 0])
-            if abs(m) > _TINY * A.shape[0] * size * scale ** (r - 1):
+            if abs(m) > 8.0 * n * r * np.finfo(float).eps * float((np.abs(C) @ bound)[0, 0]):
                 return r, m
-            v = A @ v
+            v, bound = A @ v, np.abs(A) @ bound
         raise InputError("the plant's transfer function C (sI − A)⁻¹ B is zero (no Markov parameter C A^k B is "
                          "nonzero): check B and C")
 

@@ -98,6 +98,11 @@ class TfPlant(LinearPlant):
     kind: ClassVar[str] = "tf"
     TABLE_KEYS: ClassVar[tuple[str, ...]] = ("num", "den", *COMMON_KEYS, *UNIT_KEYS)
     REQUIRED: ClassVar[tuple[str, ...]] = ("num", "den")
+    UNCERTAIN_PARAMETERS: ClassVar[dict[str, str | None]] = {"num": None, "den": None}
+
+    def parameter_bound(self, field: str, index: int) -> str | None:
+        """Any real number, but a leading coefficient keeps its sign (never 0)."""
+        return "nonzero" if index == 1 else self.UNCERTAIN_PARAMETERS[field]
 
     def __post_init__(self) -> None:
         den = floats("den", self.den, None, coefficient)

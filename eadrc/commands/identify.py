@@ -87,7 +87,7 @@ def _simulated(args):
         raise CliError(f"--amplitude is required for this plant (it has no input_limit to take "
                        f"{100 * EXCITATION_FRACTION:g} % of; in {plant.input_unit})")
     ol = open_loop_run(plant, freq_hz=hz, amplitude=amp)
-    name = f"theta{plant.sensor}" if plant.kind == "chain" else "y"
+    name = plant.output_name
     source = (f"simulated open-loop run ({name}, {ol.freq_hz:g} Hz input of {ol.amplitude:g} {plant.input_unit})")
     return ol.y, plant.output_unit, source, plant
 

@@ -149,17 +149,7 @@ def plant_line(plant) -> str:
     >>> plant_line(TfPlant(num=(2.0,), den=(1.0, 3.0, 0.0), input_unit="V", output_unit="rad/s"))
     'plant: tf of order 2, relative degree 2; input V, output rad/s'
     """
-    from eadrc.plants import builtin_name_of
-
-    name = builtin_name_of(plant) if plant.kind != "frd" else None
-    if plant.kind == "chain":
-        what = f"chain of {plant.n_discs} discs, sensor on disc {plant.sensor}"
-    elif plant.kind == "tf":
-        what = f"tf of order {len(plant.den) - 1}, relative degree {plant.relative_degree}"
-    else:
-        what = (f"frd {plant.source or '(measured response)'}: {len(plant.w)} points in {plant.w[0]:.4g}.."
-                f"{plant.w[-1]:.4g} rad/s, relative degree {plant.relative_degree}, {plant.integrators} "
-                f"integrator(s), {plant.unstable_poles} unstable pole(s) declared")
+    name, what = plant.builtin_name, plant.summary()
     return f"plant: {name + ', ' + what if name else what}; input {plant.input_unit}, output {plant.output_unit}"
 
 
