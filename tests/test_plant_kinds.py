@@ -16,11 +16,12 @@ import numpy as np
 import pytest
 from eadrc.analysis.frequency import margins
 from eadrc.analysis.time.experiments import run_experiment
-from eadrc.cli import main
 from eadrc.design import Design, InputError, TfPlant, as_design
 from eadrc.design.plants import from_table, kinds
 from eadrc.design.plants.ss import SsPlant
 from eadrc.design.plants.zpk import ZpkPlant
+
+from eadrc.cli import main
 from eadrc.plants import load_plant
 
 MARGIN_FIELDS = ("gm_upper_db", "gm_lower_db", "pm_deg", "w_gc", "disk_margin", "delay_margin_s")
