@@ -36,7 +36,7 @@ import sympy as sp
 
 from .observer import ObserverStructure, b_0, controller_gains, omega_o, s
 
-__all__ = ["ControllerTF", "controller_state_space_symbolic", "controller_tf_symbolic", "theorem1_Hq"]
+__all__ = ["ControllerTF", "controller_state_space_symbolic", "controller_tf_symbolic", "theorem1_Hq", "derivation"]
 
 
 @dataclass(frozen=True)
@@ -136,3 +136,37 @@ def theorem1_Hq(structure: ObserverStructure) -> sp.Matrix:
     H = structure.H(structure.gains())
     Lam = sp.diag(*[omega_o ** (i - N) for i in range(1, N + 1)])
     return sp.simplify(Lam.inv() * H * Lam / omega_o)
+
+
+def derivation(structure: ObserverStructure) -> dict:
+    """The derivation of ``structure`` as plain data (SymPy objects): matrices, state names, gain symbols and
+    closed-form gains, characteristic polynomial, the controller's Gc(s) numerator and factored denominator, and
+    the symbols used (``eadrc derive`` prints it as text, LaTeX or JSON)."""
+    mats = structure.matrices
+    out = {
+        "observer": structure.name,
+        "n": structure.n,
+        "m": structure.m,
+        "harmonics": structure.n_resonances,
+        "kind": structure.kind,
+        "states": list(structure.state_names),
+        "A": mats.A,
+        "b": mats.b,
+        "C": mats.C,
+        "E": mats.E,
+        "gain_symbols": list(structure.gain_symbols),
+        "gains": list(structure.gains()),
+        "char_poly": sp.collect(structure.char_poly(), sp.Symbol("s")),
+    }
+    tf = controller_tf_symbolic(structure)
+    out["Gc_num"], out["Gc_den"] = tf.num, tf.den_factors
+    used = set()
+    for v in out.values():
+        if isinstance(v, sp.Basic):
+            used |= v.free_symbols
+        elif isinstance(v, list):
+            for x in v:
+                if isinstance(x, sp.Basic):
+                    used |= x.free_symbols
+    out["symbols"] = sorted(str(x) for x in used)
+    return out

@@ -251,6 +251,14 @@ class PlantBase(ABC):
         """One line: what the plant is (the margins command's plant line)."""
         return f"{self.kind}, relative degree {self.relative_degree}"
 
+    def derivation(self) -> dict:
+        """The plant's transfer function as plain data (``eadrc derive``): ``kind``, ``name`` (``y/u``; a chain
+        ``theta_k/tau``), the symbolic ``num_symbolic`` and ``den_symbolic`` (SymPy; None when not derived), ``num``
+        and ``den`` with the plant's numbers (floats, highest power of s first; None without a model), ``values``
+        (the symbols' numbers) and a ``note`` on how it was obtained."""
+        return {"kind": self.kind, "name": "y/u", "num_symbolic": None, "den_symbolic": None, "num": None,
+                "den": None, "values": {}, "note": ""}
+
     # -- signals ---------------------------------------------------------------------------------------------
     @property
     def output_name(self) -> str:
@@ -457,6 +465,16 @@ class LinearPlant(PlantBase):
         vals = np.abs(np.concatenate([self.poles, self.zeros]))
         vals = np.unique(np.round(vals[vals > 0], 12))
         return tuple(float(v) for v in vals)
+
+    def derivation(self) -> dict:
+        """:meth:`PlantBase.derivation` with the numbers of :meth:`tf_coefficients`."""
+        out = super().derivation()
+        num, den = self.tf_coefficients()
+        nz = next(i for i, v in enumerate(num) if v != 0.0)
+        out["num"], out["den"] = [float(v) for v in num[nz:]], [float(v) for v in den]
+        out["note"] = f"the plant file's {self.kind} expanded (its numbers)" if self.kind != "tf" else \
+            "the plant file's transfer function"
+        return out
 
     def polynomials(self) -> tuple[np.ndarray, np.ndarray]:
         """:meth:`tf_coefficients` without leading zeros (a zero numerator keeps its last entry)."""

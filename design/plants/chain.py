@@ -80,6 +80,11 @@ class Modes:
 
 
 
+SYMBOLIC_DISCS = 4
+"""Chains of up to this many discs get their transfer function in symbols (:meth:`Chain.derivation`); a longer
+chain's is shown with its numbers only (the symbolic cofactors grow fast: 6 discs with spring damping take ~10 s
+and 4e5 characters)."""
+
 COULOMB_SMOOTHING = 0.01
 """ω_s [rad/s] of the smooth Coulomb friction ``fc·tanh(ω/ω_s)`` of the physical model."""
 
@@ -398,6 +403,32 @@ class Chain(LinearPlant):
         if any(self.coupling_damping):
             parts.append(f"coupling damping d = {_numbers(self.coupling_damping)} N m s/rad")
         return [[head + ":"], parts]
+
+    def derivation(self) -> dict:
+        """θ_k/τ derived in symbols from the equations of motion (up to :data:`SYMBOLIC_DISCS` discs) and with the
+        chain's numbers; ``values`` the parameters by symbol name (SI)."""
+        import sympy as sp
+
+        out = super().derivation()
+        n, k = self.n_discs, self.sensor
+        out["name"] = f"theta_{k}/tau"
+        sy = chain_symbols(n)
+        keys = (*sy["J"], *sy["kappa"], *sy["c"], *sy["d"])
+        vals = (*self.inertias, *self.stiffness, *self.damping, *self.coupling_damping)
+        out["values"] = {str(key): float(v) for key, v in zip(keys, vals, strict=True)}
+        if n > SYMBOLIC_DISCS:
+            out["note"] = (f"chain of {n} discs: the numbers of det(J s^2 + C s + K) and its cofactor (symbolic form "
+                           f"for up to {SYMBOLIC_DISCS} discs)")
+            return out
+        coupling = any(self.coupling_damping)
+        num_s, den_s = sp.fraction(chain_transfer_function(n, k, coupling))
+        out["num_symbolic"], out["den_symbolic"] = sp.expand(num_s), sp.expand(den_s)
+        subs, s = self.substitutions(), sy["s"]
+        out["num"] = [float(c) for c in sp.Poly(out["num_symbolic"].subs(subs), s).all_coeffs()]
+        out["den"] = [float(c) for c in sp.Poly(out["den_symbolic"].subs(subs), s).all_coeffs()]
+        out["note"] = (f"derived from (J s^2 + C s + K) Theta(s) = e_1 tau(s) by Cramer's rule, chain of {n} disc"
+                       f"{'s' if n > 1 else ''}, sensor disc {k}" + (", spring damping d_i" if coupling else ""))
+        return out
 
     def margin_grid_frequencies(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
         """The undamped modes and antiresonances (:meth:`modes`): where the Nyquist curve moves fastest."""

@@ -130,6 +130,13 @@ class FrdPlant(PlantBase):
                 f"{self.w[-1]:.4g} rad/s, relative degree {self.relative_degree}, {self.integrators} "
                 f"integrator(s), {self.unstable_poles} unstable pole(s) declared")
 
+    def derivation(self) -> dict:
+        """No transfer function: the note says so."""
+        out = super().derivation()
+        out["note"] = (f"measured frequency response ({len(self.w)} points, relative degree {self.relative_degree}): "
+                       "no transfer function")
+        return out
+
     def margin_grid_frequencies(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
         """No model: the measured frequencies themselves."""
         return (), tuple(float(x) for x in self.w)

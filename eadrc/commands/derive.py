@@ -4,8 +4,9 @@ plant's transfer function.
 The plant (``--plant``, default the ECP 205a) sets the observer's plant order n (its relative degree; an explicit
 ``--plant-order`` that differs is an error naming both, unless no ``--plant`` is given: then the structure alone is
 derived, without a plant) and the numeric design's defaults. A chain's transfer function θ_sensor/τ is derived
-symbolically (:func:`~eadrc.design.plants.chain_transfer_function`, up to :data:`SYMBOLIC_DISCS` discs) and shown with
-the plant's numbers; a tf plant's is the given one; a measured (frd) response has none.
+symbolically (:meth:`~eadrc.design.plants.Chain.derivation`, up to ``SYMBOLIC_DISCS`` discs) and shown with the
+plant's numbers; a tf plant's is the given one, a zpk or ss plant's its expansion; a measured (frd) response has
+none.
 """
 
 from __future__ import annotations
@@ -15,8 +16,10 @@ import json
 import sympy as sp
 
 from eadrc.cli import add_plant_flag, parse_int
-from eadrc.design import ObserverStructure, controller_tf_symbolic
+from eadrc.design import ObserverStructure
+from eadrc.design.controller import derivation
 from eadrc.design.limits import check
+from eadrc.design.printing import TEXT_COLUMNS, S, by_power, factored, poly_text, shorter
 
 PRESETS = {"reso": (2, 1, 1, "error"), "gpio": (2, 3, 0, "error"), "eso": (2, 1, 0, "output")}
 
@@ -69,38 +72,6 @@ def structure_from_args(args, plant=None) -> ObserverStructure:
     return ObserverStructure(n=n, m=m, n_resonances=k, kind=kind)
 
 
-def derivation(structure: ObserverStructure) -> dict:
-    """The derivation as plain data (SymPy objects), shared by the three output formats."""
-    mats = structure.matrices
-    out = {
-        "observer": structure.name,
-        "n": structure.n,
-        "m": structure.m,
-        "harmonics": structure.n_resonances,
-        "kind": structure.kind,
-        "states": list(structure.state_names),
-        "A": mats.A,
-        "b": mats.b,
-        "C": mats.C,
-        "E": mats.E,
-        "gain_symbols": list(structure.gain_symbols),
-        "gains": list(structure.gains()),
-        "char_poly": sp.collect(structure.char_poly(), sp.Symbol("s")),
-    }
-    tf = controller_tf_symbolic(structure)
-    out["Gc_num"], out["Gc_den"] = tf.num, tf.den_factors
-    used = set()
-    for v in out.values():
-        if isinstance(v, sp.Basic):
-            used |= v.free_symbols
-        elif isinstance(v, list):
-            for x in v:
-                if isinstance(x, sp.Basic):
-                    used |= x.free_symbols
-    out["symbols"] = sorted(str(x) for x in used)
-    return out
-
-
 def _to_json(d: dict) -> dict:
     def conv(v):
         if isinstance(v, sp.MatrixBase):
@@ -114,66 +85,8 @@ def _to_json(d: dict) -> dict:
     return {k: conv(v) for k, v in d.items()}
 
 
-SYMBOLIC_DISCS = 4
-"""Chains of up to this many discs get their transfer function in symbols; a longer chain's is shown with its
-numbers only (the symbolic cofactors grow fast: 6 discs with spring damping take ~10 s and 4e5 characters)."""
-
-
-def _plant_values(plant) -> dict[str, float]:
-    """The chain's parameters by symbol name (``J_1``, ``kappa_1``, ``c_1``, ``d_1``, …), SI units."""
-    from eadrc.design.plants import chain_symbols
-
-    sy = chain_symbols(plant.n_discs)
-    keys = (*sy["J"], *sy["kappa"], *sy["c"], *sy["d"])
-    vals = (*plant.inertias, *plant.stiffness, *plant.damping, *plant.coupling_damping)
-    return {str(k): float(v) for k, v in zip(keys, vals, strict=True)}
-
-
-def plant_derivation(plant) -> dict:
-    """The plant's transfer function as plain data: ``name`` (``theta_k/tau`` or ``y/u``), the symbolic
-    ``num_symbolic`` and ``den_symbolic`` (SymPy; None when not derived), ``num`` and ``den`` with the plant's numbers
-    (floats, highest power of s first; None for a measured response), ``values`` (the symbols' numbers) and a
-    ``note`` on how it was obtained."""
-    from eadrc.design.plants import chain_transfer_function
-
-    out = {"kind": plant.kind, "name": "y/u", "num_symbolic": None, "den_symbolic": None, "num": None, "den": None,
-           "values": {}, "note": ""}
-    if not plant.has_model:
-        out["note"] = (f"measured frequency response ({len(plant.w)} points, relative degree {plant.relative_degree}): "
-                       "no transfer function")
-        return out
-    num, den = plant.tf_coefficients()
-    nz = next(i for i, v in enumerate(num) if v != 0.0)
-    out["num"], out["den"] = [float(v) for v in num[nz:]], [float(v) for v in den]
-    if plant.kind != "chain":
-        out["note"] = "the plant file's transfer function"
-        return out
-    n, k = plant.n_discs, plant.sensor
-    out["name"] = f"theta_{k}/tau"
-    out["values"] = _plant_values(plant)
-    if n > SYMBOLIC_DISCS:
-        out["note"] = (f"chain of {n} discs: the numbers of det(J s^2 + C s + K) and its cofactor (symbolic form for "
-                       f"up to {SYMBOLIC_DISCS} discs)")
-        return out
-    coupling = any(plant.coupling_damping)
-    num_s, den_s = sp.fraction(chain_transfer_function(n, k, coupling))
-    out["num_symbolic"], out["den_symbolic"] = sp.expand(num_s), sp.expand(den_s)
-    subs = plant.substitutions()
-    out["num"] = [float(c) for c in sp.Poly(out["num_symbolic"].subs(subs), _S).all_coeffs()]
-    out["den"] = [float(c) for c in sp.Poly(out["den_symbolic"].subs(subs), _S).all_coeffs()]
-    out["note"] = (f"derived from (J s^2 + C s + K) Theta(s) = e_1 tau(s) by Cramer's rule, chain of {n} disc"
-                   f"{'s' if n > 1 else ''}, sensor disc {k}" + (", spring damping d_i" if coupling else ""))
-    return out
-
-
-def _poly_text(coeffs: list[float]) -> str:
-    deg = len(coeffs) - 1
-    return " + ".join(f"{c:.10g}*s^{deg - i}" if deg - i > 1 else (f"{c:.10g}*s" if deg - i == 1 else f"{c:.10g}")
-                      for i, c in enumerate(coeffs) if c != 0.0).replace("+ -", "- ")
-
-
 def plant_lines(pd: dict, plant, latex: bool) -> list[str]:
-    """The text (or LaTeX) lines of :func:`plant_derivation`."""
+    """The text (or LaTeX) lines of the plant's :meth:`~eadrc.design.plants.PlantBase.derivation`."""
     y, u = plant.output_unit, plant.input_unit
     lines = [f"plant ({pd['kind']}): {pd['name']} in {y} per {u}: {pd['note']}"]
     if pd["num_symbolic"] is not None:
@@ -185,7 +98,7 @@ def plant_lines(pd: dict, plant, latex: bool) -> list[str]:
         used = {str(x) for x in (pd["num_symbolic"].free_symbols | pd["den_symbolic"].free_symbols)}
         lines.append("with " + ", ".join(f"{k} = {v:g}" for k, v in pd["values"].items() if k in used) + " (SI):")
     if pd["num"] is not None:
-        lines += [f"  N(s) = {_poly_text(pd['num'])}", f"  D(s) = {_poly_text(pd['den'])}"]
+        lines += [f"  N(s) = {poly_text(pd['num'])}", f"  D(s) = {poly_text(pd['den'])}"]
     return lines
 
 
@@ -214,7 +127,7 @@ def run(args) -> int:
     mat = _mat_path(args)
     dd, which = numeric_design(args, structure, plant) if args.format == "json" or mat is not None else (None, "")
     d = derivation(structure)
-    pd = None if plant is None else plant_derivation(plant)
+    pd = None if plant is None else plant.derivation()
     if mat is not None:
         from eadrc.cli import Outputs
         from eadrc.export import discrete_document, discrete_units, write_mat
@@ -227,7 +140,7 @@ def run(args) -> int:
         doc = derive_document(_to_json(d), dd, which)
         doc["plant_model"] = None if pd is None else _plant_json(pd)
         units = dict(PLANT_UNITS)
-        if plant is None or plant.kind != "chain":  # the chain's parameter values only
+        if pd is None or not pd["values"]:  # a chain's parameter values only
             units.pop("plant_model.values")
         doc["units"] = {**doc["units"], **units}
         doc = with_plant(doc, plant, structure.n) if plant is not None else {**doc, "plant": None}
@@ -254,56 +167,15 @@ def run(args) -> int:
         print("\n".join(by_power(d["char_poly"])))
     print("gains for (s + omega_o)^N:")
     for sym, g in zip(d["gain_symbols"], d["gains"], strict=True):
-        print(f"  {sym} = {sp.latex(g) if latex else _shorter(g)}")
+        print(f"  {sym} = {sp.latex(g) if latex else shorter(g)}")
     if latex:
         print(f"Gc(s) numerator =\n{fmt(d['Gc_num'])}")
         print(f"Gc(s) denominator =\n{fmt(d['Gc_den'])}")
-        print(f"Gc(s) factored =\n{sp.latex(sp.factor(d['Gc_num'], _S) / sp.factor(d['Gc_den'], _S))}")
+        print(f"Gc(s) factored =\n{sp.latex(sp.factor(d['Gc_num'], S) / sp.factor(d['Gc_den'], S))}")
     else:
         print("Gc(s) = numerator / denominator, factored (a factor of degree > 2 by power of s):")
         print("\n".join(factored("numerator", d["Gc_num"]) + factored("denominator", d["Gc_den"])))
     return 0
-
-
-TEXT_COLUMNS = 160
-"""Width of the text format's pretty-printed matrices (SymPy wraps at 80 columns otherwise)."""
-
-_S = sp.Symbol("s")
-
-
-def _shorter(expr: sp.Expr) -> str:
-    """``expr`` as text, factored when that is shorter."""
-    plain, fac = str(expr), str(sp.factor(expr))
-    return fac if len(fac) < len(plain) else plain
-
-
-def by_power(poly: sp.Expr, indent: str = "  ") -> list[str]:
-    """One line per power of s, highest first: ``s^k: <coefficient>`` (each coefficient factored when shorter)."""
-    p = sp.Poly(sp.expand(poly), _S)
-    return [f"{indent}s^{k}: {_shorter(c)}" for (k,), c in p.terms()]
-
-
-def factored(name: str, poly: sp.Expr) -> list[str]:
-    """``name = c·F1^k1·F2…`` from ``sympy.factor_list`` over the other symbols; factors of degree <= 2 in s inline,
-    longer ones named ``P1, P2, …`` and listed :func:`by_power`."""
-    const, factors = sp.factor_list(sp.expand(poly), _S)
-    parts = [] if const == 1 else [str(const)]
-    long: list[tuple[str, sp.Expr]] = []
-    for f, k in factors:
-        if sp.degree(f, _S) <= 2:
-            text = str(f) if f.is_Symbol else f"({f})"
-        else:
-            text = f"P{len(long) + 1}"
-            long.append((text, f))
-        parts.append(text if k == 1 else f"{text}**{k}")
-    if parts == ["P1"]:  # no factor found
-        f = long[0][1]
-        return [f"  {name} (no factor found; degree {sp.degree(f, _S)} in s), by power of s:", *by_power(f, "    ")]
-    lines = [f"  {name} = {'*'.join(parts) or '1'}"]
-    for label, f in long:
-        lines.append(f"    {label} (degree {sp.degree(f, _S)} in s), by power of s:")
-        lines += by_power(f, indent="      ")
-    return lines
 
 
 NUMERIC_FLAGS = ("wc", "wo", "wr", "b0", "ts")
