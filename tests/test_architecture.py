@@ -206,6 +206,64 @@ def test_the_matplotlib_exceptions_still_import_it():
         assert any(i.target.split(".")[0] == "matplotlib" for i in imports_of(module)), module
 
 
+# -- plant kinds: one class each, in eadrc.design.plants -----------------------------------------------------------
+PLANT_KIND_CLASSES = ("Chain", "TfPlant", "FrdPlant", "ZpkPlant", "SsPlant", "LinearPlant")
+"""The concrete kinds (and the model base): an ``isinstance`` of one outside the plants package is a dispatch."""
+
+KIND_DISPATCH_ELSEWHERE = {
+    "eadrc.analysis.frequency": "isinstance(plant, FrdPlant) x6 (measured-response branches): to be swapped after "
+                                "the split of the module",
+    "eadrc.analysis.time.simulation": "SimResult.kind == 'chain' and isinstance(plant, Chain) x2: to be swapped "
+                                      "after the split of the module",
+    "eadrc.analysis.plots.frequency": "plant.kind == 'chain' / 'frd' (labels, measured band): to be swapped after "
+                                      "the split",
+    "eadrc.commands.simulate": "isinstance(plant, Chain) x2 (load-disc message): to be swapped after the split",
+    "eadrc.commands.robust": "plant.kind == 'chain' (parameter table): to be swapped after the split",
+}
+"""Modules that still test a plant's kind, each with its reason; the test below fails when one no longer does."""
+
+
+def _kind_dispatch(module: str) -> list[tuple[int, str]]:
+    """Lines of ``module`` that compare a ``kind`` with a plant kind's string or ``isinstance`` a concrete kind."""
+    from eadrc.design.plants import kinds
+
+    names = set(kinds())
+    out = []
+    tree = ast.parse(FILES[module].read_text(encoding="utf-8"))
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Compare):
+            sides = [node.left, *node.comparators]
+            strings = {c.value for side in sides for c in ast.walk(side) if isinstance(c, ast.Constant)
+                       and isinstance(c.value, str)}
+            kindish = any((isinstance(n, ast.Attribute) and n.attr == "kind") or (isinstance(n, ast.Name)
+                          and n.id == "kind") for side in sides for n in ast.walk(side))
+            if kindish and strings & names:
+                out.append((node.lineno, f"kind compared with {sorted(strings & names)}"))
+        elif isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id == "isinstance" \
+                and len(node.args) == 2:
+            hit = {n.id if isinstance(n, ast.Name) else n.attr for n in ast.walk(node.args[1])
+                   if isinstance(n, (ast.Name, ast.Attribute))} & set(PLANT_KIND_CLASSES)
+            if hit:
+                out.append((node.lineno, f"isinstance of {sorted(hit)}"))
+    return out
+
+
+@pytest.mark.parametrize("module", sorted(m for m in FILES if not m.startswith("eadrc.design.plants")))
+def test_plant_kinds_are_tested_only_inside_the_plants_package(module):
+    """A plant kind's behaviour is a method of its class (eadrc.design.plants): no ``kind == "chain"`` and no
+    ``isinstance(plant, Chain)`` elsewhere, except the listed modules (:data:`KIND_DISPATCH_ELSEWHERE`)."""
+    if module in KIND_DISPATCH_ELSEWHERE:
+        return
+    bad = _kind_dispatch(module)
+    assert not bad, f"{module} tests a plant's kind: {bad}"
+
+
+def test_the_kind_dispatch_exceptions_still_dispatch():
+    """An exception that no longer tests a kind is removed from the list."""
+    for module in KIND_DISPATCH_ELSEWHERE:
+        assert _kind_dispatch(module), module
+
+
 if __name__ == "__main__":
     for s, targets in sorted(stage_graph().items(), key=lambda kv: (STAGES + ("top",)).index(kv[0])):
         print(f"{s:9s} -> {', '.join(sorted(targets, key=(STAGES + ('top',)).index)) or '(nothing)'}")
