@@ -7,7 +7,12 @@ import pytest
 
 MODULES = [
     "eadrc",
-    "eadrc.design.plant",
+    "eadrc.design.plants",
+    "eadrc.design.plants.chain",
+    "eadrc.design.plants.ecp205a",
+    "eadrc.design.plants.zpk",
+    "eadrc.design.plants.ss",
+    "eadrc.plants",
     "eadrc.design.observer",
     "eadrc.design.controller",
     "eadrc.design.numeric",
