@@ -118,6 +118,15 @@ class PlantStructure(ABC):
         """y^(k) when it is a state or a derivative entry itself (a chain's ω and ω'), else None."""
         return None
 
+    def traces(self, x: np.ndarray, y: np.ndarray, y_dot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The traces a simulation result keeps of the states ``x`` (M × states): the output and its rate (M × 1
+        each; a chain: every disc's angle and speed)."""
+        return y[:, None].copy(), y_dot[:, None].copy()
+
+    def trace_names(self, n: int) -> tuple[str, ...]:
+        """Names of the :meth:`traces` columns in a result's document (``n`` columns each)."""
+        return ("y", "y_d1")
+
 
 @dataclass(frozen=True)
 class PhysicalModel:
@@ -287,6 +296,10 @@ class PlantBase(ABC):
     def parameter_bound(self, field: str, index: int) -> str | None:
         """The physical range of ``field[index]`` (1-based; :attr:`UNCERTAIN_PARAMETERS`)."""
         return self.UNCERTAIN_PARAMETERS[field]
+
+    def parameter_unit(self, field: str) -> str:
+        """The unit of an uncertain parameter ``field`` (:attr:`UNCERTAIN_PARAMETERS`), in words for reports."""
+        raise InputError(f"a {self.kind} plant has no parameters to vary")
 
     input_disturbance: ClassVar[bool] = True
     """True when the model's one load enters at the input (an input disturbance); a chain has a load per disc."""

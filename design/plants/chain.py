@@ -184,6 +184,14 @@ class ChainStructure(PlantStructure):
         i = self.n + self.sensor - 1
         return x[i] if k == 1 else f[i]
 
+    def traces(self, x: np.ndarray, y: np.ndarray, y_dot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Every disc's angle and speed (M × N each)."""
+        return x[:, :self.n].copy(), x[:, self.n:].copy()
+
+    def trace_names(self, n: int) -> tuple[str, ...]:
+        """``theta1 … thetaN, omega1 … omegaN``."""
+        return tuple(f"{k}{i + 1}" for k in ("theta", "omega") for i in range(n))
+
 
 @dataclass(frozen=True)
 class Chain(LinearPlant):
@@ -353,6 +361,11 @@ class Chain(LinearPlant):
         return self.n_discs
 
     input_disturbance: ClassVar[bool] = False
+
+    def parameter_unit(self, field: str) -> str:
+        """SI units of the chain's uncertain parameters."""
+        return {"inertias": "kg m^2", "stiffness": "N m/rad", "damping": "N m s/rad", "coupling_damping": "N m s/rad",
+                "coulomb": "N m"}[field]
 
     def load_points_text(self) -> str:
         """What a load index may be, for error messages."""

@@ -100,6 +100,11 @@ class TfPlant(LinearPlant):
     REQUIRED: ClassVar[tuple[str, ...]] = ("num", "den")
     UNCERTAIN_PARAMETERS: ClassVar[dict[str, str | None]] = {"num": None, "den": None}
 
+    def parameter_unit(self, field: str) -> str:
+        """The coefficients' units in words (they depend on the power of s)."""
+        return ("coefficient of s^k in the numerator of y/u (unit: output/input times s^k)" if field == "num"
+                else "coefficient of s^k in the denominator (unit: s^k)")
+
     def parameter_bound(self, field: str, index: int) -> str | None:
         """Any real number, but a leading coefficient keeps its sign (never 0)."""
         return "nonzero" if index == 1 else self.UNCERTAIN_PARAMETERS[field]
