@@ -36,8 +36,9 @@ from typing import TYPE_CHECKING
 
 from .._validate import InputError
 from ._builtin import builtin_plant
+from ._chain_symbolic import _symbols
 from .base import PlantDefaults
-from .chain import Chain, _symbols
+from .chain import Chain
 
 if TYPE_CHECKING:
     import sympy as sp
