@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 from eadrc.analysis.frequency import closed_loop_maps, closed_loop_poles, loop_response, margins, nyquist_count
 from eadrc.design import InputError, Plant, as_design
-from eadrc.design.plant import FrdPlant, TfPlant
+from eadrc.design.plants import FrdPlant, TfPlant
 
 from eadrc.cli import main
 

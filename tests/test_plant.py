@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import sympy as sp
 from eadrc.design import Plant
-from eadrc.design import plant as P
+from eadrc.design.plants import ecp205a as P
 
 
 def _coeffs(expr):

@@ -14,7 +14,8 @@ import numpy as np
 import pytest
 import sympy as sp
 from eadrc.design import Chain, Design, FrdPlant, InputError, Plant, TfPlant, as_design
-from eadrc.design import plant as P
+from eadrc.design import plants as P
+from eadrc.design.plants import ecp205a
 
 from eadrc.plants import builtin_description, builtin_name_of, builtin_names, load_plant, read_frd_csv
 
@@ -97,16 +98,16 @@ def test_symbolic_chain_tf_at_numbers_equals_tf_coefficients(n, sensor):
 
 def test_three_disc_chain_is_appendix_a_and_the_old_symbolic_derivation():
     for i in range(3):
-        assert sp.simplify(P.chain_transfer_function(3, i + 1) - P.symbolic_transfer_functions()[i]) == 0
+        assert sp.simplify(P.chain_transfer_function(3, i + 1) - ecp205a.symbolic_transfer_functions()[i]) == 0
     num, den = sp.fraction(sp.together(P.chain_transfer_function(3, 1)))
     s = P.chain_symbols(3)["s"]
-    a = P.appendix_a_coefficients()
+    a = ecp205a.appendix_a_coefficients()
     den_a = sum(a[f"a4{k}"] * s ** (7 - k) for k in range(1, 7))  # D(s) = s · (a41 s^5 + … + a46)
     num_a = sum(a[f"a1{k}"] * s ** (5 - k) for k in range(1, 6))
     assert sp.expand(num * den_a - den * num_a) == 0
     # and the numbers: Plant() (the ECP 205a) against Appendix A evaluated in floats
     p = Plant()
-    av = P._appendix_a(*(float(v) for v in (p.J1, p.J2, p.J3, p.kappa1, p.kappa2, p.c1, p.c2, p.c3)))
+    av = ecp205a._appendix_a(*(float(v) for v in (p.J1, p.J2, p.J3, p.kappa1, p.kappa2, p.c1, p.c2, p.c3)))
     n_, d_ = p.tf_coefficients(1)
     np.testing.assert_allclose(d_, [av[f"a4{k}"] for k in range(1, 7)] + [0.0], rtol=1e-14)
     np.testing.assert_allclose(np.trim_zeros(n_, "f"), [av[f"a1{k}"] for k in range(1, 6)], rtol=1e-14)
