@@ -359,8 +359,11 @@ class PlantBase(ABC):
     def require_model(self, what: str) -> None:
         """Raise :class:`InputError` when the plant has no model (a measured response): ``what`` needs one."""
         if not self.has_model:
+            from ._table import kinds
+
+            models = ", ".join(repr(k) for k, c in kinds().items() if c.has_model)
             raise InputError(f"{what} needs a plant model; plant kind {self.kind!r} is a measured frequency "
-                             "response (give a plant with a model: kind 'chain', 'tf', 'zpk' or 'ss')")
+                             f"response (give a plant with a model: kind {models})")
 
     def physical_model(self) -> PhysicalModel:
         """The model the simulator integrates (:class:`PhysicalModel`); a measurement has none (InputError)."""
@@ -479,14 +482,16 @@ class LinearPlant(PlantBase):
         vals = np.unique(np.round(vals[vals > 0], 12))
         return tuple(float(v) for v in vals)
 
+    DERIVATION_NOTE: ClassVar[str] = "the transfer function expanded from the plant file's model (its numbers)"
+    """How :meth:`derivation` obtained the transfer function."""
+
     def derivation(self) -> dict:
         """:meth:`PlantBase.derivation` with the numbers of :meth:`tf_coefficients`."""
         out = super().derivation()
         num, den = self.tf_coefficients()
         nz = next(i for i, v in enumerate(num) if v != 0.0)
         out["num"], out["den"] = [float(v) for v in num[nz:]], [float(v) for v in den]
-        out["note"] = f"the plant file's {self.kind} expanded (its numbers)" if self.kind != "tf" else \
-            "the plant file's transfer function"
+        out["note"] = self.DERIVATION_NOTE
         return out
 
     def polynomials(self) -> tuple[np.ndarray, np.ndarray]:

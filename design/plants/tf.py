@@ -99,6 +99,7 @@ class TfPlant(LinearPlant):
     TABLE_KEYS: ClassVar[tuple[str, ...]] = ("num", "den", *COMMON_KEYS, *UNIT_KEYS)
     REQUIRED: ClassVar[tuple[str, ...]] = ("num", "den")
     UNCERTAIN_PARAMETERS: ClassVar[dict[str, str | None]] = {"num": None, "den": None}
+    DERIVATION_NOTE: ClassVar[str] = "the plant file's transfer function"
 
     def parameter_unit(self, field: str) -> str:
         """The coefficients' units in words (they depend on the power of s)."""
