@@ -171,7 +171,7 @@ def units_for(units: Mapping[str, str], plant, n: int = 2) -> dict[str, str]:
 
     Examples
     --------
-    >>> from eadrc.design.plants import TfPlant
+    >>> from eadrc.design.plant import TfPlant
     >>> p = TfPlant(num=(1.0,), den=(1.0, 2.0, 3.0, 0.0), input_unit="V", output_unit="rad")
     >>> units_for({"b0": B0_UNIT, "control_rms": "N m", "iae": "rad s", "wc": "rad/s"}, p, 3)
     {'b0': 'rad/(s^3 V)', 'control_rms': 'V', 'iae': 'rad s', 'wc': 'rad/s'}
@@ -199,7 +199,7 @@ def units_for(units: Mapping[str, str], plant, n: int = 2) -> dict[str, str]:
 
 
 def with_plant(doc: Mapping, plant, n: int = 2) -> dict:
-    """``doc`` with the ``plant`` table (:meth:`~eadrc.design.plants.Chain.table`) added and its ``units`` in the
+    """``doc`` with the ``plant`` table (:meth:`~eadrc.design.plant.Chain.table`) added and its ``units`` in the
     plant's units (:func:`units_for`); every command's JSON document goes through it."""
     out = dict(doc)
     out["plant"] = plant.table()
@@ -339,7 +339,7 @@ def discrete_units(plant, n: int = 2) -> dict[str, str]:
 
     Examples
     --------
-    >>> from eadrc.design.plants import TfPlant
+    >>> from eadrc.design.plant import TfPlant
     >>> p = TfPlant(num=(1.0,), den=(1.0, 2.0, 0.0, 0.0, 0.0), input_unit="V", output_unit="rad/s")
     >>> u = discrete_units(p, 4)
     >>> u["b0"], u["u_max"], u["kx"]

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, ClassVar
 
 if TYPE_CHECKING:
-    from ...design.plants import PlantBase
+    from ...design.plant import PlantBase
     from .nlp import NlpLoop
     from .objectives import Evaluation
     from .spec import TuneSpec

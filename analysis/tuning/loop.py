@@ -6,7 +6,7 @@ the NLP sees the same formulas as the numeric design. CasADi has no complex type
 real and imaginary parts, and the plant's Np(jω), Dp(jω) are constants on the grid. Every formula here takes an
 :class:`~.ops.ArrayOps` (numpy or CasADi); the NLP's variables are the natural logarithms of the free parameters.
 
-Any plant: a plant with a model (:class:`~eadrc.design.plants.LinearPlant`) gives Np = G(jω) from its state space
+Any plant: a plant with a model (:class:`~eadrc.design.plant.LinearPlant`) gives Np = G(jω) from its state space
 and Dp = 1 (the expanded polynomials lose the response of a chain of six or more discs near its modes); its
 transfer function's coefficients serve only the characteristic polynomial (the Routh rows and the pole decay),
 whose verdict the verification repeats from eigenvalues. A measured response (frd) gives Np = G(jω), interpolated
@@ -35,7 +35,7 @@ from .ops import NUMPY, ArrayOps
 from .spec import FREE_NAMES
 
 if TYPE_CHECKING:
-    from ...design.plants import PlantBase
+    from ...design.plant import PlantBase
     from .spec import TuneSpec
 
 __all__ = ["Problem", "LoopQuantities", "quantities", "z_plane", "char_poly", "shift_scale_matrix",
@@ -65,14 +65,14 @@ def _plant_polys(plant: PlantBase) -> tuple[np.ndarray, np.ndarray]:
 def plant_ss(plant: PlantBase) -> control.StateSpace:
     """The plant (input to the measured output) as a state space (cached; a model is required)."""
     plant.require_model("the verification's state-space loop")
-    return plant.state_space()
+    return plant.state_space()  # type: ignore[attr-defined]
 
 
 def plant_response(plant: PlantBase, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``Np(jω), Dp(jω)`` on ``w`` (complex) with ``Dp = 1``: a model's ``G(jω)`` from its state space
     (:func:`~eadrc.analysis.frequency.plant_response`; the expanded polynomials of a chain of six or more discs
     lose the response near its modes), a measured response's ``G(jω)`` interpolated
-    (:meth:`~eadrc.design.plants.FrdPlant.frequency_response`)."""
+    (:meth:`~eadrc.design.plant.FrdPlant.frequency_response`)."""
     w = np.asarray(w, float)
     if not plant.has_model:
         return plant.frequency_response(w), np.ones(len(w), complex)
@@ -356,8 +356,8 @@ def margin_grid(spec: TuneSpec, plant: PlantBase) -> np.ndarray:
     """The GM/PM ray constraints' grid: ``3·n_grid`` log points over :meth:`TuneSpec.band`, ``2·n_grid`` more over
     the crossover band ``[1.5·wo_range[0], wo_range[1]]`` (30–1000 rad/s for the ECP 205a) and 121 points within
     ±12 % of each of the plant's characteristic frequencies (where the Nyquist curve moves fastest: a chain's
-    undamped modes and antiresonances, :meth:`~eadrc.design.plants.Chain.modes`; any other model's |p|, |z| of its
-    poles and zeros, :meth:`~eadrc.design.plants.LinearPlant.characteristic_frequencies`); for a measured
+    undamped modes and antiresonances, :meth:`~eadrc.design.plant.Chain.modes`; any other model's |p|, |z| of its
+    poles and zeros, :meth:`~eadrc.design.plant.LinearPlant.characteristic_frequencies`); for a measured
     response its own points instead. On the hand tuning the restriction (κ = 0.3) then costs
     <= 0.3 dB of stable-gain range and <= 0.3 deg of phase margin (tests/test_tune.py)."""
     lo, hi = spec.band(plant)

@@ -27,7 +27,7 @@ import sympy as sp
 
 from ...design import Design, InputError, ObserverStructure, controller_state_space_symbolic
 from ...design.observer import b_0, omega_c, omega_o
-from ...design.plants import LinearPlant
+from ...design.plant import LinearPlant
 from .loop import Problem, char_poly, noise_weights, quantities
 from .ops import NUMPY, ArrayOps
 from .spec import TuneSpec

@@ -11,7 +11,7 @@ from .constraints import ConstraintValue
 from .spec import TuneSpec
 
 if TYPE_CHECKING:
-    from ...design.plants import PlantBase
+    from ...design.plant import PlantBase
     from ..frequency import MarginResult
 
 __all__ = ["TuneResult", "GridSearchResult", "Exp1Comparison", "exp1_comparison", "EXP1_KEYS", "constraint_unit",
@@ -94,7 +94,7 @@ def constraint_unit(name: str, plant: PlantBase | None = None) -> str:
 
     Examples
     --------
-    >>> from eadrc.design.plants import TfPlant
+    >>> from eadrc.design.plant import TfPlant
     >>> constraint_unit("pm"), constraint_unit("noise_rms"), constraint_unit("disk_margin")
     ('deg', 'input unit', '1')
     >>> constraint_unit("noise_rms", TfPlant(num=(1.0,), den=(1.0, 1.0, 0.0), input_unit="V", output_unit="rad/s"))

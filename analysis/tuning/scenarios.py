@@ -20,7 +20,7 @@ from .verify import constraint_values
 
 if TYPE_CHECKING:
     from ...design import Design
-    from ...design.plants import PlantBase
+    from ...design.plant import PlantBase
     from ...design.uncertainty import Uncertainty
     from ..frequency import MarginResult
     from .spec import TuneSpec

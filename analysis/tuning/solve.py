@@ -47,7 +47,7 @@ from .spec import InfeasibleSpec, TuneSpec, VerificationError, python_scalar
 from .verify import constraint_values, verify
 
 if TYPE_CHECKING:
-    from ...design.plants import PlantBase
+    from ...design.plant import PlantBase
 
 __all__ = ["tune", "grid_search", "peak_frequencies", "verification_frequencies", "parameters_at_bounds",
            "VERIFY_REFINEMENTS", "REFINE_SPAN", "REFINE_POINTS"]
