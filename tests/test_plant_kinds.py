@@ -139,3 +139,21 @@ def test_an_order_10_plant_goes_through_every_stage_on_the_command_line(kind, tm
                  "--reference-hz", "2", "--duration", "0.2", "--json"]) == 0
     sim = capsys.readouterr().out
     assert "rms" in sim and "nan" not in sim.lower() and "inf" not in sim.lower()
+
+
+@pytest.mark.slow
+def test_tune_gives_the_tf_result_for_an_equal_zpk_and_ss_plant(tmp_path, capsys):
+    files = {"tf": "num = [2500.0]\nden = [1.0, 50.0, 0.0]\n", "zpk": "poles = [[0.0, 0.0], [-50.0, 0.0]]\ngain = 2500.0\n",
+             "ss": "A = [[0.0, 1.0], [0.0, -50.0]]\nB = [[0.0], [2500.0]]\nC = [[1.0, 0.0]]\n"}
+    designs = {}
+    for kind, body in files.items():
+        path = tmp_path / f"{kind}.toml"
+        path.write_text(f'[plant]\nkind = "{kind}"\n{body}input_limit = 12.0\ninput_unit = "V"\n')
+        assert main(["tune", "--plant", str(path), "--wc", "8", "--wo", "150", "--wr", "15", "--json"]) == 0
+        designs[kind] = json.loads(capsys.readouterr().out)["design"]
+    for kind in ("zpk", "ss"):
+        # one NLP on plant data equal to rounding (1e-14): measured 1e-13 apart; IPOPT's tolerance (1e-8 on the
+        # scaled KKT error) bounds what a different rounding path could move them
+        for key in ("wc", "wo", "b0"):
+            assert designs[kind][key] == pytest.approx(designs["tf"][key], rel=1e-6), (kind, key)
+        assert designs[kind]["wr"] == pytest.approx(designs["tf"]["wr"], rel=1e-6)
