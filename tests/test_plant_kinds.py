@@ -143,7 +143,8 @@ def test_an_order_10_plant_goes_through_every_stage_on_the_command_line(kind, tm
 
 @pytest.mark.slow
 def test_tune_gives_the_tf_result_for_an_equal_zpk_and_ss_plant(tmp_path, capsys):
-    files = {"tf": "num = [2500.0]\nden = [1.0, 50.0, 0.0]\n", "zpk": "poles = [[0.0, 0.0], [-50.0, 0.0]]\ngain = 2500.0\n",
+    files = {"tf": "num = [2500.0]\nden = [1.0, 50.0, 0.0]\n",
+             "zpk": "poles = [[0.0, 0.0], [-50.0, 0.0]]\ngain = 2500.0\n",
              "ss": "A = [[0.0, 1.0], [0.0, -50.0]]\nB = [[0.0], [2500.0]]\nC = [[1.0, 0.0]]\n"}
     designs = {}
     for kind, body in files.items():
