@@ -373,10 +373,10 @@ def codegen_command_line(dd: DiscreteDesign, name: str, precision: str, out_dir:
     >>> line.split(" --umax ")[1]
     '2.0 --precision float --name ctl --out .'
     """
-    from eadrc.plants import DEFAULT_PLANT, builtin_name_of
+    from eadrc.plants import DEFAULT_PLANT
 
     d = dd.design
-    plant = builtin_name_of(d.plant)
+    plant = d.plant.builtin_name
     if plant is None and plant_file is not None and str(plant_file).endswith(".toml"):
         plant = shlex.quote(str(plant_file))
     o = d.observer  # --observer reso|gpio is the member (n, 1, 1) or (n, 3, 0) at the plant's relative degree n

@@ -116,7 +116,7 @@ def test_two_mass_chain_derived_symbolically_and_with_its_numbers(capsys):
 
 
 def test_default_ecp205a_transfer_function_is_eq_38(capsys):
-    from eadrc.design.plant import appendix_a_coefficients
+    from eadrc.design.plants.ecp205a import appendix_a_coefficients
 
     out = _json(capsys)
     pm = out["plant_model"]

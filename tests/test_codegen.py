@@ -455,7 +455,7 @@ def test_closed_loop_c_tracks_like_python(tmp_path, observer):
 
 # -- closed loop with any plant ---------------------------------------------------------------------------------
 def _tf3():
-    from eadrc.design.plant import TfPlant
+    from eadrc.design.plants import TfPlant
 
     return TfPlant(num=(2500.0,), den=(1.0, 50.0, 400.0, 0.0), input_limit=24.0, input_unit="V")
 

@@ -23,7 +23,7 @@ from eadrc.analysis.frequency import (
     nyquist_count,
 )
 from eadrc.design import InputError, Plant, as_design
-from eadrc.design.plant import FrdPlant, TfPlant
+from eadrc.design.plants import FrdPlant, TfPlant
 
 from eadrc.cli import main
 

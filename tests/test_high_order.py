@@ -35,7 +35,7 @@ from eadrc.analysis.robust import robust
 from eadrc.analysis.tuning.spec import TuneSpec
 from eadrc.analysis.tuning.verify import VerifiedLoop
 from eadrc.design import as_design
-from eadrc.design.plant import Chain, TfPlant
+from eadrc.design.plants import Chain, TfPlant
 from eadrc.design.uncertainty import Uncertainty
 
 PM_TOL_DEG, DISK_RTOL, GM_TOL_DB, W_RTOL = 1e-3, 1e-6, 1e-3, 1e-6

@@ -27,7 +27,7 @@ from eadrc.analysis.frequency import (
     margins,
 )
 from eadrc.design import Plant, as_design
-from eadrc.design.plant import Chain, TfPlant
+from eadrc.design.plants import Chain, TfPlant
 
 from eadrc.paper import paper_grid
 
@@ -545,7 +545,7 @@ def test_zeros_poles_record_their_path_and_warn_on_the_fallback():
 def test_loop_responses_take_a_float_as_a_0d_array():
     """One vector API: a float gives the value of a one-point grid, for a model and for a measurement."""
     from eadrc.analysis.frequency.building import factored, measured
-    from eadrc.design.plant import FrdPlant
+    from eadrc.design.plants import FrdPlant
 
     d = as_design("reso", wc=8, wo=150)
     w = np.geomspace(0.1, 1e3, 40)

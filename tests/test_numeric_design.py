@@ -18,8 +18,8 @@ import pytest
 import sympy as sp
 from eadrc.analysis import frequency as F
 from eadrc.design import Design, ObserverStructure, Plant, TfPlant
-from eadrc.design import plant as P
 from eadrc.design.observer import b_0, controller_gains, controller_gains_numeric, omega_c, omega_o
+from eadrc.design.plants import ecp205a as P
 
 from eadrc.paper import paper_grid
 

@@ -222,7 +222,7 @@ def _buck_design():
 
 
 def test_sensitivity_titles_name_the_plant_signals_and_units():
-    from eadrc.design.plant import Chain
+    from eadrc.design.plants import Chain
 
     chain = Chain(inertias=(0.004, 0.002), stiffness=(40.0,), damping=(0.004, 0.001), sensor=2)
     d2 = as_design("reso", wc=5.0, wo=100.0, wr=(10.0,), plant=chain)
@@ -270,7 +270,7 @@ def test_sensitivity_default_grid_reaches_the_buck_lc_mode(ts):
 
 def _measured(lo, hi):
     from eadrc.design import Plant
-    from eadrc.design.plant import FrdPlant
+    from eadrc.design.plants import FrdPlant
 
     ecp = Plant().linear()
     w = np.geomspace(lo, hi, 1500)

@@ -18,7 +18,7 @@ from eadrc.analysis.tuning import InfeasibleSpec, TuneSpec, constraint_values, r
 from eadrc.analysis.tuning import nlp as nlp_module
 from eadrc.analysis.tuning.scenarios import fresh_uncertainty, out_of_sample, worst_values
 from eadrc.design import Design
-from eadrc.design.plant import TfPlant
+from eadrc.design.plants import TfPlant
 from eadrc.design.uncertainty import Uncertainty
 
 from eadrc.cli import main

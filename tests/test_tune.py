@@ -657,7 +657,7 @@ def test_the_ecp205a_spec_comes_from_its_plant_defaults(plant):
 
 
 def test_the_ecp205a_plant_file_gives_the_python_defaults():
-    from eadrc.design.plant import ECP205A_DEFAULTS
+    from eadrc.design.plants.ecp205a import ECP205A_DEFAULTS
 
     assert load_plant("ecp205a").defaults == ECP205A_DEFAULTS == Plant().defaults
     assert dict(ECP205A_DEFAULTS.tune)["max_noise_gain_db"] == 50.0 and dict(ECP205A_DEFAULTS.tune)["min_decay"] == 0.2

@@ -83,7 +83,7 @@ def test_plant_defaults_take_the_fields_that_follow_the_plant():
         plants = importlib.import_module("eadrc.design.plants")
         keys = plants.TUNE_DEFAULT_KEYS
     except (ImportError, AttributeError):
-        keys = importlib.import_module("eadrc.design.plant").TUNE_DEFAULT_KEYS
+        keys = importlib.import_module("eadrc.design.plants").TUNE_DEFAULT_KEYS
     assert tuple(keys) == S.PLANT_FIELDS
     assert all(S.keys()[k].follows_plant for k in keys)
     assert all(getattr(S.TuneSpec(), k) is S.FROM_PLANT for k in keys)

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from eadrc.design import Plant
 from eadrc.design._validate import InputError
-from eadrc.design.plant import Chain, FrdPlant, TfPlant
+from eadrc.design.plants import Chain, FrdPlant, TfPlant
 from eadrc.design.uncertainty import Uncertainty
 from scipy import stats
 

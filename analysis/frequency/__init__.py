@@ -2,8 +2,8 @@
 
 The loop is cut at the plant input: ``W(s) = Gc(s)·Gp(s)`` with ``Gp = y/u`` the plant's transfer function from
 its input u (torque, voltage, …) to the measured output y (the ECP 205a: θ1/τ, eq. 38) and ``Gc = u/E`` the
-design's controller, ``e = r − y``. Any plant description serves (:class:`~eadrc.design.plant.Chain` of N discs
-with any sensor, :class:`~eadrc.design.plant.TfPlant` of any order, :class:`~eadrc.design.plant.FrdPlant`). With
+design's controller, ``e = r − y``. Any plant description serves (:class:`~eadrc.design.plants.Chain` of N discs
+with any sensor, :class:`~eadrc.design.plants.TfPlant` of any order, :class:`~eadrc.design.plants.FrdPlant`). With
 ``ts`` the sampled loop is analysed instead: the discrete controller of the design stage
 (``design.discretize(ts)``) with the ZOH-discretised plant.
 
@@ -35,7 +35,7 @@ them), so it follows the plant.
 
 A measured response (``kind = "frd"``) has no poles to compute. Its margins are found on the measured frequencies,
 the plant's log-magnitude and unwrapped phase interpolated linearly in log ω between the points
-(:meth:`~eadrc.design.plant.FrdPlant.frequency_response`) and the controller evaluated exactly; the verdict comes
+(:meth:`~eadrc.design.plants.FrdPlant.frequency_response`) and the controller evaluated exactly; the verdict comes
 from the Nyquist criterion (:func:`nyquist_count`) with the declared open-loop pole counts (the plant's
 ``integrators`` and ``unstable_poles``; the controller's poles, among them its integrators and ±jω_r, from its own
 realisation). Nothing is extrapolated outside the measured band: the count assumes |W| > 1 below it (the loop's

@@ -21,7 +21,7 @@ import numpy as np
 from ...caching import cached
 from ...design import Design, InputError
 from ...design._validate import choice, instance_of, positive
-from ...design.plant import FrdPlant, LinearPlant, PlantBase
+from ...design.plants import FrdPlant, LinearPlant, PlantBase
 from .response import MeasuredResponse, ModelResponse, boundary_frequencies, snap
 from .zpk import StateSpaceResponse, ZeroPoleGain, zeros_poles
 
@@ -35,7 +35,7 @@ __all__ = ["FactoredLoop", "Loop", "Part", "checked", "controller_part", "factor
 def is_measured(plant: PlantBase) -> bool:
     """True for a measured response (no model: no poles, values on its band only). The frequency analysis's one
     question about the kind of a plant."""
-    return isinstance(plant, FrdPlant)
+    return not plant.has_model
 
 
 def checked(design: Design, plant: PlantBase | None, ts: float | None, method: str) -> tuple[PlantBase, float | None]:
@@ -46,7 +46,7 @@ def checked(design: Design, plant: PlantBase | None, ts: float | None, method: s
     if plant is None:
         plant = design.plant
     elif not isinstance(plant, PlantBase):
-        from ...design.plant import as_plant
+        from ...design.plants import as_plant
 
         plant = as_plant(plant)
     return plant, ts
@@ -198,7 +198,7 @@ class Loop:
     ts : float or None
         Sampling time (None: continuous).
 
-    Every system names its signals with the plant's names (:meth:`~eadrc.design.plant.LinearPlant.state_space`:
+    Every system names its signals with the plant's names (:meth:`~eadrc.design.plants.LinearPlant.state_space`:
     input ``tau``, output ``theta<sensor>`` of a chain or ``y``): W e → y, S (= Ge) r → e, T r → y, Gd d → y,
     Gn n → tau, Gc e → tau, Gp tau → y.
     """

@@ -13,7 +13,7 @@ import numpy as np
 
 from ...design import Design, InputError
 from ...design._validate import positive
-from ...design.plant import FrdPlant, PlantBase
+from ...design.plants import FrdPlant, PlantBase
 from .building import checked, controller_part, factored, is_measured, measured, measured_band, plant_part
 from .response import mode_freqs
 

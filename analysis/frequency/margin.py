@@ -15,7 +15,7 @@ import numpy as np
 from scipy import optimize
 
 from ...design import Design
-from ...design.plant import FrdPlant, PlantBase
+from ...design.plants import FrdPlant, PlantBase
 from .building import checked, factored, is_measured, measured
 from .notes import EDGE_DB, MeasuredNote, NoteWarning, describe
 from .nyquist import nyquist_count, phase_crossings

@@ -15,7 +15,7 @@ import numpy as np
 from scipy import optimize
 
 from ...design import Design, InputError
-from ...design.plant import PlantBase
+from ...design.plants import PlantBase
 from .building import checked, factored, is_measured, measured
 from .maps import closed_loop_maps
 from .response import LoopResponse, ModelResponse, on_boundary

@@ -51,8 +51,8 @@ _ZOOM = ((-3.0, 1.0), (-2.0, 2.0))
 def _signals(plant) -> tuple[str, str]:
     """(measured output, command) as the titles name them, each with its unit: θ<sensor> and τ for a chain, y and
     u for any other plant (the names of the generated code's comments)."""
-    y, u = (rf"$\theta_{{{plant.sensor}}}$", r"$\tau$") if plant.kind == "chain" else ("$y$", "$u$")
-    return f"{y} [{plant.output_unit}]", f"{u} [{plant.input_unit}]"
+    labels = plant.signal_labels
+    return f"{labels.tex_output} [{plant.output_unit}]", f"{labels.tex_input} [{plant.input_unit}]"
 
 
 def sensitivity_title(which: str, plant) -> str:

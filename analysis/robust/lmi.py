@@ -201,7 +201,7 @@ def compare_observers(designs: dict[str, Design], ts: float = 1e-3, noise_std: f
     """Compare designs (e.g. LMI vs pole placement at the same ω_o) on noise and tracking.
 
     ``noise_corner`` [rad/s] (start of the band of ``noise_gain_db``) and ``w_ref`` [rad/s] (centre of ``s_ref``)
-    default to the plant's tuner defaults (:meth:`~eadrc.design.plant.PlantDefaults.tune_value`; the ECP 205a: 100
+    default to the plant's tuner defaults (:meth:`~eadrc.design.plants.PlantDefaults.tune_value`; the ECP 205a: 100
     and 2π·2.44); ``w_ref`` else to the design's resonance. The plant's measured output is the one analysed.
     """
     import control

@@ -132,7 +132,7 @@ def harmonic(amplitude: float = PAPER_AMPLITUDE, freq_hz: float = PAPER_FREQ_HZ,
 def plant_harmonic(plant, amplitude: float | None = None, freq_hz: float | None = None, *, wr: float | None = None,
                    fade_in: float = 0.0) -> Reference:
     """The experiments' sinusoidal reference for ``plant``: :func:`harmonic` with the amplitude and frequency given,
-    else the plant's :class:`~eadrc.design.plant.PlantDefaults` (``reference_amplitude`` in the output's unit,
+    else the plant's :class:`~eadrc.design.plants.PlantDefaults` (``reference_amplitude`` in the output's unit,
     ``reference_hz``; the ECP 205a: 0.5 rad at 2.44 Hz).
 
     Without a ``reference_hz`` the frequency follows the design's resonant frequency ``wr`` [rad/s] (the RESO is

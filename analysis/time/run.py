@@ -11,10 +11,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ...design import Chain, InputError
+from ...design import InputError
 from ...design._validate import finite, instance_of, integer_at_least, positive
 from .metrics import NOISE_CORNER_HZ, Metrics, compute_metrics
-from .physical import n_states
+from .physical import n_states, structure_of
 from .references import Reference, samples
 from .step_graph import _sizes
 
@@ -71,16 +71,13 @@ class SimResult:
     ss_start: float
     x: np.ndarray | None = None
     y: np.ndarray | None = None
-    kind: str = "chain"
+    names: tuple[str, ...] = ()
 
     @property
     def output_names(self) -> tuple[str, ...]:
         """Names of the plant signals of :meth:`to_dict`: ``theta1 … thetaN, omega1 … omegaN`` of a chain, ``y,
-        y_d1`` of a TF."""
-        if self.kind == "chain":
-            n = self.theta.shape[1]
-            return tuple(f"{k}{i + 1}" for k in ("theta", "omega") for i in range(n))
-        return ("y", "y_d1")
+        y_d1`` of a TF (the plant's structure names them)."""
+        return self.names
 
     def to_dict(self) -> dict:
         """Plain data (JSON, CSV): ``ts``, ``ss_start``, ``metrics`` (:meth:`Metrics.to_dict`) and ``signals``,
@@ -122,9 +119,7 @@ def _inputs(dd, plant, reference, loads, n, seed):
     for ld in loads or ():
         instance_of("loads", ld, Load, "Load objects (see step_load)")
         if ld.disc > nl:
-            what = f"a disc index in [1, {nl}] for this {nl}-disc chain" if isinstance(plant, Chain) else (
-                "1 (the input disturbance) for a tf plant")
-            raise InputError(f"load disc must be {what}, got {ld.disc}")
+            raise InputError(f"load disc must be {plant.load_points_text()}, got {ld.disc}")
         L[ld.disc - 1] += np.broadcast_to(np.asarray(ld.fn(t), dtype=float), (n,))
     return t, np.vstack([*rs, noise, L])
 
@@ -133,11 +128,8 @@ def _result(dd, plant, t, r, Y, ss_start, noise_corner_hz: float = NOISE_CORNER_
     nx = n_states(plant)
     X = Y[0:nx].T.copy()
     y_true, y_dot = Y[nx + 6].copy(), Y[nx + 7].copy()
-    if isinstance(plant, Chain):
-        nd = plant.n_discs
-        theta, omega = X[:, :nd].copy(), X[:, nd:].copy()
-    else:
-        theta, omega = y_true[:, None].copy(), y_dot[:, None].copy()
+    structure = structure_of(plant)
+    theta, omega = structure.traces(X, y_true, y_dot)
     e = r - y_true
     duration = t[-1] + dd.ts
     t_ss = duration / 2 if ss_start is None else float(ss_start)
@@ -147,4 +139,5 @@ def _result(dd, plant, t, r, Y, ss_start, noise_corner_hz: float = NOISE_CORNER_
                F_true=Y[nx + 2].copy(), F_hat=Y[nx + 3].copy(), e_hat=Y[nx + 4].copy())
     m = compute_metrics(t, e, res["u"], res["e_hat"], res["F_true"], res["F_hat"], Y[nx + 5], dd.ts, t_ss,
                         noise_corner_hz)
-    return SimResult(metrics=m, ts=dd.ts, ss_start=t_ss, x=X, y=y_true, kind=plant.kind, **res)
+    return SimResult(metrics=m, ts=dd.ts, ss_start=t_ss, x=X, y=y_true, names=structure.trace_names(theta.shape[1]),
+                     **res)

@@ -40,7 +40,7 @@ imports :mod:`.spec` alone, no CasADi, SymPy, python-control or matplotlib.
 
 Every constraint field of :class:`TuneSpec` accepts ``None`` (off); nominal stability is always imposed. The
 ranges and frequencies that depend on the plant follow it (:func:`resolve_spec`, :data:`RULES`): the tuner
-serves any plant of :mod:`eadrc.design.plant` (a measured response: the frequency-domain constraints only).
+serves any plant of :mod:`eadrc.design.plants` (a measured response: the frequency-domain constraints only).
 
 Examples
 --------

@@ -35,7 +35,7 @@ from .verified import VerifiedLoop
 
 if TYPE_CHECKING:
     from ...design import Design
-    from ...design.plant import PlantBase
+    from ...design.plants import PlantBase
 
 __all__ = ["resolve_spec", "RULES", "RANGE_FACTOR", "B0_FACTORS", "W_D_FRACTION", "W_LF_FRACTION",
            "NOISE_CORNER_FRACTION", "NOISE_RMS_FRACTION", "NOISE_GAIN_HEADROOM_DB", "DECAY_FRACTION"]

@@ -28,7 +28,7 @@ from ...errors import InfeasibleSpec, VerificationError
 if TYPE_CHECKING:
     import numpy as np
 
-    from ...design.plant import PlantBase
+    from ...design.plants import PlantBase
 
 __all__ = ["TuneSpec", "ConstraintBounds", "ObjectiveOptions", "SolverOptions", "Key", "InfeasibleSpec",
            "VerificationError", "FREE_NAMES", "OBJECTIVES", "CONSTRAINT_FIELDS", "OBJECTIVE_FIELDS", "SOLVER_FIELDS",
@@ -433,7 +433,7 @@ def spec_units(plant: PlantBase) -> dict[str, str]:
 
     Examples
     --------
-    >>> from eadrc.design.plant import TfPlant
+    >>> from eadrc.design.plants import TfPlant
     >>> u = spec_units(TfPlant(num=(1.0,), den=(1.0, 1.0, 0.0), input_unit="V", output_unit="rad/s"))
     >>> u["noise_std"], u["max_noise_rms"], u["max_noise_gain_db"]
     ('rad/s', 'V', 'dB re 1 V per rad/s')

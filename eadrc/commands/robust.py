@@ -204,12 +204,7 @@ def robust_units(job) -> dict[str, str]:
 
 
 def _param_unit(plant, key: str) -> str:
-    field = key.split("[", 1)[0]
-    if plant.kind == "chain":
-        return {"inertias": "kg m^2", "stiffness": "N m/rad", "damping": "N m s/rad",
-                "coupling_damping": "N m s/rad", "coulomb": "N m"}[field]
-    return ("coefficient of s^k in the numerator of y/u (unit: output/input times s^k)" if field == "num"
-            else "coefficient of s^k in the denominator (unit: s^k)")
+    return plant.parameter_unit(key.split("[", 1)[0])
 
 
 class ProgressLine:

@@ -83,9 +83,7 @@ def run(args) -> int:
     except InputError as exc:
         raise CliError(f"--plant: {exc}") from None
     if args.experiment == "exp5":
-        from eadrc.plants import builtin_name_of
-
-        if builtin_name_of(plant) != "ecp205a":
+        if plant.builtin_name != "ecp205a":
             raise CliError("--experiment exp5 is defined on the ECP 205a (--plant ecp205a): its reference and "
                            "frequency switch are the paper's")
         design = designs_from_args(args, plant=plant)
@@ -168,7 +166,6 @@ them for another plant)."""
 def _scenario(args, plant) -> tuple[float | None, float | None, float | None, tuple[int, ...] | None]:
     """``--amplitude``, ``--reference-hz``, ``--load``, ``--load-disc`` parsed and checked against the plant
     (a value the plant's defaults cannot supply is required)."""
-    from eadrc.design import Chain
 
     known = plant.defaults
     amplitude = None
@@ -198,8 +195,8 @@ def _scenario(args, plant) -> tuple[float | None, float | None, float | None, tu
                        f"{plant.input_unit})")
     discs = None
     if args.load_disc is not None:
-        top = plant.n_discs if isinstance(plant, Chain) else 1
-        what = f"a disc index in [1, {top}]" if isinstance(plant, Chain) else "1 (the input of a tf plant)"
+        top = plant.n_inputs
+        what = plant.load_points_text()
         discs = []
         for part in args.load_disc.split(","):
             try:
