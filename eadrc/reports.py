@@ -2,9 +2,13 @@
 
 from __future__ import annotations
 
+import math
+import sys
+import time
 from collections.abc import Sequence
 
-__all__ = ["tune_report_lines", "observer_comparison_lines", "MARGIN_ROWS", "EXP1_UNITS"]
+__all__ = ["tune_report_lines", "observer_comparison_lines", "robust_summary_text", "metrics_table", "ProgressLine",
+           "simulation_progress", "stderr_is_terminal", "MARGIN_ROWS", "EXP1_UNITS", "PROGRESS_AFTER_S"]
 
 
 def _fmt(v) -> str:
@@ -118,3 +122,116 @@ def observer_comparison_lines(rows: Sequence, wo: float) -> list[str]:
     return [f"observer {r.label:9s} at wo={wo:.4g}: noise->F H-inf {r.hinf_noise_to_f:.4g}, "
             f"control-noise RMS {r.noise_rms:.3g} N m (1e-4 rad sensor noise), mean|S|^2 near w_ref "
             f"{r.s_ref:.3g}, disk margin {r.disk_margin:.3f}" for r in rows]
+
+
+def robust_summary_text(res, units: dict) -> str:
+    """The text summary of a Monte Carlo run (:class:`eadrc.analysis.robust.RobustResult`): fractions, percentiles
+    with ``units`` (field path → unit, the document's), the worst sample."""
+    s = res.summary
+    lines = [f"{s.n_samples} samples: {100 * s.fraction_stable:.1f} % stable"
+             + ("" if s.fraction_meeting_spec is None else f", {100 * s.fraction_meeting_spec:.1f} % meet the spec"),
+             f"{'':28s} {'p5':>12s} {'p50':>12s} {'p95':>12s} {'count':>7s}"]
+    for k, p in s.percentiles.items():
+        u = units.get(f"summary.percentiles.{k}.p5", "")
+        cells = ["-" if v is None else f"{v:.5g}" for v in (p.p5, p.p50, p.p95)]
+        lines.append(f"{k + ' [' + u + ']':28s} " + " ".join(f"{c:>12s}" for c in cells) + f" {p.count:7d}")
+    w = s.worst
+    dm = "unstable" if not w.stable else ("-" if w.disk_margin is None else f"disk margin {w.disk_margin:.4g}")
+    lines.append(f"worst sample (by disk margin): #{w.index}, {dm}, params "
+                 + ", ".join(f"{k} = {v:.6g}" for k, v in w.params.items()))
+    return "\n".join(lines)
+
+
+def metrics_table(rows: list[dict], plant=None, n: int = 2) -> str:
+    """The text table of an experiment's runs and their main metrics (rows of :meth:`ExperimentResult.to_dict`);
+    each column header names its unit (the plant's units, :func:`eadrc.export.units_for`)."""
+    from eadrc.export import METRIC_UNITS, units_for
+
+    units = METRIC_UNITS if plant is None else units_for(METRIC_UNITS, plant, n)
+    keys = ("rms_error", "max_error", "rms_error_ss", "iae", "control_rms", "control_noise_rms")
+    lines = [f"{'run':32s} " + " ".join(f"{k + '[' + units[k] + ']':>22s}" for k in keys)]
+    for row in rows:
+        vals = (row["metrics"][k] for k in keys)
+        lines.append(f"{row['label']:32s} " + " ".join("{:>22s}".format("-") if v is None else f"{v:22.4e}"
+                                                       for v in vals))
+    return "\n".join(lines)
+
+
+PROGRESS_AFTER_S = 2.0
+"""The progress bar appears once a run has taken this long (on a terminal, on stderr)."""
+
+
+class ProgressLine:
+    """The progress bar of a run on a terminal: one stderr line redrawn in place (``\\r``), shown once the run has
+    taken :data:`PROGRESS_AFTER_S`; the bar, the samples done, the time taken and the estimate of the time left.
+
+    Every redraw covers the previous text in full (a shorter line leaves no stale characters), and the last one,
+    when every sample is in, gives the total time instead of an estimate and ends the line. :meth:`clear` and
+    :meth:`redraw` let a warning take a line of its own while the bar is shown.
+
+    Parameters
+    ----------
+    start : float
+        When the run started, on ``clock``.
+    stream : file, optional
+        Where the line goes (default ``sys.stderr``).
+    clock : callable
+        Seconds (default :func:`time.perf_counter`).
+    """
+
+    WIDTH = 30
+    """Characters of the bar."""
+
+    def __init__(self, start: float, stream=None, clock=time.perf_counter) -> None:
+        self.start, self.clock = start, clock
+        self.stream = sys.stderr if stream is None else stream
+        self.text = ""  # the line on the screen now ("" while not shown, and once ended)
+        self.last = ""
+
+    def __call__(self, done: int, total: int) -> None:
+        elapsed = self.clock() - self.start
+        if not self.last and elapsed < PROGRESS_AFTER_S:
+            return  # a short run shows no bar, not even its end
+        bar = "#" * int(self.WIDTH * done / total)
+        head = f"robust: [{bar:.<{self.WIDTH}}] {done}/{total} samples"
+        if done < total:
+            eta = elapsed * (total - done) / done if done else math.nan
+            self._draw(f"{head}, {elapsed:.0f} s, ~{eta:.0f} s left")
+        else:
+            self._draw(f"{head} in {elapsed:.1f} s")
+            print(file=self.stream, flush=True)
+            self.text = ""
+
+    def _draw(self, text: str) -> None:
+        print("\r" + text.ljust(len(self.text)), end="", file=self.stream, flush=True)
+        self.text = self.last = text
+
+    def clear(self) -> None:
+        """Blank the line (before another line is printed)."""
+        if self.text:
+            print("\r" + " " * len(self.text) + "\r", end="", file=self.stream, flush=True)
+
+    def redraw(self) -> None:
+        """Draw the line again (after another line was printed)."""
+        if self.text:
+            print("\r" + self.text, end="", file=self.stream, flush=True)
+
+
+def stderr_is_terminal() -> bool:
+    """Whether stderr is a terminal (progress lines are shown only there)."""
+    try:
+        return sys.stderr.isatty()
+    except (AttributeError, ValueError):
+        return False
+
+
+def simulation_progress(duration: float):
+    """The ``progress`` callback of :func:`~eadrc.analysis.time.simulation.simulate` for a run of ``duration``
+    seconds: one updated stderr line per run, ended when the run is done."""
+
+    def show(fraction: float) -> None:
+        print(f"\rsimulate: {100 * fraction:5.1f} % ({fraction * duration:.1f} s)", end="", file=sys.stderr)
+        if fraction >= 1.0:
+            print(file=sys.stderr)
+
+    return show

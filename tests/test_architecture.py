@@ -1,7 +1,9 @@
 """The package's import graph, read from the source (AST): acyclic, and the stages only import backwards.
 
 Stages, in the order data flows: ``design`` (frozen Design → DiscreteDesign, the step program) → ``analysis``
-(results about a design) → ``codegen`` (C text of the step) → ``cli`` (:mod:`eadrc.cli`, :mod:`eadrc.commands`).
+(results about a design) → ``codegen`` (C text of the step) → ``workflows`` (whole jobs returning a report,
+:mod:`eadrc.workflows`, and the documents and files of a job, :mod:`eadrc.export`) → ``cli`` (:mod:`eadrc.cli`,
+:mod:`eadrc.commands`).
 Every import counts (module level and inside functions, relative and absolute) except those under
 ``if TYPE_CHECKING:``, which never run. A module's edge goes to the module it names (``from .x import y``: to
 ``x``, or to ``x.y`` when that is a module); the implicit import of parent packages is not an edge.
@@ -22,7 +24,7 @@ import pytest
 PACKAGES = ("eadrc", "eadrc.design", "eadrc.analysis", "eadrc.codegen")
 """The top packages (each in its own source directory, see pyproject.toml); subpackages are found below them."""
 
-STAGES = ("design", "analysis", "codegen", "cli")
+STAGES = ("design", "analysis", "codegen", "workflows", "cli")
 """Stages in data-flow order: a stage may import only stages before it (and itself)."""
 
 
@@ -104,12 +106,19 @@ GRAPH = {m: sorted({t for i in imports_of(m) if (t := own(i.target)) and t != m}
 """Module-level graph: module → the package modules it imports."""
 
 
+WORKFLOW_MODULES = ("eadrc.workflows", "eadrc.export")
+"""The workflows stage: the jobs and the documents (and ``.mat`` files) they return."""
+
+
 def stage(module: str) -> str:
-    """``design``, ``analysis``, ``codegen``, ``cli`` (every other module under ``eadrc``: the command line and
-    its presentation), or ``top`` for the ``eadrc`` namespace itself (a re-export of the design stage)."""
+    """``design``, ``analysis``, ``codegen``, ``workflows`` (:data:`WORKFLOW_MODULES`), ``cli`` (every other module
+    under ``eadrc``: the command line and its presentation), or ``top`` for the ``eadrc`` namespace itself (a
+    re-export of the design stage)."""
     for s in ("design", "analysis", "codegen"):
         if module == f"eadrc.{s}" or module.startswith(f"eadrc.{s}."):
             return s
+    if any(module == m or module.startswith(f"{m}.") for m in WORKFLOW_MODULES):
+        return "workflows"
     return "top" if module == "eadrc" else "cli"
 
 
@@ -151,8 +160,9 @@ def find_cycle(graph: dict[str, list[str]]) -> list[str] | None:
 # -- tests --------------------------------------------------------------------------------------------------------
 def test_every_stage_and_its_modules_are_found():
     assert {stage(m) for m in FILES} == {"top", *STAGES}
-    assert {"eadrc.design.numeric", "eadrc.analysis.identify.psd", "eadrc.codegen.source", "eadrc.cli",
-            "eadrc.commands.codegen"} <= set(FILES)
+    assert {"eadrc.design.numeric", "eadrc.analysis.identify.psd", "eadrc.codegen.source", "eadrc.workflows.tune",
+            "eadrc.cli", "eadrc.commands.codegen"} <= set(FILES)
+    assert stage("eadrc.workflows.tune") == stage("eadrc.export") == "workflows" and stage("eadrc.reports") == "cli"
 
 
 def test_the_reader_sees_function_level_imports_and_skips_type_checking_ones():
@@ -171,7 +181,8 @@ def test_the_cycle_finder_finds_a_cycle():
 
 @pytest.mark.parametrize("module", sorted(FILES))
 def test_stages_only_import_backwards(module):
-    """design imports no later stage; analysis no codegen or cli; codegen no cli; the top namespace no cli."""
+    """design imports no later stage; analysis no codegen, workflows or cli; codegen no workflows or cli;
+    workflows no cli; the top namespace no cli."""
     s = stage(module)
     allowed = set(STAGES[:STAGES.index(s) + 1]) if s in STAGES else {"design", "top"}
     bad = [t for t in GRAPH[module] if stage(t) not in allowed | {"top"} or (s != "cli" and stage(t) == "cli")]
@@ -183,6 +194,32 @@ def test_library_modules_import_no_command_line_and_no_plot_module(module):
     """The CLI is a layer over the library; figures are drawn only where asked (computation never plots)."""
     bad = [t for t in GRAPH[module] if stage(t) == "cli" or (is_plot(t) and not is_plot(module))]
     assert not bad, f"{module} imports {bad}"
+
+
+def _calls(module: str) -> list[tuple[str, int]]:
+    """The names ``module`` calls (``print(...)``: ``print``; ``sys.stderr.write(...)``: ``write``), with lines."""
+    tree = ast.parse(FILES[module].read_text(encoding="utf-8"))
+    out = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Call):
+            f = node.func
+            name = f.id if isinstance(f, ast.Name) else (f.attr if isinstance(f, ast.Attribute) else "")
+            out.append((name, node.lineno))
+    return out
+
+
+@pytest.mark.parametrize("module", sorted(m for m in FILES if stage(m) == "workflows"))
+def test_workflows_parse_no_flags_print_nothing_and_touch_no_terminal(module):
+    """A workflow runs a job and returns its report: no argparse, no sys (streams, exit), no print, no plot."""
+    bad = [(i.target, i.line) for i in imports_of(module) if i.target.split(".")[0] in ("argparse", "sys")]
+    bad += [(name, line) for name, line in _calls(module) if name in ("print", "exit", "input")]
+    assert not bad, f"{module}: {bad}"
+
+
+def test_the_workflow_rule_sees_a_print_and_every_workflow_is_found():
+    assert "print" in {name for name, _ in _calls("eadrc.cli")}  # eadrc.cli.warn prints
+    assert {"eadrc.workflows.tune", "eadrc.workflows.robust", "eadrc.workflows.simulate", "eadrc.export"} <= {
+        m for m in FILES if stage(m) == "workflows"}
 
 
 MATPLOTLIB_OUTSIDE_PLOT = {

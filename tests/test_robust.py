@@ -231,7 +231,7 @@ def _screen(text: str) -> list[str]:
 def test_progress_bar_only_after_a_couple_of_seconds():
     import io
 
-    from eadrc.commands.robust import PROGRESS_AFTER_S, ProgressLine
+    from eadrc.reports import PROGRESS_AFTER_S, ProgressLine
 
     now = [0.5 * PROGRESS_AFTER_S]
     quiet = io.StringIO()
@@ -253,7 +253,7 @@ def test_progress_bar_only_after_a_couple_of_seconds():
 def test_progress_bar_makes_room_for_a_warning_line():
     import io
 
-    from eadrc.commands.robust import ProgressLine
+    from eadrc.reports import ProgressLine
 
     now = [10.0]
     buf = io.StringIO()
@@ -352,7 +352,7 @@ def test_a_lost_worker_is_said_once_and_the_result_is_the_in_process_one(run12, 
             def redraw(self) -> None: ...
 
         monkeypatch.setattr(robust_cmd, "ProgressLine", KillOnce)
-        monkeypatch.setattr(robust_cmd, "_terminal", lambda: True)
+        monkeypatch.setattr(robust_cmd, "stderr_is_terminal", lambda: True)
         f = _toml(tmp_path, UNC_TOML)
         assert main(["robust", str(f), "--samples", "12", "--batch", "2", "--json", "--scheduler",
                      cluster.scheduler_address]) == 0

@@ -14,7 +14,8 @@ from eadrc.analysis.tuning import infeasibility
 from eadrc.design import Design, InputError, as_design, gpio
 
 from eadrc.cli import main
-from eadrc.commands.tune import TuneJob, build, emitted_controller
+from eadrc.commands.tune import build
+from eadrc.workflows.tune import TuneJob, emitted_controller
 
 _INFEASIBLE: dict = {}
 
@@ -1023,7 +1024,6 @@ def test_exp1_comparison_uses_one_reference_for_both_designs():
 
 
 def test_the_report_has_one_baseline_line_with_its_label_and_the_grid():
-    from eadrc.commands.tune import result_lines
     from eadrc.reports import tune_report_lines
 
     m = {k: 1.0 for k in ("disk_margin", "gm_upper_db", "gm_lower_db", "pm_deg", "delay_margin_s")}
@@ -1036,7 +1036,7 @@ def test_the_report_has_one_baseline_line_with_its_label_and_the_grid():
     assert lines[1] == "baseline: wc=2 wo=40 wr=[15.0] rad/s b0=200 rad/(s^2 N m) (the start design)"
     assert "grid: 413 points, 1 refinement(s) where the exact check disagreed with it" in lines
     assert lines[-1].startswith("note: wr ends at its lower bound 5 (range 5 ... 45)")
-    assert result_lines(doc) == [] and sum(x.startswith("baseline") for x in lines) == 1
+    assert sum(x.startswith("baseline") for x in lines) == 1
 
 
 def _tune_args(*argv):

@@ -27,11 +27,8 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
-import sys
 import time
-from pathlib import Path
 
 from eadrc.cli import (
     CliError,
@@ -45,17 +42,15 @@ from eadrc.cli import (
     toml_number,
     warn,
 )
+from eadrc.commands.tune import plant_of
+from eadrc.reports import ProgressLine, robust_summary_text, stderr_is_terminal
 
-__all__ = ["register", "run", "robust_units", "SECTIONS", "PROGRESS_AFTER_S", "ProgressLine"]
+__all__ = ["register", "run", "SECTIONS"]
 
 SECTIONS = ("plant", "defaults", "uncertainty", "design", "constraints", "tune")
 DESIGN_KEYS = ("observer", "wc", "wo", "wr", "b0")
 MAX_WORKERS = 256
 MAX_BATCH = 100_000
-MAX_JSON_SAMPLES = 10_000
-"""``--json`` carries at most this many samples (the summary covers them all)."""
-PROGRESS_AFTER_S = 2.0
-"""The progress bar appears once a run has taken this long (on a terminal, on stderr)."""
 
 
 def register(sub) -> None:
@@ -112,24 +107,6 @@ def _int(name: str, text: str, lo: int, hi: int) -> int:
     return v
 
 
-def _plant(args, data: dict):
-    from eadrc.cli import plant_from_args
-
-    if "plant" not in data:
-        if "defaults" in data:
-            raise CliError(f"[defaults] in {args.file} needs a [plant] table (the defaults belong to that plant)")
-        return plant_from_args(args)
-    if args.plant is not None:
-        raise CliError(f"the plant is given twice: --plant {args.plant} and the [plant] table of {args.file}; "
-                       "give one of them")
-    from eadrc.plants import plant_from_document
-
-    try:
-        return plant_from_document(data, Path(args.file).parent)
-    except OSError as exc:
-        raise CliError(f"[plant] file: {exc.strerror or exc}: {exc.filename}") from None
-
-
 def _design(args, data: dict, plant):
     """The design flags over the file's [design] values (a flag wins); errors name the flag or the key."""
     des = data.get("design", {})
@@ -165,113 +142,6 @@ def _spec(data: dict, ts: float | None):
         msg = str(exc)
         key = msg.split(" ", 1)[0]
         raise CliError(names.get(key, key) + msg[len(key):]) from None
-
-
-def robust_units(job) -> dict[str, str]:
-    """The units of every number of the ``--json`` document and the ``--out`` rows (in the ECP 205a's words;
-    :func:`eadrc.export.with_plant` rewrites them into the plant's)."""
-    from eadrc.analysis.robust import MARGIN_KEYS, PERCENTILES
-    from eadrc.export import B0_UNIT, MARGINS_UNITS, METRIC_UNITS
-
-    margin = {k: MARGINS_UNITS[k] for k in MARGIN_KEYS}
-    plant = job.design.plant
-    cons = {c.name: (c.unit_for(plant) or "1") for c in job.spec.constraints()} if job.spec is not None else {}
-    params = {d.key: _param_unit(job.uncertainty.nominal, d.key) for d in job.uncertainty.distributions}
-    named = {**margin, **{f"constraint.{k}": u for k, u in cons.items()},
-             **({f"metric.{k}": u for k, u in METRIC_UNITS.items()} if job.simulate else {})}
-    out = {"design.wc": "rad/s", "design.wo": "rad/s", "design.wr": "rad/s", "design.b0": B0_UNIT, "ts": "s",
-           "uncertainty.seed": "1 (integer)", "uncertainty.parameters[]": "the unit of the parameter (params.<key>)",
-           "summary.n_samples": "1 (count)", "summary.fraction_stable": "1", "summary.fraction_meeting_spec": "1",
-           "summary.percentiles.<name>.count": "1 (count of samples that define it)"}
-    out.update({f"summary.percentiles.{k}.p{int(p)}": u for k, u in named.items() for p in PERCENTILES})
-    for prefix in ("samples[].", "summary.worst."):
-        out.update({f"{prefix}index": "1 (sample index)", f"{prefix}unstable_count": "1 (count)"})
-        out.update({f"{prefix}params.{k}": u for k, u in params.items()})
-        out.update({f"{prefix}{k}": u for k, u in margin.items()})
-        for k, u in cons.items():
-            out.update({f"{prefix}constraints.{k}.value": u, f"{prefix}constraints.{k}.bound": u})
-        if job.simulate:
-            out.update({f"{prefix}metrics.{k}": u for k, u in METRIC_UNITS.items()})
-    if job.spec is not None:
-        from eadrc.analysis.tuning.spec import spec_units
-
-        out.update({f"spec.{k}": u for k, u in spec_units(plant).items()})
-        out["spec.noise_corner"] = "rad/s"
-    out["timings"] = ("s (startup_s, warmup_s, compute_s); batches, batch, workers, workers_lost (workers of the "
-                      "cluster lost during the run, their tasks re-run): counts")
-    return out
-
-
-def _param_unit(plant, key: str) -> str:
-    field = key.split("[", 1)[0]
-    if plant.kind == "chain":
-        return {"inertias": "kg m^2", "stiffness": "N m/rad", "damping": "N m s/rad",
-                "coupling_damping": "N m s/rad", "coulomb": "N m"}[field]
-    return ("coefficient of s^k in the numerator of y/u (unit: output/input times s^k)" if field == "num"
-            else "coefficient of s^k in the denominator (unit: s^k)")
-
-
-class ProgressLine:
-    """The progress bar of a run on a terminal: one stderr line redrawn in place (``\\r``), shown once the run has
-    taken :data:`PROGRESS_AFTER_S`; the bar, the samples done, the time taken and the estimate of the time left.
-
-    Every redraw covers the previous text in full (a shorter line leaves no stale characters), and the last one,
-    when every sample is in, gives the total time instead of an estimate and ends the line. :meth:`clear` and
-    :meth:`redraw` let a warning take a line of its own while the bar is shown.
-
-    Parameters
-    ----------
-    start : float
-        When the run started, on ``clock``.
-    stream : file, optional
-        Where the line goes (default ``sys.stderr``).
-    clock : callable
-        Seconds (default :func:`time.perf_counter`).
-    """
-
-    WIDTH = 30
-    """Characters of the bar."""
-
-    def __init__(self, start: float, stream=None, clock=time.perf_counter) -> None:
-        self.start, self.clock = start, clock
-        self.stream = sys.stderr if stream is None else stream
-        self.text = ""  # the line on the screen now ("" while not shown, and once ended)
-        self.last = ""
-
-    def __call__(self, done: int, total: int) -> None:
-        elapsed = self.clock() - self.start
-        if not self.last and elapsed < PROGRESS_AFTER_S:
-            return  # a short run shows no bar, not even its end
-        bar = "#" * int(self.WIDTH * done / total)
-        head = f"robust: [{bar:.<{self.WIDTH}}] {done}/{total} samples"
-        if done < total:
-            eta = elapsed * (total - done) / done if done else math.nan
-            self._draw(f"{head}, {elapsed:.0f} s, ~{eta:.0f} s left")
-        else:
-            self._draw(f"{head} in {elapsed:.1f} s")
-            print(file=self.stream, flush=True)
-            self.text = ""
-
-    def _draw(self, text: str) -> None:
-        print("\r" + text.ljust(len(self.text)), end="", file=self.stream, flush=True)
-        self.text = self.last = text
-
-    def clear(self) -> None:
-        """Blank the line (before another line is printed)."""
-        if self.text:
-            print("\r" + " " * len(self.text) + "\r", end="", file=self.stream, flush=True)
-
-    def redraw(self) -> None:
-        """Draw the line again (after another line was printed)."""
-        if self.text:
-            print("\r" + self.text, end="", file=self.stream, flush=True)
-
-
-def _terminal() -> bool:
-    try:
-        return sys.stderr.isatty()
-    except (AttributeError, ValueError):
-        return False
 
 
 def run(args) -> int:
@@ -312,7 +182,7 @@ def run(args) -> int:
         raise CliError(f"--out: the file name must end in .jsonl, got {args.out!r}")
     if "uncertainty" not in data:
         raise CliError(f"{args.file} has no [uncertainty] table (e.g. \"inertias[1]\" = {{ relative = 0.2 }})")
-    plant = _plant(args, data)
+    plant = plant_of(args, data)
     unc = Uncertainty.from_table(data["uncertainty"], plant)
     design = _design(args, data, plant)
     spec = _spec(data, ts)
@@ -322,29 +192,22 @@ def run(args) -> int:
 
 
 def _execute(args, design, unc, n, ts, spec, duration, batch, workers, scheduler, plot, out_path) -> int:
-    from eadrc.analysis.robust import RobustJob, robust
-    from eadrc.export import with_plant
+    from eadrc.workflows.robust import MAX_JSON_SAMPLES, MonteCarloJob
 
-    nord = design.observer.n
-    job = RobustJob(design, unc, ts, "zoh", spec.resolved(design.plant, design), args.simulate, duration)
-    units = robust_units(job)
+    job = MonteCarloJob.of(design, unc, n, ts=ts, spec=spec, simulate=args.simulate, duration=duration, batch=batch,
+                           workers=workers, scheduler=scheduler)
     keep = MAX_JSON_SAMPLES if args.json else (min(n, 2000) if plot is not None else 0)
     with Outputs() as outputs:
         stream = None
         if out_path is not None:
             stream = outputs.stage(out_path).open("w", encoding="utf-8")
-            header = with_plant({"header": True, "design": {"observer": design.observer.name, "wc": design.wc,
-                                                            "wo": design.wo, "wr": list(design.wr),
-                                                            "b0": design.b0},
-                                 "uncertainty": unc.to_dict(), "ts": ts, "n_samples": n, "units": units},
-                                design.plant, nord)
-            stream.write(json.dumps(header) + "\n")
+            stream.write(json.dumps(job.header()) + "\n")
 
         def write(samples) -> None:
             if stream is not None:
                 stream.write("".join(json.dumps(s.to_dict()) + "\n" for s in samples))
 
-        bar = ProgressLine(time.perf_counter()) if _terminal() else None
+        bar = ProgressLine(time.perf_counter()) if stderr_is_terminal() else None
 
         def lost_worker(note: str) -> None:  # a line of its own, the bar drawn again below it
             if bar is not None:
@@ -354,41 +217,16 @@ def _execute(args, design, unc, n, ts, spec, duration, batch, workers, scheduler
                 bar.redraw()
 
         try:
-            res = robust(design, unc, n, ts=ts, spec=job.spec, simulate=args.simulate, duration=duration,
-                         batch=batch, workers=workers, scheduler=scheduler, keep=keep, progress=bar,
-                         on_samples=write, on_warning=lost_worker)
+            report = job.run(keep=keep, progress=bar, on_samples=write, on_warning=lost_worker)
         finally:
             if stream is not None:
                 stream.close()
         if plot is not None:
             from eadrc.analysis.plots.robust import robust_plot
-            from eadrc.analysis.robust import sensitivity_envelope
 
-            env = sensitivity_envelope(res.job, [s.index for s in res.samples[:500]])
-            robust_plot(res, env, str(outputs.stage(plot)))
+            robust_plot(report.result, report.envelope(), str(outputs.stage(plot)))
     if args.json:
-        doc = res.to_dict(max_samples=MAX_JSON_SAMPLES)
-        doc["timings"] = res.timings
-        doc["units"] = units
-        print(json.dumps(with_plant(doc, design.plant, nord), indent=1))
+        print(json.dumps(report.to_dict(max_samples=MAX_JSON_SAMPLES), indent=1))
     else:
-        print(summary_text(res, with_plant({"units": units}, design.plant, nord)["units"]))
+        print(robust_summary_text(report.result, report.units()))
     return 0
-
-
-def summary_text(res, units: dict) -> str:
-    """The text summary: fractions, percentiles with units, the worst sample."""
-    s = res.summary
-    lines = [f"{s.n_samples} samples: {100 * s.fraction_stable:.1f} % stable"
-             + ("" if s.fraction_meeting_spec is None else f", {100 * s.fraction_meeting_spec:.1f} % meet the spec"),
-             f"{'':28s} {'p5':>12s} {'p50':>12s} {'p95':>12s} {'count':>7s}"]
-    for k, p in s.percentiles.items():
-        u = units.get(f"summary.percentiles.{k}.p5", "")
-        cells = ["-" if v is None else f"{v:.5g}" for v in (p.p5, p.p50, p.p95)]
-        lines.append(f"{k + ' [' + u + ']':28s} " + " ".join(f"{c:>12s}" for c in cells) + f" {p.count:7d}")
-    w = s.worst
-    dm = "unstable" if not w.stable else ("-" if w.disk_margin is None else f"disk margin {w.disk_margin:.4g}")
-    lines.append(f"worst sample (by disk margin): #{w.index}, {dm}, params "
-                 + ", ".join(f"{k} = {v:.6g}" for k, v in w.params.items()))
-    return "\n".join(lines)
-

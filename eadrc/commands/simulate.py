@@ -30,6 +30,7 @@ from eadrc.cli import (
 )
 from eadrc.commands import adaptive
 from eadrc.design.limits import LIMITS
+from eadrc.reports import simulation_progress, stderr_is_terminal
 
 MAX_SAMPLES = LIMITS["samples"].hi
 """Longest run the command accepts, in samples (about 1 GB of recorded signals)."""
@@ -67,7 +68,8 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    """Run the experiment and print or write its metrics; returns the exit code."""
+    """Run the experiment (:class:`eadrc.workflows.simulate.SimulateJob`) and print or write its metrics; returns the
+    exit code."""
     if args.experiment not in EXPERIMENT_NAMES:
         raise CliError(f"--experiment must be one of {', '.join(EXPERIMENT_NAMES)}, got {args.experiment!r}")
     ts = parse_number("--ts", args.ts, "ts")
@@ -94,7 +96,40 @@ def run(args) -> int:
     given = [adaptive.flag(k) for k in adaptive.KEYS if getattr(args, k) is not None]
     if given:
         raise CliError(f"{given[0]} is used by --experiment exp5 only")
-    known = plant.defaults  # every value this plant has no default for, in one line
+    from eadrc.workflows.simulate import SimulateJob
+
+    plan, design, dd = _plan(args, plant, ts, duration)
+    notes = [n for n in (slow_observer_note(design), unstable_note(dd)) if n]  # one warning line, every reason
+    if notes:
+        warn("; ".join(notes))
+    progress = simulation_progress(duration) if stderr_is_terminal() else None
+    report = SimulateJob(plan, plant, seed).run(progress=progress)
+    if csv_path is not None or plot is not None:
+        with Outputs() as files:
+            if csv_path is not None:
+                _write_csv(files.stage(csv_path), report)
+            if plot is not None:
+                from eadrc.analysis.plots.time import plot_experiment
+
+                plot_experiment(report.result, str(files.stage(plot)))
+    if args.json:
+        json.dump(report.to_dict(), sys.stdout, indent=2)
+        print()
+    else:
+        from eadrc.reports import metrics_table
+
+        st = report.result.setup
+        print(f"{report.result.name}: {report.result.description}")
+        print(f"reference {st.amplitude:g} {plant.output_unit} at {st.reference_hz:g} Hz"
+              + (f"; load {st.load:g} {plant.input_unit}" if args.experiment == "exp3" else ""))
+        print(metrics_table(report.result.to_dict()["runs"], plant, design.observer.n))
+    return 0
+
+
+def _plan(args, plant, ts: float, duration: float):
+    """The experiment's runs (:func:`~eadrc.analysis.time.experiments.plan_experiment`), the flags' design and its
+    discrete controller; every value the plant has no default for is required (one line naming them all)."""
+    known = plant.defaults
     missing = missing_design_values(args, plant) + [
         f for f, given, default in (("--amplitude", args.amplitude, known.reference_amplitude),
                                     ("--load", args.load if args.experiment == "exp3" else 0, known.load),
@@ -129,40 +164,7 @@ def run(args) -> int:
     plan = plan_experiment(args.experiment, observer=args.observer, wc=design.wc, wo=design.wo, wr=wr,
                            duration=duration, b0=b0, plant=plant, ts=ts, method=args.method, law=args.law,
                            amplitude=amplitude, reference_hz=reference_hz, load=load, load_discs=load_discs)
-    notes = [n for n in (slow_observer_note(design), unstable_note(dd)) if n]  # one warning line, every reason
-    if notes:
-        warn("; ".join(notes))
-    out = plan.run(seed, progress=_progress(duration) if _stderr_is_terminal() else None)
-    if csv_path is not None or plot is not None:
-        with Outputs() as files:
-            if csv_path is not None:
-                _write_csv(files.stage(csv_path), out)
-            if plot is not None:
-                from eadrc.analysis.plots.time import plot_experiment
-
-                plot_experiment(out, str(files.stage(plot)))
-    doc = out.to_dict()
-    n = design.observer.n
-    if args.json:
-        from eadrc.export import simulate_document, units_for, with_plant
-
-        doc = with_plant(simulate_document(doc), plant, n)
-        doc["units"].update(units_for(SETUP_UNITS, plant, n))
-        json.dump(doc, sys.stdout, indent=2)
-        print()
-    else:
-        st = out.setup
-        print(f"{out.name}: {out.description}")
-        print(f"reference {st.amplitude:g} {plant.output_unit} at {st.reference_hz:g} Hz"
-              + (f"; load {st.load:g} {plant.input_unit}" if args.experiment == "exp3" else ""))
-        print(_table(doc["runs"], plant, n))
-    return 0
-
-
-SETUP_UNITS = {"setup.amplitude": "rad", "setup.reference_hz": "Hz", "setup.load": "N m", "setup.load_discs": "1",
-               "setup.noise_corner_hz": "Hz", "setup.fade_in": "s"}
-"""Units of the ``setup`` object of the JSON document (ECP 205a units; :func:`eadrc.export.units_for` rewrites
-them for another plant)."""
+    return plan, design, dd
 
 
 def _scenario(args, plant) -> tuple[float | None, float | None, float | None, tuple[int, ...] | None]:
@@ -236,50 +238,7 @@ def _duration(text: str | None, ts: float) -> float:
     return duration
 
 
-def _stderr_is_terminal() -> bool:
-    try:
-        return sys.stderr.isatty()
-    except (AttributeError, ValueError):
-        return False
-
-
-def _progress(duration: float):
-    """The ``progress`` callback of :func:`~eadrc.analysis.time.simulation.simulate`: one updated stderr line per
-    run, ended when the run is done."""
-
-    def show(fraction: float) -> None:
-        print(f"\rsimulate: {100 * fraction:5.1f} % ({fraction * duration:.1f} s)", end="", file=sys.stderr)
-        if fraction >= 1.0:
-            print(file=sys.stderr)
-
-    return show
-
-
-def _table(rows: list[dict], plant=None, n: int = 2) -> str:
-    """The text table of the runs' main metrics (rows of :meth:`ExperimentResult.to_dict`); each column header
-    names its unit (the plant's units)."""
-    from eadrc.export import METRIC_UNITS, units_for
-
-    units = METRIC_UNITS if plant is None else units_for(METRIC_UNITS, plant, n)
-    keys = ("rms_error", "max_error", "rms_error_ss", "iae", "control_rms", "control_noise_rms")
-    lines = [f"{'run':32s} " + " ".join(f"{k + '[' + units[k] + ']':>22s}" for k in keys)]
-    for row in rows:
-        vals = (row["metrics"][k] for k in keys)
-        lines.append(f"{row['label']:32s} " + " ".join("{:>22s}".format("-") if v is None else f"{v:22.4e}"
-                                                       for v in vals))
-    return "\n".join(lines)
-
-
-def _write_csv(path: str, out) -> None:
-    """The sampled signals of every run (:meth:`SimResult.to_dict`), one row per sample: t, r, the plant's angles
-    (``theta1 … thetaN`` of a chain, ``y`` of a tf plant), e, e_meas, u, F_true, F_hat, e_hat."""
-    first = out.runs[0].result
-    angles = tuple(c for c in first.output_names if c.startswith("theta")) or ("y",)
-    cols = ("t", "r", *angles, "e", "e_meas", "u", "F_true", "F_hat", "e_hat")
+def _write_csv(path, report) -> None:
+    """The sampled signals of every run, one row per sample (:meth:`.SimulateReport.csv_rows`)."""
     with open(path, "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(("run",) + cols)
-        for run in out.runs:
-            signals = run.result.to_dict()["signals"]
-            for t, *values in zip(*(signals[c] for c in cols), strict=True):
-                w.writerow((run.label, f"{t:.6f}", *(f"{v:.17g}" for v in values)))
+        csv.writer(fh).writerows(report.csv_rows())

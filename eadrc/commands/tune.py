@@ -43,17 +43,18 @@ import argparse
 import json
 import math
 import sys
-from dataclasses import dataclass
+from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from eadrc.cli import CliError, InputError, Outputs, read_toml, warn, warn_unstable
 from eadrc.design._validate import not_text
+from eadrc.workflows.tune import C_NAME, OUT_OF_SAMPLE_SIZE, TuneJob
 
 if TYPE_CHECKING:
-    from eadrc.analysis.tuning import TuneResult, TuneSpec
-    from eadrc.design import Design, DiscreteDesign
+    from eadrc.design import Design
     from eadrc.design.uncertainty import Uncertainty
+    from eadrc.workflows.tune import TuneReport
 
 DESIGN_KEYS = ("observer", "wc", "wo", "wr", "b0")
 CONSTRAINT_KEYS = ("min_disk_margin", "min_gm_db", "max_gm_lower_db", "min_pm_deg", "noise_std", "max_noise_rms",
@@ -69,36 +70,6 @@ COUNT_LIMITS = {"scenarios": (1, 64, "scenario plants of one tuning (NLP size an
                 "check_samples": (0, 100_000, "draws of the out-of-sample check (time: about 40 ms per draw and "
                                               "design)")}
 """``scenarios`` and ``check_samples``: integer ranges (lo, hi, why), used until the limits table has the key."""
-
-
-C_NAME = "eadrc_tuned"
-"""C identifier prefix of the ``--emit-c`` files."""
-
-
-@dataclass(frozen=True)
-class TuneJob:
-    """What ``eadrc tune`` runs, from the TOML file and the flags.
-
-    Attributes
-    ----------
-    spec : TuneSpec
-        Constraints, objective and tuner settings.
-    design : Design
-        Start point, fixed values and baseline.
-    n_starts : int
-        Multi-start runs.
-    """
-
-    spec: TuneSpec
-    design: Design
-    n_starts: int
-    scenarios: int = 1
-    uncertainty: Uncertainty | None = None
-    check_samples: int = 0
-
-    def scenario_plants(self) -> list:
-        """The scenario plants after the nominal: the uncertainty's draws ``0 … scenarios − 2``."""
-        return [] if self.uncertainty is None else self.uncertainty.plants(0, self.scenarios - 1)
 
 
 def register(sub) -> None:
@@ -299,8 +270,9 @@ def _flag_values(args, kw: dict, names: dict[str, str], n_starts: int) -> int:
     return n_starts
 
 
-def _plant(args, data: dict):
-    """The plant: the file's ``[plant]`` table or ``--plant`` (not both), else the ECP 205a."""
+def plant_of(args, data: dict):
+    """The plant of a job file and its flags (``eadrc tune``, ``eadrc robust``): the file's ``[plant]`` table or
+    ``--plant`` (not both), else the ECP 205a."""
     from eadrc.cli import plant_from_args
 
     if "plant" not in data:
@@ -372,7 +344,7 @@ def build(args) -> TuneJob:
         v = getattr(args, key, None)
         if v is not None:
             counts[key], names[key] = parse_count(FLAG_KEYS[key], v, key), FLAG_KEYS[key]
-    plant = _plant(args, data)
+    plant = plant_of(args, data)
     design = _start_design(dict(data.get("design", {})), kw, names, plant, args)
     uncertainty = _uncertainty(data, design.plant, counts, names)
     try:
@@ -387,10 +359,6 @@ def build(args) -> TuneJob:
         return TuneJob(spec=spec, design=design, n_starts=n_starts)
     return TuneJob(spec=spec, design=design, n_starts=n_starts, scenarios=counts["scenarios"],
                    uncertainty=uncertainty, check_samples=counts.get("check_samples", OUT_OF_SAMPLE_SIZE))
-
-
-OUT_OF_SAMPLE_SIZE = 1000
-"""Default out-of-sample draws (``--check-samples``)."""
 
 
 def _uncertainty(data: dict, plant, counts: dict, names: dict[str, str]) -> Uncertainty | None:
@@ -413,21 +381,6 @@ def _uncertainty(data: dict, plant, counts: dict, names: dict[str, str]) -> Unce
     return Uncertainty.from_table(data["uncertainty"], plant)
 
 
-def emitted_controller(res: TuneResult) -> DiscreteDesign:
-    """The discrete controller that ``--emit-c`` writes: the one the Exp1 comparison simulates.
-
-    The tuned design at ``spec.ts`` (default 1 ms), ZOH and Francis law, with the command limits of the plant
-    that Exp1 simulates (:func:`eadrc.analysis.tuning.result.exp1_plant`: the plant's ``input_limit``; unlimited
-    without one; the ECP 205a's linear model: its physical model's ±2 N m). The observer and law use only the
-    ``b0``, so it has an ``eadrc codegen`` command line (:func:`eadrc.cli.codegen_command_line`).
-    """
-    from eadrc.analysis.tuning.result import exp1_plant
-
-    lim = exp1_plant(res.design.plant).input_limit
-    ts = res.spec.ts or 1e-3
-    return res.design.discretize(ts) if lim is None else res.design.discretize(ts, u_min=-lim, u_max=lim)
-
-
 def _mat_path(args, plot: Path | None) -> Path | None:
     """The checked ``--mat`` file (a ``.mat`` name, not the ``--plot`` file), or None."""
     if getattr(args, "mat", None) is None:
@@ -441,94 +394,62 @@ def _mat_path(args, plot: Path | None) -> Path | None:
 
 
 def run(args) -> int:
-    """Run the tuning job and print the report (or JSON); returns the exit code.
-
-    The document (``--json``) is :meth:`TuneResult.to_dict` with the ``units`` of its fields and, under
-    ``discrete``, the controller that ``--emit-c`` writes (:func:`emitted_controller`): ``Ad``, ``Bd``, ``Lc``,
-    ``Lp``, ``Kw``, ``kx``, the limits, ``ts`` and the gains ``L`` and ``k`` (:func:`eadrc.export.discrete_document`);
-    ``--mat`` writes the same arrays for MATLAB.
-    """
-    from eadrc.analysis.tuning import InfeasibleSpec, VerificationError, exp1_comparison, tune
-    from eadrc.export import with_plant
+    """Run the tuning job (:meth:`eadrc.workflows.tune.TuneJob.run`) and print the report or the document
+    (:meth:`~eadrc.workflows.tune.TuneReport.to_dict`); write the C code, the figure and the ``.mat`` file asked
+    for. Returns the exit code."""
+    from eadrc.analysis.tuning import InfeasibleSpec, VerificationError
     from eadrc.reports import tune_report_lines
 
     amplitude = _amplitude(args)
-    job = build(args)
-    spec, design, n_starts = job.spec, job.design, job.n_starts
-    if amplitude is not None and not design.plant.has_model:
+    job = replace(build(args), amplitude=amplitude, simulate=not args.no_simulate)
+    if amplitude is not None and not job.design.plant.has_model:
         raise CliError("--amplitude: a measured frequency response cannot be simulated (no Exp1 comparison to give "
                        "it to)")
     c_names = tuple(f"{C_NAME}{x}" for x in (".h", ".c", "_example.c", ".mk"))
     emit_dir = Outputs.directory("--emit-c", args.emit_c, names=c_names) if args.emit_c is not None else None
     plot = Outputs.file("--plot", args.plot, plot=True) if args.plot is not None else None
     mat = _mat_path(args, plot)
-    tty = sys.stderr.isatty()
-    progress = (lambda msg: print(f"tune: {msg}", file=sys.stderr)) if tty else None
+    progress = (lambda msg: print(f"tune: {msg}", file=sys.stderr)) if sys.stderr.isatty() else None
     try:
-        res = tune(spec, design, n_starts=n_starts, progress=progress, scenarios=job.scenario_plants())
-        nominal = None
-        if job.uncertainty is not None and job.check_samples and job.scenarios > 1:
-            nominal = tune(spec, design, n_starts=n_starts, progress=progress)
+        report = job.run(progress)
     except InfeasibleSpec as exc:
         raise CliError(str(exc)) from None
     except VerificationError as exc:  # tune() reports InfeasibleSpec instead; kept as a last guard, no document
         print(f"eadrc: tune: verification failed: {exc}", file=sys.stderr)
         return 1
-    check = None
-    if job.uncertainty is not None and job.check_samples:
-        from eadrc.analysis.tuning.scenarios import out_of_sample
-
-        designs = {"nominal": (nominal or res).design, "scenario": res.design}
-        check = out_of_sample(designs, res.spec, job.uncertainty, job.check_samples, progress=progress)
-    exp1 = None
-    skip = _no_exp1_reason(design.plant, amplitude)
-    if not args.no_simulate and skip is None:
-        if tty:
-            print("tune: simulating Exp1 (tuned and baseline)", file=sys.stderr)
-        exp1 = exp1_comparison(res, amplitude)
-    elif not args.no_simulate:
-        warn(f"no Exp1 comparison: {skip}")
-    from eadrc.export import discrete_units, tune_document, write_mat
-
-    doc = with_plant(tune_document(res.to_dict(exp1), emitted_controller(res)), design.plant, design.observer.n)
-    if job.uncertainty is not None:
-        doc["scenario_count"] = job.scenarios
-        doc["uncertainty"] = job.uncertainty.to_dict()
-        doc.setdefault("scenarios", [c.to_dict() for c in res.scenarios])
-        if check is not None:
-            doc["out_of_sample"] = check.to_dict()
-            if nominal is not None:
-                doc["out_of_sample"]["nominal_design"] = {"wc": nominal.design.wc, "wo": nominal.design.wo,
-                                                          "wr": list(nominal.design.wr), "b0": nominal.design.b0}
+    if report.exp1_skipped is not None:
+        warn(f"no Exp1 comparison: {report.exp1_skipped}")
+    files = command = None
     with Outputs() as staged:
         if emit_dir is not None:
-            from eadrc.cli import codegen_command_line
-            from eadrc.codegen import emit
-
-            dd = emitted_controller(res)
-            warn_unstable(dd)
-            command = codegen_command_line(dd, C_NAME, "double", out_dir=args.emit_c,
-                                           plant_file=getattr(args, "plant", None))
-            files = emit(dd, name=C_NAME, command=command)
-            Outputs.directory("--emit-c", args.emit_c, names=tuple(files))
-            for fname, text in files.items():
-                staged.stage(emit_dir / fname).write_text(text, encoding="utf-8", newline="\n")
-            doc["emitted"] = sorted(files)
-            doc["emit_command"] = command
+            files, command = _emit(args, report, staged, emit_dir)
         if plot is not None:
             from eadrc.analysis.plots.tuning import plot_tuning
 
-            plot_tuning(res, staged.stage(plot))
+            plot_tuning(report.result, staged.stage(plot))
         if mat is not None:
-            write_mat(staged.stage(mat), doc["discrete"], discrete_units(design.plant, design.observer.n))
+            report.write_mat(staged.stage(mat))
+    doc = report.to_dict(files, command)
     if args.json:
         print(json.dumps(doc, indent=2))
     else:
-        lines = tune_report_lines(doc)
-        if check is not None:
-            lines += check.table_lines()
-        print("\n".join(lines))
+        print("\n".join(tune_report_lines(doc) + (report.check.table_lines() if report.check is not None else [])))
     return 0
+
+
+def _emit(args, report: TuneReport, staged: Outputs, emit_dir: Path) -> tuple[dict[str, str], str | None]:
+    """``--emit-c``: the controller's C files staged in ``emit_dir``, with the ``eadrc codegen`` command line that
+    regenerates them (None: none does); a warning when its sampled loop is unstable."""
+    from eadrc.cli import codegen_command_line
+
+    dd = report.controller()
+    warn_unstable(dd)
+    command = codegen_command_line(dd, C_NAME, "double", out_dir=args.emit_c, plant_file=getattr(args, "plant", None))
+    files = report.c_files(command)
+    Outputs.directory("--emit-c", args.emit_c, names=tuple(files))
+    for fname, text in files.items():
+        staged.stage(emit_dir / fname).write_text(text, encoding="utf-8", newline="\n")
+    return files, command
 
 
 def _amplitude(args) -> float | None:
@@ -545,24 +466,4 @@ def _amplitude(args) -> float | None:
     return amplitude
 
 
-def _no_exp1_reason(plant, amplitude: float | None = None) -> str | None:
-    """Why the Exp1 comparison cannot run on ``plant`` with the reference ``amplitude`` (None: it can)."""
-    from eadrc.analysis.tuning.result import exp1_plant
-
-    if not plant.has_model:
-        return "a measured frequency response cannot be simulated (it needs a plant model)"
-    if amplitude is None and exp1_plant(plant).defaults.reference_amplitude is None:
-        return (f"the plant has no default reference amplitude: give --amplitude ({plant.output_unit}) or "
-                "[defaults] reference_amplitude in its plant file, or --no-simulate")
-    return None
-
-
-def result_lines(doc: dict) -> list[str]:
-    """Nothing: the baseline's label, the grid, the scenarios and the range-bound notes are part of
-    :func:`eadrc.reports.tune_report_lines` (kept so that a caller adding its lines prints nothing twice)."""
-    del doc
-    return []
-
-
-__all__ = ["register", "run", "build", "TuneJob", "read_spec_file", "emitted_controller", "result_lines", "C_NAME",
-           "constraints_from_table", "CONSTRAINT_KEYS"]
+__all__ = ["register", "run", "build", "read_spec_file", "plant_of", "constraints_from_table", "CONSTRAINT_KEYS"]
