@@ -57,8 +57,8 @@ def ran(tmp_path_factory):
 def test_the_python_section_has_the_calls_a_newcomer_looks_for(ran):
     blocks = ran[0]
     text = "\n".join(blocks)
-    assert len(blocks) == 3
-    for call in ("margins(", "simulate(", "tune(d,", "robust(", "emit(", "write(", "from_control(frd,"):
+    assert len(blocks) == 4
+    for call in ("margins(", "simulate(", "tune(d,", "robust(", "emit(", "write(", "from_control(frd,", "TuneJob("):
         assert call in text, call
 
 
@@ -112,6 +112,30 @@ def test_frd_block_matches_the_model(ran):
     assert ns["m"].disk_margin == pytest.approx(model.disk_margin, abs=1e-4)
     assert ns["m"].stable
     assert out[2] == [f"disk margin {ns['m'].disk_margin:.3f} from the measurement"]
+
+
+def test_tune_workflow_block_is_the_analysis_blocks_tuning_with_its_document_and_files(ran):
+    import scipy.io
+
+    _, spaces, out, scratch = ran
+    ns, lines = spaces[3], out[3]
+    report, doc, res = ns["report"], ns["doc"], spaces[1]["res"]
+    # the same job as the analysis block's tune(d, TuneSpec(ts=1e-3), n_starts=1): the same design
+    tuned = report.result.design
+    assert (tuned.wc, tuned.b0) == (res.design.wc, res.design.b0)
+    assert tuned.wo == pytest.approx(res.design.wo, rel=1e-9)
+    assert tuned.wr[0] == pytest.approx(res.design.wr[0], rel=1e-9)
+    assert doc["design"]["wo"] == tuned.wo and "exp1" not in doc and report.exp1 is None
+    # the emitted controller: the ECP 205a's physical limit ±2 N m, the arrays of the design discretised at 1 ms
+    dd = tuned.discretize(1e-3, u_min=-2.0, u_max=2.0)
+    assert (doc["discrete"]["u_min"], doc["discrete"]["u_max"]) == (-2.0, 2.0)
+    np.testing.assert_allclose(doc["discrete"]["Ad"], dd.Ad, rtol=1e-12, atol=0)
+    assert lines == [f"tuned wo {tuned.wo:.2f} rad/s, command limit 2 N m"]
+    assert sorted(ns["files"]) == ["eadrc_tuned.c", "eadrc_tuned.h", "eadrc_tuned.mk", "eadrc_tuned_example.c"]
+    assert "double" in ns["files"]["eadrc_tuned.h"]
+    mat = scipy.io.loadmat(scratch / "tuned.mat")
+    np.testing.assert_allclose(mat["Ad"], dd.Ad, rtol=1e-12, atol=0)
+    assert float(mat["u_max"][0, 0]) == 2.0
 
 
 def test_design_refuses_a_bare_frequency_response_naming_from_control():
