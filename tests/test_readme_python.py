@@ -133,7 +133,7 @@ def test_tune_workflow_block_is_the_analysis_blocks_tuning_with_its_document_and
     assert lines == [f"tuned wo {tuned.wo:.2f} rad/s, command limit 2 N m"]
     assert sorted(ns["files"]) == ["eadrc_tuned.c", "eadrc_tuned.h", "eadrc_tuned.mk", "eadrc_tuned_example.c"]
     assert "double" in ns["files"]["eadrc_tuned.h"]
-    mat = scipy.io.loadmat(scratch / "tuned.mat")
+    mat = scipy.io.loadmat(scratch / "build" / "tuned.mat")
     np.testing.assert_allclose(mat["Ad"], dd.Ad, rtol=1e-12, atol=0)
     assert float(mat["u_max"][0, 0]) == 2.0
 

@@ -42,7 +42,7 @@ from eadrc.cli import (
     toml_number,
     warn,
 )
-from eadrc.commands.tune import plant_of
+from eadrc.commands.jobfile import plant_of
 from eadrc.reports import ProgressLine, robust_summary_text, stderr_is_terminal
 
 __all__ = ["register", "run", "SECTIONS"]
