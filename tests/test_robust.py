@@ -170,6 +170,19 @@ def test_cli_json_matches_the_library_and_carries_units(tmp_path, capsys, run12)
         assert f"samples[].constraints.{name}.value" in units
 
 
+def test_the_monte_carlo_workflow_gives_the_commands_document(setup, tmp_path, capsys):
+    from eadrc.workflows import MonteCarloJob
+
+    _, d, unc = setup
+    assert main(["robust", str(_toml(tmp_path, UNC_TOML)), "--samples", "6", "--json"]) == 0
+    cli = json.loads(capsys.readouterr().out)
+    report = MonteCarloJob.of(d, unc, 6, spec=TuneSpec()).run()
+    doc = json.loads(json.dumps(report.to_dict()))
+    assert cli.pop("timings").keys() == doc.pop("timings").keys()  # the times differ from run to run
+    assert doc == cli and report.units() == cli["units"]
+    assert capsys.readouterr() == ("", "")  # the workflow prints nothing
+
+
 def test_cli_constraints_table_changes_the_verdict(tmp_path, capsys):
     f = _toml(tmp_path, UNC_TOML + "\n[constraints]\nmin_disk_margin = 0.3\nmax_noise_gain_db = false\n"
                                    "min_pm_deg = 20\n")

@@ -298,6 +298,28 @@ def test_cli_simulate_json(capsys):
     assert run["wo"] == 150.0 and run["observer"] == "reso"
 
 
+def test_the_simulate_workflow_gives_the_commands_document_and_csv(tmp_path, capsys):
+    import csv
+    import json
+
+    from eadrc.analysis.time.experiments import plan_experiment
+
+    from eadrc.plants import load_plant
+    from eadrc.workflows import SimulateJob
+
+    f = tmp_path / "s.csv"
+    assert main(["simulate", "--experiment", "exp1", "--duration", "0.5", "--json", "--csv", str(f)]) == 0
+    cli = json.loads(capsys.readouterr().out)
+    plant = load_plant("ecp205a")  # the command's default plant
+    d = as_design("reso", plant=plant)
+    plan = plan_experiment("exp1", wc=d.wc, wo=d.wo, wr=d.wr[0], duration=0.5, plant=plant)
+    report = SimulateJob(plan, plant).run()
+    assert json.loads(json.dumps(report.to_dict())) == cli
+    with open(f, newline="") as fh:
+        assert [tuple(r) for r in csv.reader(fh)] == list(report.csv_rows())
+    assert capsys.readouterr() == ("", "")  # the workflow prints nothing
+
+
 def test_progress_is_a_fraction_callback_and_the_library_prints_nothing(capsys):
     dd = Design().discretize(TS)
     seen = []
