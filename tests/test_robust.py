@@ -170,6 +170,19 @@ def test_cli_json_matches_the_library_and_carries_units(tmp_path, capsys, run12)
         assert f"samples[].constraints.{name}.value" in units
 
 
+def test_the_monte_carlo_workflow_gives_the_commands_document(setup, tmp_path, capsys):
+    from eadrc.workflows import MonteCarloJob
+
+    _, d, unc = setup
+    assert main(["robust", str(_toml(tmp_path, UNC_TOML)), "--samples", "6", "--json"]) == 0
+    cli = json.loads(capsys.readouterr().out)
+    report = MonteCarloJob.of(d, unc, 6, spec=TuneSpec()).run()
+    doc = json.loads(json.dumps(report.to_dict()))
+    assert cli.pop("timings").keys() == doc.pop("timings").keys()  # the times differ from run to run
+    assert doc == cli and report.units() == cli["units"]
+    assert capsys.readouterr() == ("", "")  # the workflow prints nothing
+
+
 def test_cli_constraints_table_changes_the_verdict(tmp_path, capsys):
     f = _toml(tmp_path, UNC_TOML + "\n[constraints]\nmin_disk_margin = 0.3\nmax_noise_gain_db = false\n"
                                    "min_pm_deg = 20\n")
@@ -231,7 +244,7 @@ def _screen(text: str) -> list[str]:
 def test_progress_bar_only_after_a_couple_of_seconds():
     import io
 
-    from eadrc.commands.robust import PROGRESS_AFTER_S, ProgressLine
+    from eadrc.reports import PROGRESS_AFTER_S, ProgressLine
 
     now = [0.5 * PROGRESS_AFTER_S]
     quiet = io.StringIO()
@@ -253,7 +266,7 @@ def test_progress_bar_only_after_a_couple_of_seconds():
 def test_progress_bar_makes_room_for_a_warning_line():
     import io
 
-    from eadrc.commands.robust import ProgressLine
+    from eadrc.reports import ProgressLine
 
     now = [10.0]
     buf = io.StringIO()
@@ -352,7 +365,7 @@ def test_a_lost_worker_is_said_once_and_the_result_is_the_in_process_one(run12, 
             def redraw(self) -> None: ...
 
         monkeypatch.setattr(robust_cmd, "ProgressLine", KillOnce)
-        monkeypatch.setattr(robust_cmd, "_terminal", lambda: True)
+        monkeypatch.setattr(robust_cmd, "stderr_is_terminal", lambda: True)
         f = _toml(tmp_path, UNC_TOML)
         assert main(["robust", str(f), "--samples", "12", "--batch", "2", "--json", "--scheduler",
                      cluster.scheduler_address]) == 0
