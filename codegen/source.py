@@ -31,6 +31,7 @@ from ..design.program import (
     plan,
     reset_program,
 )
+from ..design.units import PlantUnits
 from .misra import header_lines as misra_header_lines
 from .printer import PRECISIONS, ConstantFormat, Tracer
 
@@ -166,7 +167,7 @@ def _design_comment(dd: DiscreteDesign, precision: str, command: str | None) -> 
         f"wc             {d.wc!r} rad/s",
         f"wo             {d.wo!r} rad/s (observer poles {poles})",
         f"wr             {wr}",
-        f"b0             {d.b0!r} {b0_unit(p, d.observer.n)}",
+        f"b0             {d.b0!r} {PlantUnits.of(p, d.observer.n).b0_inline}",
         f"Ts             {dd.ts!r} s",
         f"discretisation {dd.method} (current observer in innovation form), control law {dd.law}",
         f"limits         [{dd.u_min!r}, {dd.u_max!r}] {u}",
@@ -184,11 +185,6 @@ def _design_comment(dd: DiscreteDesign, precision: str, command: str | None) -> 
         "the held command (status bits NAME_STATUS_*).",
     ]
     return lines
-
-
-def b0_unit(plant, n: int) -> str:
-    """The unit of b0: output unit per (s^n input unit), e.g. ``rad/(s^2 N m)``."""
-    return f"{plant.output_unit}/(s^{n} {plant.input_unit})"
 
 
 def comment_text(text: str) -> str:
@@ -294,7 +290,7 @@ def _header(dd: DiscreteDesign, name: str, precision: str, comment: list[str]) -
     h.append(f"#define {M}_WO {fmt(d.wo)} /* observer bandwidth [rad/s] */")
     for k, w in enumerate(d.wr):
         h.append(f"#define {M}_WR{k + 1} {fmt(w)} /* resonant frequency {k + 1} [rad/s] */")
-    h.append(f"#define {M}_B0 {fmt(d.b0)} /* input gain estimate [{b0_unit(d.plant, d.observer.n)}] */")
+    h.append(f"#define {M}_B0 {fmt(d.b0)} /* input gain estimate [{PlantUnits.of(d.plant, d.observer.n).b0_inline}] */")
     h.append(f"#define {M}_E_MAX (({real}){fmt(dd.e_max)}) /* plausibility bound of e [{yu}] */")
     h.append(f"#define {M}_U_INIT (({real}){fmt(plan(dd).u_init)}) /* command of init and of a refused reset */\n")
     h.append("/* Status bits of the last step (reset: of the last reset); one at most is set. */")

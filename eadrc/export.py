@@ -3,7 +3,9 @@
 Every JSON document of a command carries a ``units`` object: field path → unit. A path names a field of the
 document (``design.wc``), ``[]`` an item of a list (``crossings[].value``); the margins document keys its units
 by the fields of one row (every row has the same fields). ``"1"`` is a dimensionless number; JSON ``null`` for a
-command limit means unlimited.
+command limit means unlimited. The unit tables below are templates in the plant's units (``{y}`` the output's,
+``{u}`` the input's, ``{b0}``, ``{F}``, …: :meth:`eadrc.design.units.PlantUnits.render`), which :func:`with_plant`
+fills in for the document's plant.
 
 The discrete controller (:func:`discrete_document`) is exported with the arrays that the step definition
 (:func:`eadrc.design.step`) runs on, so that a MATLAB or C user can reproduce the Python step::
@@ -21,12 +23,13 @@ plant's units as in the JSON: :func:`discrete_units`).
 from __future__ import annotations
 
 import math
-import re
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
+
+from eadrc.design.units import PlantUnits
 
 if TYPE_CHECKING:
     from eadrc.design import DiscreteDesign
@@ -37,10 +40,7 @@ __all__ = ["MARGINS_UNITS", "METRIC_UNITS", "EXP1_METRICS", "SIMULATE_UNITS", "D
            "MAT_KEYS", "units_for", "with_plant", "ADAPTIVE_UNITS", "EXP5_UNITS", "FROZEN_MARGINS_UNITS",
            "exp5_document", "frozen_margins_document", "discrete_units"]
 
-B0_UNIT = "rad/(s^2 N m)"
-"""Unit of the input gain b0 (1/J1: the error model is e'' + k2 e' = -b0 tau + F with e in rad, tau in N m)."""
-
-DESIGN_UNITS: dict[str, str] = {"wc": "rad/s", "wo": "rad/s", "wr": "rad/s", "b0": B0_UNIT, "ts": "s"}
+DESIGN_UNITS: dict[str, str] = {"wc": "rad/s", "wo": "rad/s", "wr": "rad/s", "b0": "{b0}", "ts": "s"}
 """A design's fields (``ts`` null: continuous)."""
 
 MARGINS_UNITS: dict[str, str] = {
@@ -56,9 +56,9 @@ MARGINS_UNITS: dict[str, str] = {
 """One row of ``eadrc margins --json`` (also the ``margins`` of a tuning document)."""
 
 METRIC_UNITS: dict[str, str] = {
-    "rms_error": "rad", "max_error": "rad", "rms_error_ss": "rad", "max_error_ss": "rad", "iae": "rad s",
-    "ise": "rad^2 s", "control_rms": "N m", "control_noise_rms": "N m", "energy": "N^2 m^2 s",
-    "est_error_rms": "rad", "disturbance_error_rms": "rad/s^2", "saturated_fraction": "1",
+    "rms_error": "{y}", "max_error": "{y}", "rms_error_ss": "{y}", "max_error_ss": "{y}", "iae": "{y} s",
+    "ise": "{y2} s", "control_rms": "{u}", "control_noise_rms": "{u}", "energy": "{u2} s",
+    "est_error_rms": "{y}", "disturbance_error_rms": "{F}", "saturated_fraction": "1",
 }
 """The metrics of one simulated run (:class:`eadrc.analysis.time.simulation.Metrics`)."""
 
@@ -66,13 +66,13 @@ EXP1_METRICS = ("rms_error_ss", "max_error_ss", "ise", "control_rms", "control_n
 """The Exp1 metrics of a tuning document (:data:`eadrc.analysis.tuning.EXP1_KEYS`, which a test checks)."""
 
 SIMULATE_UNITS: dict[str, str] = {
-    "runs[].wc": "rad/s", "runs[].wo": "rad/s", "runs[].wr": "rad/s", "runs[].b0": B0_UNIT,
+    "runs[].wc": "rad/s", "runs[].wo": "rad/s", "runs[].wr": "rad/s", "runs[].b0": "{b0}",
     **{f"runs[].metrics.{k}": u for k, u in METRIC_UNITS.items()},
 }
 """``eadrc simulate --json``."""
 
 ADAPTIVE_UNITS: dict[str, str] = {
-    "wr_min": "rad/s", "wr_max": "rad/s", "rate": "rad/s^2", "freeze_amplitude": "rad/s^2",
+    "wr_min": "rad/s", "wr_max": "rad/s", "rate": "rad/s^2", "freeze_amplitude": "{F}",
     "update_period": "samples", "gain": "1/s",
 }
 """The ``[adaptive]`` settings of the frequency-adaptive RESO (:class:`eadrc.design.adaptive.AdaptiveSettings`;
@@ -100,17 +100,17 @@ per field, one entry per grid point; null where a margin does not exist)."""
 
 DISCRETE_UNITS: dict[str, str] = {
     "ts": "s",
-    "u_min": "N m (null: unlimited)", "u_max": "N m (null: unlimited)", "e_max": "rad",
-    "kx": "N m/rad",
+    "u_min": "{u} (null: unlimited)", "u_max": "{u} (null: unlimited)", "e_max": "{y}",
+    "kx": "{gain}",
     "Ad": "unit of states[i] / unit of states[j] (transition over one sample)",
-    "Bd": "unit of states[i] / (N m)",
-    "Lc": "unit of states[i] / rad",
-    "Lp": "unit of states[i] / rad",
-    "Kw": "N m / unit of states[i]",
-    "L": "unit of states[i] / (rad s) (continuous observer gains: all poles at -wo)",
+    "Bd": "unit of states[i] / ({input})",
+    "Lc": "unit of states[i] / {y}",
+    "Lp": "unit of states[i] / {y}",
+    "Kw": "{u} / unit of states[i]",
+    "L": "unit of states[i] / ({y} s) (continuous observer gains: all poles at -wo)",
     "k": "1/s^(n-i) for i = 0..n-1 (controller gains, k[0] = wc^n)",
-    "states": "names: e [rad], e_d1 [rad/s], ..., F [rad/s^n], and the disturbance's derivatives",
-    "wc": "rad/s", "wo": "rad/s", "wr": "rad/s", "b0": B0_UNIT,
+    "states": "{states}",
+    "wc": "rad/s", "wo": "rad/s", "wr": "rad/s", "b0": "{b0}",
 }
 """The discrete controller (:func:`discrete_document`)."""
 
@@ -146,9 +146,9 @@ TUNE_UNITS: dict[str, str] = _tune_units()
 LMI_UNITS: dict[str, str] = {
     "gains": "unit of state i / (rad s) (observer gains L, state order)",
     "poles": "[re, im] in rad/s (eigenvalues of A - L C)",
-    "comparison[].hinf_noise_to_f": "(rad/s^2)/rad (H-inf norm sensor noise -> F - F_hat)",
-    "comparison[].noise_rms": "N m (control noise for 1e-4 rad white sensor noise)",
-    "comparison[].noise_gain_db": "dB re 1 N m/rad",
+    "comparison[].hinf_noise_to_f": "({F})/{y_div} (H-inf norm sensor noise -> F - F_hat)",
+    "comparison[].noise_rms": "{u} (control noise for 1e-4 {y} white sensor noise)",
+    "comparison[].noise_gain_db": "dB re 1 {gain}",
     "comparison[].s_ref": "1 (mean |S|^2 near w_ref)",
     "comparison[].disk_margin": "1",
 }
@@ -163,46 +163,24 @@ DERIVE_UNITS: dict[str, str] = {
 
 
 def units_for(units: Mapping[str, str], plant, n: int = 2) -> dict[str, str]:
-    """``units`` (written for the ECP 205a: input ``N m``, output ``rad``, plant order 2) in the units of ``plant``.
-
-    ``N m`` becomes the plant's input unit, ``rad`` (not ``rad/s``, a frequency) its output unit, and the
-    disturbance's ``rad/s^2`` and b0's ``rad/(s^2 N m)`` follow the plant order ``n``. A chain of order 2 keeps
-    every unit as it is.
+    """The unit templates ``units`` (:meth:`~eadrc.design.units.PlantUnits.render`) in the units of ``plant`` with an
+    observer of plant order ``n`` (``plant`` None: the plants' default units, ``N m`` and ``rad``).
 
     Examples
     --------
     >>> from eadrc.design.plant import TfPlant
     >>> p = TfPlant(num=(1.0,), den=(1.0, 2.0, 3.0, 0.0), input_unit="V", output_unit="rad")
-    >>> units_for({"b0": B0_UNIT, "control_rms": "N m", "iae": "rad s", "wc": "rad/s"}, p, 3)
+    >>> units_for({"b0": "{b0}", "control_rms": "{u}", "iae": "{y} s", "wc": "rad/s"}, p, 3)
     {'b0': 'rad/(s^3 V)', 'control_rms': 'V', 'iae': 'rad s', 'wc': 'rad/s'}
     """
-    y, u = plant.output_unit, plant.input_unit
-    if (y, u, n) == ("rad", "N m", 2):
-        return dict(units)
-    # a compound unit (rad/s, m s) gets parentheses wherever it is divided, multiplied or raised
-    yp = f"({y})" if any(c in y for c in "/ ^*") else y
-    up = f"({u})" if any(c in u for c in "/ ^*") else u
-
-    def one(text: str) -> str:
-        if text.startswith("names: e [rad]"):  # the observer's states: e, its derivatives, F and its derivatives
-            return (f"names: e [{y}], e_d1 [{yp}/s], ..., F [{yp}/s^{n}], and the disturbance's derivatives "
-                    f"[{yp}/s^({n}+i)]")
-        text = text.replace("rad/(s^2 N m)", f"\0Y/(s^{n} \0U)").replace("rad/s^2", f"\0Y/s^{n}")
-        text = text.replace("N^2 m^2", "\0U^2").replace("N m", "\0U")
-        text = re.sub(r"\brad(?=\^)", "\0Y", text)
-        text = re.sub(r"/rad\b(?!/s)", "/\0Y", text)
-        text = re.sub(r"\brad\b(?!/s)", "\0W", text)
-        return text.replace("\0Y", yp).replace("\0W", y if text.strip() == "\0W" else yp).replace(
-            "\0U^2", f"{up}^2").replace("\0U", u if text.strip() == "\0U" else up)
-
-    return {k: one(v) for k, v in units.items()}
+    return PlantUnits.of(plant, n).render_all(units)
 
 
 def with_plant(doc: Mapping, plant, n: int = 2) -> dict:
-    """``doc`` with the ``plant`` table (:meth:`~eadrc.design.plant.Chain.table`) added and its ``units`` in the
-    plant's units (:func:`units_for`); every command's JSON document goes through it."""
+    """``doc`` with the ``plant`` table (:meth:`~eadrc.design.plant.Chain.table`; None without a plant) added and its
+    ``units`` in the plant's units (:func:`units_for`); every command's JSON document goes through it."""
     out = dict(doc)
-    out["plant"] = plant.table()
+    out["plant"] = None if plant is None else plant.table()
     if "units" in out:
         out["units"] = units_for(out["units"], plant, n)
     return out
@@ -261,13 +239,13 @@ def simulate_document(doc: Mapping) -> dict:
     return {**doc, "units": dict(SIMULATE_UNITS)}
 
 
-def exp5_document(doc: Mapping, design: Mapping | None = None) -> dict:
+def exp5_document(doc: Mapping, design: Mapping | None = None, units: PlantUnits | None = None) -> dict:
     """``eadrc simulate --experiment exp5 --json``: :meth:`Exp5Result.to_dict` (and the ``design`` values: wc,
-    wo, wr0, ts) with ``units`` (:data:`EXP5_UNITS`)."""
+    wo, wr0, ts) with ``units`` (:data:`EXP5_UNITS` in ``units``, the plant's; None: the default units)."""
     out = dict(doc)
     if design is not None:
         out["design"] = dict(design)
-    return {**out, "units": dict(EXP5_UNITS)}
+    return {**out, "units": (units or PlantUnits()).render_all(EXP5_UNITS)}
 
 
 def frozen_margins_document(doc: Mapping) -> dict:
@@ -319,9 +297,9 @@ def tune_document(doc: Mapping, dd: DiscreteDesign | None = None) -> dict:
     return out
 
 
-def lmi_document(doc: Mapping) -> dict:
-    """``build/demo/lmi.json`` with units."""
-    return {**doc, "units": dict(LMI_UNITS)}
+def lmi_document(doc: Mapping, units: PlantUnits | None = None) -> dict:
+    """``build/demo/lmi.json`` with units (:data:`LMI_UNITS` in ``units``, the plant's; None: the default units)."""
+    return {**doc, "units": (units or PlantUnits()).render_all(LMI_UNITS)}
 
 
 def derive_document(doc: Mapping, dd: DiscreteDesign | None, which: str) -> dict:

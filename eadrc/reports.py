@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+from eadrc.design.units import PlantUnits
+
 __all__ = ["tune_report_lines", "observer_comparison_lines", "MARGIN_ROWS", "EXP1_UNITS"]
 
 
@@ -19,9 +21,10 @@ ROW_SCALE = {"delay_margin_s": 1e3}
 """Factor from a margin's document unit to its row's (the delay margin in ms, as the margins table and the
 README show it)."""
 
-EXP1_UNITS = {"rms_error_ss": "rad", "max_error_ss": "rad", "ise": "rad^2 s", "control_rms": "N m",
-              "control_noise_rms": "N m"}
-"""Units of the Exp1 metrics of a tuning document."""
+EXP1_UNITS = {"rms_error_ss": "{y}", "max_error_ss": "{y}", "ise": "{y2} s", "control_rms": "{u}",
+              "control_noise_rms": "{u}"}
+"""Units of the Exp1 metrics of a tuning document (templates in the plant's units:
+:meth:`~eadrc.design.units.PlantUnits.render`)."""
 
 
 def _unit(c: dict) -> str:
@@ -29,7 +32,7 @@ def _unit(c: dict) -> str:
     return "" if u in ("", "1") else f" {u}"
 
 
-def _design_line(d: dict, b0_unit: str = "rad/(s^2 N m)") -> str:
+def _design_line(d: dict, b0_unit: str) -> str:
     return (f"wc={d['wc']:.4g} wo={d['wo']:.5g} wr={[round(x, 4) for x in d['wr']]} rad/s b0={d['b0']:.5g}"
             f" {b0_unit}")
 
@@ -43,8 +46,9 @@ def tune_report_lines(doc: dict) -> list[str]:
     names its label (``the hand tuning (paper)``, ``the start design``); a baseline value that
     violates its bound is marked ``*``; after the table: the grid and its refinements, the scenarios and the free
     parameters that end at a range bound. Every row of the table names its unit (``[1]``: dimensionless), from
-    the document's ``units`` (the plant's units, :func:`eadrc.export.with_plant`) when it has them, else the ECP
-    205a's (:data:`EXP1_UNITS`); a constraint row shows its bound with its unit.
+    the document's ``units`` (the plant's units, :func:`eadrc.export.with_plant`) when it has them, else the
+    plants' default units (:class:`~eadrc.design.units.PlantUnits`: ``N m``, ``rad``, order 2); a constraint row
+    shows its bound with its unit.
 
     Parameters
     ----------
@@ -58,7 +62,8 @@ def tune_report_lines(doc: dict) -> list[str]:
     """
     d, b = doc["design"], doc["baseline"]["design"]
     units = doc.get("units", {})
-    b0_unit = units.get("design.b0", "rad/(s^2 N m)")
+    default = PlantUnits()
+    b0_unit = units.get("design.b0", default.b0)
     ts = "continuous" if d["ts"] is None else f"ts={d['ts']:g} s"
     label = doc["baseline"].get("label")
     verdict = doc.get("verdict")
@@ -85,7 +90,7 @@ def tune_report_lines(doc: dict) -> list[str]:
         lines.append("* the baseline violates this bound")
     if "exp1" in doc:
         for k in doc["exp1"]:
-            unit = units.get(f"exp1.{k}", EXP1_UNITS.get(k))
+            unit = units.get(f"exp1.{k}", default.render(EXP1_UNITS.get(k, "")))
             label = f"exp1 {k}" + (f" [{unit}]" if unit else "")
             lines.append(f"{label:24s}{doc['exp1'][k]:12.4g}{doc['baseline']['exp1'][k]:12.4g}")
     lines.append(f"solved in {doc['solve_time_s']:.2f} s ({doc['starts']} starts)")
@@ -113,8 +118,10 @@ def _result_lines(doc: dict) -> list[str]:
     return lines
 
 
-def observer_comparison_lines(rows: Sequence, wo: float) -> list[str]:
-    """One line per :class:`eadrc.analysis.robust.lmi.ObserverComparison` at the observer bandwidth ``wo``."""
+def observer_comparison_lines(rows: Sequence, wo: float, units: PlantUnits | None = None) -> list[str]:
+    """One line per :class:`eadrc.analysis.robust.lmi.ObserverComparison` at the observer bandwidth ``wo`` (the
+    noise in ``units``, the plant's; None: the default units)."""
+    u = units or PlantUnits()
     return [f"observer {r.label:9s} at wo={wo:.4g}: noise->F H-inf {r.hinf_noise_to_f:.4g}, "
-            f"control-noise RMS {r.noise_rms:.3g} N m (1e-4 rad sensor noise), mean|S|^2 near w_ref "
+            f"control-noise RMS {r.noise_rms:.3g} {u.input} (1e-4 {u.output} sensor noise), mean|S|^2 near w_ref "
             f"{r.s_ref:.3g}, disk margin {r.disk_margin:.3f}" for r in rows]

@@ -18,6 +18,7 @@ from eadrc.export import (
     METRIC_UNITS,
     crossing_unit,
     discrete_document,
+    discrete_units,
     margins_document,
     mat_arrays,
     write_mat,
@@ -71,7 +72,7 @@ def test_mat_round_trip_equals_the_json_arrays_exactly(tmp_path):
     dd = Design().discretize(1e-3)  # unlimited command: -Inf/Inf in the .mat, null in JSON
     doc = json.loads(json.dumps(discrete_document(dd)))
     f = tmp_path / "c.mat"
-    write_mat(f, doc, DISCRETE_UNITS)
+    write_mat(f, doc, discrete_units(dd.design.plant))
     m = scipy.io.loadmat(f)
     for key in MAT_KEYS:
         want = doc[key]
@@ -286,14 +287,14 @@ def _numeric_paths(doc, prefix: str = "") -> set[str]:
 def test_exp5_json_has_a_unit_for_every_number(capsys):
     """Every number of the exp5 document (metrics of both cases, wr_final, wr_settle_s, the settings, the design)
     has a unit, and every unit names a field of the document."""
-    from eadrc.export import ADAPTIVE_UNITS, EXP5_UNITS
+    from eadrc.export import ADAPTIVE_UNITS, EXP5_UNITS, units_for
 
     doc = _json(capsys, "simulate", "--experiment", "exp5", "--duration", "11.5", "--json")
     paths = _numeric_paths(doc)
     assert paths <= set(doc["units"]), paths - set(doc["units"])
     assert set(doc["units"]) == set(EXP5_UNITS) and paths == set(EXP5_UNITS)
     assert doc["units"]["runs[].wr_final"].startswith("rad/s") and doc["units"]["runs[].wr_settle_s"].startswith("s ")
-    assert {k: doc["units"][f"adaptive.{k}"] for k in ADAPTIVE_UNITS} == ADAPTIVE_UNITS
+    assert {k: doc["units"][f"adaptive.{k}"] for k in ADAPTIVE_UNITS} == units_for(ADAPTIVE_UNITS, None)
     assert doc["adaptive"]["update_period"] == 10 and doc["design"]["wr0"] == pytest.approx(2 * math.pi * 2.44)
     adaptive = next(r for r in doc["runs"] if r["label"] == "reso-adaptive")
     assert 2 * math.pi * 1.2 <= adaptive["wr_final"] <= 2 * math.pi * 4

@@ -160,14 +160,16 @@ def test_identify_json_reports_measured_jitter_and_tolerance_apart(tmp_path, cap
 
 def test_b0_has_one_spelling():
     from eadrc.analysis.plots.frequency import design_label
-    from eadrc.codegen.source import b0_unit
     from eadrc.design import Design
+    from eadrc.design.units import PlantUnits
 
-    from eadrc.export import B0_UNIT
+    from eadrc.export import DISCRETE_UNITS, units_for
     from eadrc.widgets import SLIDERS
 
     d = Design()
-    assert B0_UNIT == b0_unit(d.plant, 2) == "rad/(s^2 N m)"
+    units = PlantUnits.of(d.plant, 2)
+    B0_UNIT = units.b0
+    assert B0_UNIT == units.b0_inline == units_for(DISCRETE_UNITS, d.plant)["b0"] == "rad/(s^2 N m)"
     assert design_label(d).endswith(f"b0=270.3 {B0_UNIT}, continuous")
     assert B0_UNIT in SLIDERS["b0"][0]
     for src in (ROOT / "analysis").glob("*.py"):

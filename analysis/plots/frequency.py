@@ -32,6 +32,7 @@ from ...design import (
     Design,
     InputError,
 )
+from ...design.units import PlantUnits
 from ..frequency import Crossing, LoopModes, MarginResult, closed_loop_maps, loop_modes
 
 __all__ = ["LEGEND_FONTSIZE", "sensitivity_plot", "sensitivity_title", "default_band", "loop_bode_plot", "nyquist_plot",
@@ -76,13 +77,6 @@ def _fmt_ts(ts: float) -> str:
     return f"{ts * 1e3:g} ms" if ts < 1.0 else f"{ts:g} s"
 
 
-def _b0_unit(design: Design) -> str:
-    """b0's unit, spelt as in the JSON documents and the C header: output/(s^n input) in the plant's units
-    (``rad/(s^2 N m)`` for a chain driven by a torque)."""
-    p, n = design.plant, design.observer.n
-    return f"{p.output_unit}/(s^{n} {p.input_unit})"
-
-
 def design_label(design: Design, ts: float | None = None, *, fields: Sequence[str] | None = None) -> str:
     """One line naming a design: observer, ωc, ωo, ωr [rad/s], b0 [the plant's output/(s^n input), rad/(s^2 N m)
     for a chain] and Ts (or "continuous").
@@ -107,7 +101,7 @@ def design_label(design: Design, ts: float | None = None, *, fields: Sequence[st
         "wc": f"ωc={design.wc:g}",
         "wo": f"ωo={design.wo:g}",
         "wr": "ωr=" + (",".join(f"{w:.4g}" for w in design.wr) if design.wr else "none"),
-        "b0": f"b0={design.b0:.4g} {_b0_unit(design)}",
+        "b0": f"b0={design.b0:.4g} {PlantUnits.of(design.plant, design.observer.n).b0_inline}",
         "ts": "continuous" if ts is None else f"Ts={_fmt_ts(ts)}",
     }
     items = [(k, parts[k]) for k in want if k != "wr" or design.wr or len(want) == 1]

@@ -15,6 +15,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.figure import Figure
 
+from ...design.units import PlantUnits
 from ..identify.psd import PSDResult
 from ..time.experiments import ExperimentResult, Run
 from .frequency import design_label
@@ -59,12 +60,11 @@ class _Names:
 def _names(run: Run) -> _Names:
     """θ_sensor [rad] and τ [N·m] for a chain, y and u in the plant's units for a TF; F in output unit/s^n."""
     p = run.design.plant
-    n = run.design.observer.n
-    sup = {1: "", 2: "²", 3: "³", 4: "⁴"}.get(n, f"^{n}")
+    units = PlantUnits.of(p, run.design.observer.n)
     if run.result.kind == "chain":
-        return _Names(f"θ{p.sensor}", p.output_unit, "τ", "N·m" if p.input_unit == "N m" else p.input_unit,
-                      f"{p.output_unit}/s{sup}")
-    return _Names("y", p.output_unit, "u", p.input_unit, f"{p.output_unit}/s{sup}")
+        return _Names(f"θ{p.sensor}", units.output, "τ", "N·m" if units.input == "N m" else units.input,
+                      units.disturbance_label)
+    return _Names("y", units.output, "u", units.input, units.disturbance_label)
 
 
 def _run_title(run: Run, fields: Sequence[str] | None = None) -> str:

@@ -10,6 +10,7 @@ import control
 import matplotlib.pyplot as plt
 import numpy as np
 
+from ...design.units import PlantUnits
 from ..tuning.result import is_paper_hand_tuning
 
 if TYPE_CHECKING:
@@ -91,15 +92,15 @@ def tuning_figure(res: TuneResult) -> Figure:
     if spec.max_noise_gain_db is not None:
         axes[2].hlines(spec.max_noise_gain_db, spec.noise_corner, w[-1], color="r", lw=1,
                        label=f"noise bound {spec.max_noise_gain_db:g} dB above {spec.noise_corner:g} rad/s")
-    axes[2].set_ylabel(f"|Gc S| [dB re 1 {plant.input_unit}/{plant.output_unit}]")
+    units = PlantUnits.of(plant, res.design.observer.n)
+    axes[2].set_ylabel(f"|Gc S| [dB re 1 {units.input}/{units.output}]")
     axes[2].set_xlabel("frequency [rad/s]")
     for ax in axes:
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=8)
     loop = f"sampled, Ts = {spec.ts:g} s" if spec.ts else "continuous"
-    n = res.design.observer.n
     fig.suptitle(f"tuned: {_describe(res.design)}\n{base}: {_describe(res.baseline)}\n({loop}; b0 in "
-                 f"{plant.output_unit}/(s^{n} {plant.input_unit}))", fontsize=10)
+                 f"{units.b0_inline})", fontsize=10)
     fig.tight_layout()
     return fig
 

@@ -196,10 +196,10 @@ def _plant_json(pd: dict) -> dict:
     return out
 
 
-PLANT_UNITS = {"plant_model.num": "coefficients of s^k, highest power first; num/den in rad per N m",
+PLANT_UNITS = {"plant_model.num": "coefficients of s^k, highest power first; num/den in {y} per {u}",
                "plant_model.den": "coefficients of s^k, highest power first",
                "plant_model.values": "SI: J_i kg m^2, kappa_i N m/rad, c_i and d_i N m s/rad"}
-"""Units of the ``plant_model`` entries of the JSON document (rewritten into the plant's units)."""
+"""Units of the ``plant_model`` entries of the JSON document (templates in the plant's units)."""
 
 
 def run(args) -> int:
@@ -230,7 +230,7 @@ def run(args) -> int:
         if plant is None or plant.kind != "chain":  # the chain's parameter values only
             units.pop("plant_model.values")
         doc["units"] = {**doc["units"], **units}
-        doc = with_plant(doc, plant, structure.n) if plant is not None else {**doc, "plant": None}
+        doc = with_plant(doc, plant, structure.n)
         print(json.dumps(doc, indent=2))
         return 0
     latex = args.format == "latex"

@@ -26,10 +26,18 @@ from eadrc.design.limits import LIMITS
 
 __all__ = ["register", "run", "SIGNAL_UNITS"]
 
-SIGNAL_UNITS = {"r": "rad", "theta1": "rad", "theta2": "rad", "theta3": "rad", "omega1": "rad/s",
-                "omega2": "rad/s", "omega3": "rad/s", "e": "rad", "e_meas": "rad", "e_hat": "rad", "u": "N m",
-                "F_true": "rad/s^2", "F_hat": "rad/s^2"}
-"""Units of the columns ``eadrc simulate --csv`` writes (any other column's unit is shown as ``unit``)."""
+SIGNAL_UNITS = {"r": "{y}", "theta1": "{y}", "theta2": "{y}", "theta3": "{y}", "omega1": "rad/s",
+                "omega2": "rad/s", "omega3": "rad/s", "e": "{y}", "e_meas": "{y}", "e_hat": "{y}", "u": "{u}",
+                "F_true": "{F}", "F_hat": "{F}"}
+"""Units of the columns ``eadrc simulate --csv`` writes (templates in the plant's units,
+:func:`eadrc.export.units_for`; any other column's unit is shown as ``unit``)."""
+
+
+def _signal_unit(column: str, plant=None) -> str:
+    """The unit of a ``--csv`` column in ``plant``'s units (None: the default units; ``unit`` if unknown)."""
+    from eadrc.export import units_for
+
+    return units_for({"c": SIGNAL_UNITS.get(column, "unit")}, plant, plant and plant.relative_degree or 2)["c"]
 
 
 def register(sub) -> None:
@@ -127,7 +135,7 @@ def _read(args):
     if x.size < LIMITS["csv_rows"].lo:
         raise CliError(f"{source}: the column must have at least {LIMITS['csv_rows'].lo:g} samples, got {x.size}")
     if fs is not None:
-        return x, fs, "--fs", source, SIGNAL_UNITS.get(args.column, "unit"), None
+        return x, fs, "--fs", source, _signal_unit(args.column), None
     if args.time_column is not None and args.time_column not in table.columns:
         shown = ", ".join(table.header)
         raise CliError(f"--time-column: column {args.time_column!r} not in {args.file} (columns: "
@@ -140,7 +148,7 @@ def _read(args):
         fs = sample_rate(table.columns[tc], tc)
     except InputError as exc:
         raise CliError(f"{args.file}: {exc}; name another with --time-column NAME or give --fs HZ") from None
-    return (x, fs, f"column {tc!r}", source, SIGNAL_UNITS.get(args.column, "unit"),
+    return (x, fs, f"column {tc!r}", source, _signal_unit(args.column),
             time_jitter(table.columns[tc]))
 
 
@@ -168,9 +176,7 @@ def run(args) -> int:
         plant = plant_from_args(args) if args.plant is not None else None
         x, fs, fs_from, source, unit, jitter = _read(args)
         if plant is not None and args.column in SIGNAL_UNITS:
-            from eadrc.export import units_for
-
-            unit = units_for({"u": SIGNAL_UNITS[args.column]}, plant, plant.relative_degree or 2)["u"]
+            unit = _signal_unit(args.column, plant)
     if nperseg is not None and nperseg > x.size:
         raise CliError(f"--nperseg must be in [8, {x.size}] (the record's length), got {nperseg}")
     res = welch_psd(x, fs, nperseg)

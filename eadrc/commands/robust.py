@@ -168,10 +168,10 @@ def _spec(data: dict, ts: float | None):
 
 
 def robust_units(job) -> dict[str, str]:
-    """The units of every number of the ``--json`` document and the ``--out`` rows (in the ECP 205a's words;
-    :func:`eadrc.export.with_plant` rewrites them into the plant's)."""
+    """The units of every number of the ``--json`` document and the ``--out`` rows (templates;
+    :func:`eadrc.export.with_plant` fills in the plant's units)."""
     from eadrc.analysis.robust import MARGIN_KEYS, PERCENTILES
-    from eadrc.export import B0_UNIT, MARGINS_UNITS, METRIC_UNITS
+    from eadrc.export import MARGINS_UNITS, METRIC_UNITS
 
     margin = {k: MARGINS_UNITS[k] for k in MARGIN_KEYS}
     plant = job.design.plant
@@ -179,7 +179,7 @@ def robust_units(job) -> dict[str, str]:
     params = {d.key: _param_unit(job.uncertainty.nominal, d.key) for d in job.uncertainty.distributions}
     named = {**margin, **{f"constraint.{k}": u for k, u in cons.items()},
              **({f"metric.{k}": u for k, u in METRIC_UNITS.items()} if job.simulate else {})}
-    out = {"design.wc": "rad/s", "design.wo": "rad/s", "design.wr": "rad/s", "design.b0": B0_UNIT, "ts": "s",
+    out = {"design.wc": "rad/s", "design.wo": "rad/s", "design.wr": "rad/s", "design.b0": "{b0}", "ts": "s",
            "uncertainty.seed": "1 (integer)", "uncertainty.parameters[]": "the unit of the parameter (params.<key>)",
            "summary.n_samples": "1 (count)", "summary.fraction_stable": "1", "summary.fraction_meeting_spec": "1",
            "summary.percentiles.<name>.count": "1 (count of samples that define it)"}

@@ -159,10 +159,10 @@ def run(args) -> int:
     return 0
 
 
-SETUP_UNITS = {"setup.amplitude": "rad", "setup.reference_hz": "Hz", "setup.load": "N m", "setup.load_discs": "1",
+SETUP_UNITS = {"setup.amplitude": "{y}", "setup.reference_hz": "Hz", "setup.load": "{u}", "setup.load_discs": "1",
                "setup.noise_corner_hz": "Hz", "setup.fade_in": "s"}
-"""Units of the ``setup`` object of the JSON document (ECP 205a units; :func:`eadrc.export.units_for` rewrites
-them for another plant)."""
+"""Units of the ``setup`` object of the JSON document (templates: :func:`eadrc.export.units_for` fills in the
+plant's units)."""
 
 
 def _scenario(args, plant) -> tuple[float | None, float | None, float | None, tuple[int, ...] | None]:
@@ -260,7 +260,7 @@ def _table(rows: list[dict], plant=None, n: int = 2) -> str:
     names its unit (the plant's units)."""
     from eadrc.export import METRIC_UNITS, units_for
 
-    units = METRIC_UNITS if plant is None else units_for(METRIC_UNITS, plant, n)
+    units = units_for(METRIC_UNITS, plant, n)
     keys = ("rms_error", "max_error", "rms_error_ss", "iae", "control_rms", "control_noise_rms")
     lines = [f"{'run':32s} " + " ".join(f"{k + '[' + units[k] + ']':>22s}" for k in keys)]
     for row in rows:
