@@ -185,6 +185,46 @@ def test_library_modules_import_no_command_line_and_no_plot_module(module):
     assert not bad, f"{module} imports {bad}"
 
 
+GENERIC_STAGES = ("design", "analysis", "codegen")
+"""The stages that know no particular plant or paper: the paper's specifics (its hand tuning, the Tables' grid,
+labels, the word "paper" in reports) live in :mod:`eadrc.paper`, which only the edge (CLI, reports) imports."""
+
+
+def _names_paper(target: str) -> bool:
+    """Whether an import target is :mod:`eadrc.paper` or inside it (``from eadrc import paper`` resolves to
+    ``eadrc.paper`` once the module exists, else to ``eadrc``: :func:`imports_of` keeps the alias name apart)."""
+    return target == "eadrc.paper" or target.startswith("eadrc.paper.")
+
+
+def _imports_paper(module: str) -> list[int]:
+    """The lines where ``module`` imports :mod:`eadrc.paper` (by module or as a name of ``eadrc``)."""
+    path = FILES[module]
+    package = module if path.name == "__init__.py" else module.rpartition(".")[0]
+    lines = [i.line for i in imports_of(module) if _names_paper(i.target)]
+    for node in _import_nodes(ast.parse(path.read_text(encoding="utf-8"), str(path))):
+        if isinstance(node, ast.ImportFrom) and node.module != "__future__":
+            base = package.rsplit(".", node.level - 1)[0] if node.level > 1 else package
+            base = f"{base}.{node.module}" if node.level and node.module else (base if node.level else node.module)
+            lines += [node.lineno for a in node.names if base == "eadrc" and a.name == "paper"]
+    return sorted(set(lines))
+
+
+@pytest.mark.parametrize("module", sorted(m for m in FILES if stage(m) in GENERIC_STAGES))
+def test_generic_stages_never_import_the_paper_module(module):
+    bad = _imports_paper(module)
+    assert not bad, f"{module} imports eadrc.paper (lines {bad}): pass the paper's specifics in from the edge"
+
+
+def test_the_paper_rule_sees_every_spelling(tmp_path, monkeypatch):
+    spellings = ["from eadrc import paper", "from eadrc.paper import X", "import eadrc.paper",
+                 "from ... import paper", "from ...paper import X"]
+    for text in spellings:
+        f = tmp_path / "m.py"
+        f.write_text(f"def f():\n    {text}\n")
+        monkeypatch.setitem(FILES, "eadrc.analysis.tuning.m", f)
+        assert _imports_paper("eadrc.analysis.tuning.m") == [2], text
+
+
 MATPLOTLIB_OUTSIDE_PLOT = {
     "eadrc.cli": "Outputs.file asks matplotlib.backend_bases which figure suffixes a --plot path may have (no "
                  "figure is drawn); to move behind a function of eadrc.analysis.plots",
