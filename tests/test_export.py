@@ -219,7 +219,8 @@ def test_tune_report_names_units():
 
 
 def test_tuning_figure_labels_the_start_design():
-    from eadrc.analysis.plots.tuning import is_paper_hand_tuning, start_label
+    from eadrc.analysis.plots.tuning import start_label
+    from eadrc.analysis.tuning import is_paper_hand_tuning
 
     assert is_paper_hand_tuning(Design()) and start_label(Design()) == "hand tuning (paper)"
     assert start_label(Design(wo=200.0)) == "start design"

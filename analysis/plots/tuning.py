@@ -11,7 +11,6 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from ...design.units import PlantUnits
-from ..tuning.result import is_paper_hand_tuning
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -19,7 +18,7 @@ if TYPE_CHECKING:
     from ...design import Design
     from ..tuning import TuneResult
 
-__all__ = ["tuning_figure", "plot_tuning", "start_label", "is_paper_hand_tuning"]
+__all__ = ["tuning_figure", "plot_tuning", "start_label"]
 
 
 def _responses(design, w: np.ndarray, ts: float | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -69,8 +68,8 @@ def tuning_figure(res: TuneResult) -> Figure:
     matplotlib.figure.Figure
         Three panels: |S| with the reference frequency ω_ref, |S − T| with the disk-margin bound 2/α, |Gc S| with
         the noise bound. The start design is labelled ``res.baseline_label``: "hand tuning (paper)" only for the
-        paper's hand tuning of the ECP 205a (:func:`is_paper_hand_tuning`), else "start design"; the title names
-        both designs. Units follow the plant.
+        paper's hand tuning of the ECP 205a (:func:`~eadrc.analysis.tuning.is_paper_hand_tuning`), else "start
+        design"; the title names both designs. Units follow the plant.
     """
     spec = res.spec
     plant = res.design.plant
