@@ -141,6 +141,9 @@ class PlantDefaults:
         The experiments' load step (Exp3: on every disc in turn), in the input's unit.
     tune : tuple of (str, object) pairs
         Defaults of the tuner's fields (``wo_range``, ``w_d``, ``noise_corner``, …) for this plant.
+    design_label : str or None
+        What the start design of these defaults is called in reports and figures (the ECP 205a: "hand tuning
+        (paper)"); None: it is just the "start design".
     """
 
     wc: float | None = None
@@ -150,6 +153,7 @@ class PlantDefaults:
     reference_hz: float | None = None
     load: float | None = None
     tune: tuple[tuple[str, object], ...] = ()
+    design_label: str | None = None
 
     def tune_value(self, key: str, fallback: object = None) -> object:
         """The tuner default ``key`` of this plant, else ``fallback``."""
@@ -189,6 +193,12 @@ def _nonnegative_coefficient(name: str, v) -> float:
 def _unit(name: str, v: str) -> str:
     if not isinstance(v, str) or not v or len(v) > 16 or not v.isprintable() or "*/" in v:
         raise InputError(f"{name} must be a short unit name (1-16 printable characters), got {v!r}")
+    return v
+
+
+def _label(name: str, v: object) -> str:
+    if not isinstance(v, str) or not v or len(v) > 40 or not v.isprintable() or "*/" in v:
+        raise InputError(f"{name} must be a short name (1-40 printable characters), got {v!r}")
     return v
 
 
@@ -912,7 +922,7 @@ ECP205A_DEFAULTS = PlantDefaults(
     wc=8.0, wo=150.0, wr=(2.0 * math.pi * 2.44,), reference_amplitude=0.5, reference_hz=2.44, load=0.2,
     tune=(("wo_range", (20.0, 1000.0)), ("wr_range", (5.0, 40.0)), ("wc_range", (2.0, 30.0)),
           ("w_ref", 2.0 * math.pi * 2.44), ("w_d", 5.0), ("noise_corner", 100.0), ("max_noise_rms", 0.05),
-          ("max_noise_gain_db", 50.0), ("min_decay", 0.2)),
+          ("max_noise_gain_db", 50.0), ("min_decay", 0.2)), design_label="hand tuning (paper)",
 )
 """The ECP 205a's defaults: the paper's ω̂_r = 2π·2.44 rad/s, its hand design ω_c = 8, ω_o = 150, the experiments'
 0.5 rad 2.44 Hz reference and Exp3 load, and the tuner's ranges and weights (the ECP 205a values of the tuner)."""
@@ -1054,7 +1064,7 @@ TABLE_KEYS: dict[str, tuple[str, ...]] = {
             "output_unit"),
 }
 """The keys of a ``[plant]`` table, per ``kind`` (anything else is refused by name)."""
-DEFAULTS_KEYS = ("wc", "wo", "wr", "reference_amplitude", "reference_hz", "load", "tune")
+DEFAULTS_KEYS = ("wc", "wo", "wr", "reference_amplitude", "reference_hz", "load", "tune", "design_label")
 """The keys of a plant file's optional ``[defaults]`` table (``tune`` is a table of tuner fields)."""
 TUNE_DEFAULT_KEYS = ("wo_range", "wr_range", "wc_range", "b0_range", "w_ref", "w_d", "w_lf", "noise_corner",
                      "max_noise_rms", "max_noise_gain_db", "min_decay")
@@ -1089,6 +1099,8 @@ def defaults_from_table(table: Mapping | None, where: str = "[defaults]") -> Pla
     for key in ("reference_amplitude", "load"):
         if key in table:
             out[key] = _physical(f"{where} {key}", table[key])
+    if "design_label" in table:
+        out["design_label"] = _label(f"{where} design_label", table["design_label"])
     if "tune" in table:
         tune = table["tune"]
         if not isinstance(tune, Mapping):

@@ -595,6 +595,9 @@ for text, needle in ((PCHAIN + 'inertias = ["0.0037", 0.0011]\nstiffness = [1.3]
                      (PCH2 + '[defaults.tune]\nwo_range = ["50", 500]\n', "[defaults].tune wo_range[1]"),
                      (PCH2 + '[defaults.tune]\nw_ref = "10"\n', "[defaults].tune w_ref")):
     row("margins --plant {d}/p.toml --wc 8 --wo 150 --wr 15", (needle, STR), files={"p.toml": text})
+for bad in ("5", '""', '"x*/y"', '"' + "x" * 41 + '"'):  # the start design's name: 1-40 printable characters
+    row("margins --plant {d}/p.toml --wc 8 --wo 150 --wr 15", "[defaults] design_label must be a short name (1-40",
+        files={"p.toml": PCH2 + f"[defaults]\ndesign_label = {bad}\n"})
 
 
 # --- an error comes alone: every design of a command is checked before any warning is printed ------------------

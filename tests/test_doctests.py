@@ -19,6 +19,8 @@ MODULES = [
     "eadrc.cli",
     "eadrc.inputs",
     "eadrc.export",
+    "eadrc.design.units",
+    "eadrc.paper",
     "eadrc.design._validate",
     "eadrc.analysis.frequency",
     "eadrc.analysis.time.references",

@@ -220,9 +220,15 @@ def test_tune_report_names_units():
 
 def test_tuning_figure_labels_the_start_design():
     from eadrc.analysis.plots.tuning import start_label
-    from eadrc.analysis.tuning import is_paper_hand_tuning
 
-    assert is_paper_hand_tuning(Design()) and start_label(Design()) == "hand tuning (paper)"
+    from eadrc.paper import PAPER_LABEL, is_paper_hand_tuning
+
+    assert is_paper_hand_tuning(Design()) and start_label(Design()) == "hand tuning (paper)" == PAPER_LABEL
+    ecp = load_plant("ecp205a")  # the plant file names the paper's hand tuning: the label is data, not a test
+    assert ecp.defaults.design_label == PAPER_LABEL and start_label(Design(plant=ecp)) == PAPER_LABEL
+    assert is_paper_hand_tuning(Design(plant=ecp))  # the file's data and the paper's numbers agree
+    for d in (Design(wo=200.0), Design(b0=300.0), Design(plant=ecp, wc=9.0)):
+        assert start_label(d) == "start design" and not is_paper_hand_tuning(d)
     assert start_label(Design(wo=200.0)) == "start design"
     assert start_label(Design(b0=300.0)) == "start design"
 

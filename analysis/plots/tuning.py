@@ -42,8 +42,9 @@ def _responses(design, w: np.ndarray, ts: float | None) -> tuple[np.ndarray, np.
 
 
 def start_label(design: Design) -> str:
-    """The legend name of the tuner's start design: ``"hand tuning (paper)"`` for the paper's hand tuning of the
-    ECP 205a (:func:`~eadrc.analysis.tuning.is_paper_hand_tuning`), else ``"start design"``."""
+    """The legend name of the tuner's start design: its plant's defaults' ``design_label`` when it is their start
+    design (:func:`~eadrc.analysis.tuning.baseline_label`; the ECP 205a's file: "hand tuning (paper)"), else
+    ``"start design"``."""
     from ..tuning.result import baseline_label
 
     return baseline_label(design)
@@ -67,9 +68,8 @@ def tuning_figure(res: TuneResult) -> Figure:
     -------
     matplotlib.figure.Figure
         Three panels: |S| with the reference frequency ω_ref, |S − T| with the disk-margin bound 2/α, |Gc S| with
-        the noise bound. The start design is labelled ``res.baseline_label``: "hand tuning (paper)" only for the
-        paper's hand tuning of the ECP 205a (:func:`~eadrc.analysis.tuning.is_paper_hand_tuning`), else "start
-        design"; the title names both designs. Units follow the plant.
+        the noise bound. The start design is labelled ``res.baseline_label`` (the plant's defaults' name of their
+        start design, else "start design"); the title names both designs. Units follow the plant.
     """
     spec = res.spec
     plant = res.design.plant

@@ -88,7 +88,7 @@ from .result import (
     baseline_label,
     constraint_unit,
     exp1_comparison,
-    is_paper_hand_tuning,
+    is_default_design,
 )
 from .solve import VERIFY_REFINEMENTS, grid_search, tune, verification_frequencies
 from .spec import (
@@ -175,7 +175,7 @@ __all__ = [
     "RULES",
     "ParameterAtBound",
     "baseline_label",
-    "is_paper_hand_tuning",
+    "is_default_design",
     "VERIFY_REFINEMENTS",
     "verification_frequencies",
     "plant_response",

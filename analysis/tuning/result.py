@@ -6,7 +6,7 @@ import math
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
-from ...design import PAPER_WR, Design, Plant
+from ...design import Design, Plant
 from .constraints import ConstraintValue
 from .spec import TuneSpec
 
@@ -15,13 +15,12 @@ if TYPE_CHECKING:
     from ..frequency import MarginResult
 
 __all__ = ["TuneResult", "GridSearchResult", "Exp1Comparison", "exp1_comparison", "EXP1_KEYS", "constraint_unit",
-           "ParameterAtBound", "baseline_label", "is_ecp205a", "is_paper_hand_tuning", "PAPER_LABEL", "START_LABEL",
+           "ParameterAtBound", "baseline_label", "is_ecp205a", "is_default_design", "START_LABEL",
            "exp1_plant", "ScenarioCheck", "Verdict"]
 
-PAPER_LABEL = "hand tuning (paper)"
-"""The baseline's label when it is the paper's hand tuning of the ECP 205a."""
 START_LABEL = "start design"
-"""The baseline's label otherwise (the user's start design, or any design of another plant)."""
+"""The baseline's label unless it is the start design of its plant's defaults and they name it
+(:attr:`~eadrc.design.plant.PlantDefaults.design_label`)."""
 
 
 def is_ecp205a(plant: PlantBase) -> bool:
@@ -29,20 +28,26 @@ def is_ecp205a(plant: PlantBase) -> bool:
     return plant.kind == "chain" and plant.linear() == Plant().linear()
 
 
-def is_paper_hand_tuning(design: Design) -> bool:
-    """Whether ``design`` is the paper's hand tuning: the ECP 205a, RESO, ωc = 8, ωo = 150, ωr = 2π·2.44 rad/s,
-    b0 = 1/J1 of its plant, all observer poles at −ωo."""
-    return (is_ecp205a(design.plant) and design.observer.name == "reso" and design.poles is None
-            and math.isclose(design.wc, 8.0) and math.isclose(design.wo, 150.0) and len(design.wr) == 1
-            and math.isclose(design.wr[0], PAPER_WR) and math.isclose(design.b0, design.plant.b))
+def is_default_design(design: Design) -> bool:
+    """Whether ``design`` is the start design of its plant's defaults: RESO with the defaults' ωc, ωo and ωr, all
+    observer poles at −ωo and b0 the plant's high-frequency gain (False when the defaults lack one of them or the
+    plant has no model to give b0)."""
+    d, p = design.plant.defaults, design.plant
+    if d.wc is None or d.wo is None or d.wr is None or not p.has_model:
+        return False
+    return (design.observer.name == "reso" and design.poles is None and math.isclose(design.wc, d.wc)
+            and math.isclose(design.wo, d.wo) and len(design.wr) == len(d.wr)
+            and all(math.isclose(a, b) for a, b in zip(design.wr, d.wr, strict=True))
+            and math.isclose(design.b0, p.b))
 
 
 def baseline_label(design: Design, given: bool = True) -> str:
-    """The baseline's label: :data:`PAPER_LABEL` for the paper's hand tuning of the ECP 205a
-    (:func:`is_paper_hand_tuning`), else :data:`START_LABEL` (a start design the user gave, or another plant's).
+    """The baseline's label: the plant's defaults' ``design_label`` when ``design`` is their start design
+    (:func:`is_default_design`; the ECP 205a's file calls it "hand tuning (paper)"), else :data:`START_LABEL`.
     ``given`` is whether the caller chose the start design; the label follows what the design is either way."""
-    del given  # a start design the user gives that equals the paper's hand tuning is still the paper's
-    return PAPER_LABEL if is_paper_hand_tuning(design) else START_LABEL
+    del given  # a start design the user gives that equals the defaults' is still theirs
+    label = design.plant.defaults.design_label
+    return label if label is not None and is_default_design(design) else START_LABEL
 
 
 @dataclass(frozen=True)
@@ -262,7 +267,7 @@ class TuneResult:
     at_bounds : tuple of ParameterAtBound
         The free parameters that end at a bound of their range.
     baseline_label : str
-        :data:`PAPER_LABEL` or :data:`START_LABEL` (:func:`baseline_label`).
+        The plant's defaults' ``design_label`` or :data:`START_LABEL` (:func:`baseline_label`).
     scenarios : tuple of ScenarioCheck
         Scenario tuning: every scenario plant's verified constraint values (the nominal first; empty for plain
         tuning). ``constraints`` and ``margins`` above are the nominal plant's.
