@@ -11,7 +11,7 @@ package, one topic per module:
     ``gm_upper``, ``gm_lower``, ``pm``, ``noise_gain``, ``noise_rms``, ``decay``, ``wo_ts`` — each with its NLP
     rows, its verified value, its tightening and how far the infeasibility analysis can push it.
 ``objectives``
-    ``rejection`` (default), ``tracking`` and ``ise``, each 1 per term for the paper's hand tuning;
+    ``rejection`` (default), ``tracking`` and ``ise``, each 1 per term for the start design;
     :func:`evaluate` on a dense grid.
 ``ops``, ``loop``
     The numpy/CasADi operations (:data:`NUMPY`, :data:`CASADI`) and the loop's formulas written over them.

@@ -1,4 +1,4 @@
-"""The tuner's objectives (``objective=``; all normalised so that the paper's hand tuning scores 1 per term).
+"""The tuner's objectives (``objective=``; all normalised so that the start design scores 1 per term).
 
 ``rejection`` (default)
     ``m_ref + m_d + m_lf``: ``m_ref`` the mean of ``|S(jω)|²`` over ``[0.9, 1.1]·ω_ref`` (tracking at the

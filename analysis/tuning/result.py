@@ -248,7 +248,7 @@ class TuneResult:
         The tuned continuous design (discretise it at ``spec.ts`` for the drive).
     spec : TuneSpec
     objective : float
-        Objective value (1 per term = the paper's hand tuning).
+        Objective value (1 per term = the start design, the baseline).
     constraints : tuple of ConstraintValue
         Every constraint, verified (margins from the exact margin finder).
     margins : MarginResult
