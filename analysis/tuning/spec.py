@@ -20,6 +20,7 @@ from ...design import InputError
 from ...design._validate import choice
 from ...design.discrete import ZOH_MAX_WO_TS
 from ...design.limits import LIMITS, check
+from ...design.units import PlantUnits
 
 if TYPE_CHECKING:
     from ...design import Design
@@ -160,9 +161,9 @@ def _is_number(v: object) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool)
 
 
-_ECP_WORDS = {"output unit": "output unit (rad for the ECP 205a)", "input unit": "input unit (N m for the ECP 205a)",
-              "dB re 1 input unit per output unit": "dB re 1 input unit per output unit (N m/rad for the ECP 205a)"}
-"""A unit in words as error messages give it: with the ECP 205a's in parentheses."""
+_ECP_WORDS = {"{output}": "output unit (rad for the ECP 205a)", "{input}": "input unit (N m for the ECP 205a)",
+              "dB re 1 {input} per {output}": "dB re 1 input unit per output unit (N m/rad for the ECP 205a)"}
+"""A unit template in words as error messages give it without a plant: with the ECP 205a's in parentheses."""
 
 
 def _in_range(name: str, v: object, lo: float, hi: float, unit: str, open_lo: bool = False,
@@ -190,15 +191,16 @@ SPEC_LIMITS: dict[str, tuple[float, float, str, bool, bool]] = {
     "min_gm_db": (0.01, 100.0, "dB", False, False),
     "max_gm_lower_db": (-100.0, -0.01, "dB", False, False),
     "min_pm_deg": (0.01, 90.0, "deg", False, True),
-    "noise_std": (0.0, 1e3, "output unit", True, False),
-    "max_noise_rms": (0.0, 1e9, "input unit", True, False),
-    "max_noise_gain_db": (-200.0, 200.0, "dB re 1 input unit per output unit", False, False),
+    "noise_std": (0.0, 1e3, "{output}", True, False),
+    "max_noise_rms": (0.0, 1e9, "{input}", True, False),
+    "max_noise_gain_db": (-200.0, 200.0, "dB re 1 {input} per {output}", False, False),
     "min_decay": (0.0, 1e6, "1/s", True, False),
     "max_wo_ts": (0.0, 3.0, "", True, False),
 }
 """Allowed ranges of the tuner's own constraint fields: ``(lo, hi, unit, lo excluded, hi excluded)`` (the
 frequencies, ``ts``, ``n_grid`` and ``n_starts`` use :data:`eadrc.design.limits.LIMITS`). A unit that follows the
-plant is in words (``"output unit"``, ``"input unit"``; :func:`spec_units` gives a plant's)."""
+plant is a template (``"{output}"``, ``"{input}"``: :meth:`eadrc.design.units.PlantUnits.render`; :func:`spec_units`
+gives a plant's)."""
 
 
 def spec_units(plant: PlantBase) -> dict[str, str]:
@@ -211,14 +213,8 @@ def spec_units(plant: PlantBase) -> dict[str, str]:
     >>> u["noise_std"], u["max_noise_rms"], u["max_noise_gain_db"]
     ('rad/s', 'V', 'dB re 1 V per rad/s')
     """
-    words = {"output unit": plant.output_unit, "input unit": plant.input_unit}
-    out = {}
-    for k, v in SPEC_LIMITS.items():
-        unit = v[2]
-        for w, u in words.items():
-            unit = unit.replace(w, u)
-        out[k] = unit or "1"
-    return out
+    units = PlantUnits.of(plant)
+    return {k: units.render(v[2]) or "1" for k, v in SPEC_LIMITS.items()}
 
 CONSTRAINT_FIELDS = ("min_disk_margin", "min_gm_db", "max_gm_lower_db", "min_pm_deg", "noise_std", "max_noise_rms",
                      "max_noise_gain_db", "noise_corner", "min_decay", "max_wo_ts")

@@ -225,8 +225,10 @@ def start_rules(self: TuneSpec, start: Design, keys: list[str]) -> TuneSpec:
         changes["min_decay"] = min(DECAY_FRACTION * vl.decay, SPEC_LIMITS["min_decay"][1])
     if "max_noise_gain_db" in keys and self.noise_corner is not None:
         if not stable:
-            raise InputError("max_noise_gain_db must be given (dB re 1 input unit per output unit), or false: "
-                             "the plant has no default and the start design's closed loop is unstable, so its "
+            from .spec import spec_units
+
+            raise InputError(f"max_noise_gain_db must be given ({spec_units(start.plant)['max_noise_gain_db']}), or "
+                             "false: the plant has no default and the start design's closed loop is unstable, so its "
                              "noise gain gives no rule")
         peak = vl.noise_gain_db(self.noise_corner)
         lo, hi = SPEC_LIMITS["max_noise_gain_db"][:2]
