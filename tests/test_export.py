@@ -21,6 +21,7 @@ from eadrc.export import (
     discrete_units,
     margins_document,
     mat_arrays,
+    units_for,
     write_mat,
 )
 from eadrc.plants import load_plant
@@ -294,7 +295,7 @@ def _numeric_paths(doc, prefix: str = "") -> set[str]:
 def test_exp5_json_has_a_unit_for_every_number(capsys):
     """Every number of the exp5 document (metrics of both cases, wr_final, wr_settle_s, the settings, the design)
     has a unit, and every unit names a field of the document."""
-    from eadrc.export import ADAPTIVE_UNITS, EXP5_UNITS, units_for
+    from eadrc.export import ADAPTIVE_UNITS, EXP5_UNITS
 
     doc = _json(capsys, "simulate", "--experiment", "exp5", "--duration", "11.5", "--json")
     paths = _numeric_paths(doc)
@@ -319,3 +320,32 @@ def test_frozen_margins_table_units():
     assert set(doc) - {"units"} == set(FROZEN_MARGINS_UNITS) == set(raw["units"])
     assert {k: v.split(" ")[0] for k, v in FROZEN_MARGINS_UNITS.items()} == raw["units"]
     assert len(doc["pm_deg"]) == 3 and all(20 < v < 35 for v in doc["pm_deg"])
+
+
+@pytest.mark.parametrize("inp, out, n, b0, inline, F, gain, energy", [
+    ("N m", "rad", 2, "rad/(s^2 N m)", "rad/(s^2 N m)", "rad/s^2", "N m/rad", "N^2 m^2 s"),  # the ECP 205a
+    ("V", "rad/s", 4, "(rad/s)/(s^4 V)", "rad/s/(s^4 V)", "(rad/s)/s^4", "V/(rad/s)", "V^2 s"),  # the buck motor
+    ("N", "m", 3, "m/(s^3 N)", "m/(s^3 N)", "m/s^3", "N/m", "N^2 s"),
+    ("N m", "rad", 3, "rad/(s^3 N m)", "rad/(s^3 N m)", "rad/s^3", "N m/rad", "N^2 m^2 s"),  # non-collocated chain
+    ("A", "N m", 2, "N m/(s^2 A)", "N m/(s^2 A)", "N m/s^2", "A/(N m)", "A^2 s"),
+])
+def test_plant_units_follow_from_input_output_and_order(inp, out, n, b0, inline, F, gain, energy):
+    from eadrc.design.units import PlantUnits
+
+    u = PlantUnits(inp, out, n)
+    assert (u.b0, u.b0_inline, u.disturbance, u.gain) == (b0, inline, F, gain)
+    assert u.render_all(METRIC_UNITS)["energy"] == energy
+    doc = u.render_all(DISCRETE_UNITS)
+    assert doc["b0"] == b0 and doc["kx"] == gain and doc["e_max"] == out and doc["u_max"].startswith(f"{inp} (")
+    assert doc["states"].startswith(f"names: e [{out}], ") and f"F [{F}]" in doc["states"]
+    assert all("{" not in v for v in doc.values())  # every placeholder filled
+
+
+def test_plant_units_of_a_plant_and_of_no_plant():
+    from eadrc.design.plant import TfPlant
+    from eadrc.design.units import PlantUnits
+
+    assert PlantUnits.of(None) == PlantUnits() == PlantUnits("N m", "rad", 2) == PlantUnits.of(Design().plant)
+    p = TfPlant(num=(1.0,), den=(1.0, 2.0, 3.0, 0.0), input_unit="V", output_unit="rad/s")
+    assert PlantUnits.of(p) == PlantUnits("V", "rad/s", 3) and PlantUnits.of(p, 2).order == 2
+    assert PlantUnits().render("plain words") == "plain words"
