@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from .analysis.interactive import TuningView, evaluate, rows_markdown
 from .analysis.plots.interactive import close_figure, tuning_view_figure
 from .design import PAPER_WR, InputError, Plant
+from .design.units import PlantUnits
 
 __all__ = ["LIVE_DPI", "SLIDERS", "Update", "figure_png", "markdown_table_html", "show_tables", "tuning_ui", "update"]
 
@@ -25,7 +26,7 @@ SLIDERS = {
     "wc": ("ω_c [rad/s]", 2.0, 30.0, 0.5, 8.0),
     "wo": ("ω_o [rad/s]", 40.0, 400.0, 5.0, 150.0),
     "wr": ("ω̂_r [rad/s]", 5.0, 40.0, 0.01, round(PAPER_WR, 2)),
-    "b0": ("b_0 [rad/(s^2 N m)]", round(_B0 - _B0_HALF, 1), round(_B0 + _B0_HALF, 1), 0.5, _B0),
+    "b0": (f"b_0 [{PlantUnits.of(Plant(), 2).b0}]", round(_B0 - _B0_HALF, 1), round(_B0 + _B0_HALF, 1), 0.5, _B0),
 }
 """Slider name -> (description, min, max, step, initial value)."""
 

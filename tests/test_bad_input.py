@@ -405,6 +405,11 @@ row("tune {d}/p.toml", "[defaults].tune: unknown key",
     files={"p.toml": TUNE_PTF + "[defaults.tune]\nbogus = 1\n" + TUNE_DES})
 row("tune {d}/f.toml --min-decay 0.2", "--min-decay", files={"f.toml": TUNE_FRD, "s.csv": TUNE_CSV})
 row("tune {d}/f.toml --noise-std 1e-4", "--noise-std", files={"f.toml": TUNE_FRD, "s.csv": TUNE_CSV})
+# a range names the plant's units once the plant is known (without a plant: in words, TuneSpec's message)
+BUCK = "tune --plant buck-dc-motor --wc 50 --wo 2000 --wr 100"
+row(f"{BUCK} --noise-std -1", "--noise-std must be in (0, 1000] rad/s, got -1")
+row(f"{BUCK} --max-noise-gain-db 500", "--max-noise-gain-db must be in [-200, 200] dB re 1 V per rad/s, got 500")
+row("tune --noise-std 1e-4 --max-noise-rms 0", "--max-noise-rms must be in (0, 1e+09] N m, got 0")
 row("tune {d}/f.toml --objective ise", "objective", files={"f.toml": TUNE_FRD, "s.csv": TUNE_CSV})
 row("tune {d}/f.toml", "w_lf", files={"f.toml": TUNE_FRD + "[tune]\nw_lf = 0.5\n", "s.csv": TUNE_CSV})
 row("tune {d}/f.toml", "[plant] file", files={"f.toml": TUNE_FRD.replace("s.csv", "missing.csv")})

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -28,7 +29,7 @@ if TYPE_CHECKING:
 
 __all__ = ["TuneSpec", "InfeasibleSpec", "VerificationError", "FREE_NAMES", "OBJECTIVES", "SPEC_LIMITS",
            "CONSTRAINT_FIELDS", "OBJECTIVE_FIELDS", "SOLVER_FIELDS", "PLANT_FIELDS", "FROM_PLANT", "RULES",
-           "NOISE_GAIN_HEADROOM_DB", "DECAY_FRACTION", "python_scalar", "spec_units"]
+           "NOISE_GAIN_HEADROOM_DB", "DECAY_FRACTION", "python_scalar", "spec_units", "check_spec_values"]
 
 FREE_NAMES = ("wo", "wr", "wc", "b0")
 OBJECTIVES = ("rejection", "tracking", "ise")
@@ -166,17 +167,35 @@ _ECP_WORDS = {"{output}": "output unit (rad for the ECP 205a)", "{input}": "inpu
 """A unit template in words as error messages give it without a plant: with the ECP 205a's in parentheses."""
 
 
+def _unit_text(unit: str, plant: PlantBase | None) -> str:
+    """A :data:`SPEC_LIMITS` unit as an error message gives it: in ``plant``'s units, or in words without a plant."""
+    return _ECP_WORDS.get(unit, unit) if plant is None else PlantUnits.of(plant).render(unit)
+
+
+def check_spec_values(values: Mapping[str, object], plant: PlantBase) -> None:
+    """Range-check the :data:`SPEC_LIMITS` fields among ``values`` (the keyword arguments of a :class:`TuneSpec`)
+    as :class:`TuneSpec` does, with ``plant``'s units in the message instead of words.
+
+    Raises
+    ------
+    InputError
+        A value out of its range, e.g. ``noise_std must be in (0, 1000] rad/s, got -1.0`` for a speed output.
+    """
+    for name, (lo, hi, unit, open_lo, open_hi) in SPEC_LIMITS.items():
+        if name in values and values[name] is not FROM_PLANT:
+            _in_range(name, values[name], lo, hi, _unit_text(unit, plant), open_lo, open_hi)
+
+
 def _in_range(name: str, v: object, lo: float, hi: float, unit: str, open_lo: bool = False,
               open_hi: bool = False) -> float | None:
     """``v`` as a float if it lies in the interval ``lo … hi`` (None passes), else a one-line InputError naming
-    ``name`` and the interval (so a huge finite value is refused here, never an OverflowError later).
+    ``name`` and the interval in ``unit`` (so a huge finite value is refused here, never an OverflowError later).
 
     The tuner's own ranges (:data:`SPEC_LIMITS`) may exclude their upper end (α < 2, PM < 90 deg), which a
     :class:`eadrc.design.limits.Limit` cannot express; everything else goes through :func:`~eadrc.design.limits.check`.
     """
     if v is None:
         return None
-    unit = _ECP_WORDS.get(unit, unit)
     form = f"{'(' if open_lo else '['}{lo:g}, {hi:g}{')' if open_hi else ']'}{' ' + unit if unit else ''}"
     if not _is_number(v):
         raise InputError(f"{name} must be a number in {form}, got {v!r}")
@@ -365,7 +384,8 @@ class TuneSpec:
     def _check_constraints(self) -> None:
         for name, (lo, hi, unit, open_lo, open_hi) in SPEC_LIMITS.items():
             if self._known(name):
-                self._set(name, _in_range(name, getattr(self, name), lo, hi, unit, open_lo, open_hi))
+                self._set(name, _in_range(name, getattr(self, name), lo, hi, _unit_text(unit, None), open_lo,
+                                          open_hi))
         if self.noise_corner is not None and self._known("noise_corner"):
             self._set("noise_corner", float(check("frequency", python_scalar(self.noise_corner), "noise_corner")))
 

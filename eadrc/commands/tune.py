@@ -362,6 +362,7 @@ def build(args) -> TuneJob:
         A value of the wrong type or out of range, named by its flag or key.
     """
     from eadrc.analysis.tuning import TuneSpec
+    from eadrc.analysis.tuning.spec import check_spec_values
 
     data = read_spec_file(args.file) if args.file else {}
     kw: dict = {}
@@ -376,6 +377,7 @@ def build(args) -> TuneJob:
     design = _start_design(dict(data.get("design", {})), kw, names, plant, args)
     uncertainty = _uncertainty(data, design.plant, counts, names)
     try:
+        check_spec_values(kw, design.plant)  # the messages in the plant's units
         spec = TuneSpec(**kw).resolved(design.plant, design)
     except InputError as exc:  # name the flag or the key the value came from
         msg = str(exc)
