@@ -207,7 +207,7 @@ def run(args) -> int:
                                            "fraction of the median)")
             doc["units"]["time_jitter_tolerance"] = "1 (allowed time_jitter, fraction of the median sample interval)"
         if plant is not None:
-            doc["plant"] = plant.table()  # units stay the signal's (export.with_plant would rewrite "rad")
+            doc["plant"] = plant.table()  # units stay the signal's (not rendered again for the plant)
         json.dump(doc, sys.stdout, indent=2)
         print()
     else:
