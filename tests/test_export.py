@@ -18,8 +18,10 @@ from eadrc.export import (
     METRIC_UNITS,
     crossing_unit,
     discrete_document,
+    discrete_units,
     margins_document,
     mat_arrays,
+    units_for,
     write_mat,
 )
 from eadrc.plants import load_plant
@@ -71,7 +73,7 @@ def test_mat_round_trip_equals_the_json_arrays_exactly(tmp_path):
     dd = Design().discretize(1e-3)  # unlimited command: -Inf/Inf in the .mat, null in JSON
     doc = json.loads(json.dumps(discrete_document(dd)))
     f = tmp_path / "c.mat"
-    write_mat(f, doc, DISCRETE_UNITS)
+    write_mat(f, doc, discrete_units(dd.design.plant))
     m = scipy.io.loadmat(f)
     for key in MAT_KEYS:
         want = doc[key]
@@ -218,9 +220,16 @@ def test_tune_report_names_units():
 
 
 def test_tuning_figure_labels_the_start_design():
-    from eadrc.analysis.plots.tuning import is_paper_hand_tuning, start_label
+    from eadrc.analysis.plots.tuning import start_label
 
-    assert is_paper_hand_tuning(Design()) and start_label(Design()) == "hand tuning (paper)"
+    from eadrc.paper import PAPER_LABEL, is_paper_hand_tuning
+
+    assert is_paper_hand_tuning(Design()) and start_label(Design()) == "hand tuning (paper)" == PAPER_LABEL
+    ecp = load_plant("ecp205a")  # the plant file names the paper's hand tuning: the label is data, not a test
+    assert ecp.defaults.design_label == PAPER_LABEL and start_label(Design(plant=ecp)) == PAPER_LABEL
+    assert is_paper_hand_tuning(Design(plant=ecp))  # the file's data and the paper's numbers agree
+    for d in (Design(wo=200.0), Design(b0=300.0), Design(plant=ecp, wc=9.0)):
+        assert start_label(d) == "start design" and not is_paper_hand_tuning(d)
     assert start_label(Design(wo=200.0)) == "start design"
     assert start_label(Design(b0=300.0)) == "start design"
 
@@ -293,7 +302,7 @@ def test_exp5_json_has_a_unit_for_every_number(capsys):
     assert paths <= set(doc["units"]), paths - set(doc["units"])
     assert set(doc["units"]) == set(EXP5_UNITS) and paths == set(EXP5_UNITS)
     assert doc["units"]["runs[].wr_final"].startswith("rad/s") and doc["units"]["runs[].wr_settle_s"].startswith("s ")
-    assert {k: doc["units"][f"adaptive.{k}"] for k in ADAPTIVE_UNITS} == ADAPTIVE_UNITS
+    assert {k: doc["units"][f"adaptive.{k}"] for k in ADAPTIVE_UNITS} == units_for(ADAPTIVE_UNITS, None)
     assert doc["adaptive"]["update_period"] == 10 and doc["design"]["wr0"] == pytest.approx(2 * math.pi * 2.44)
     adaptive = next(r for r in doc["runs"] if r["label"] == "reso-adaptive")
     assert 2 * math.pi * 1.2 <= adaptive["wr_final"] <= 2 * math.pi * 4
@@ -311,3 +320,32 @@ def test_frozen_margins_table_units():
     assert set(doc) - {"units"} == set(FROZEN_MARGINS_UNITS) == set(raw["units"])
     assert {k: v.split(" ")[0] for k, v in FROZEN_MARGINS_UNITS.items()} == raw["units"]
     assert len(doc["pm_deg"]) == 3 and all(20 < v < 35 for v in doc["pm_deg"])
+
+
+@pytest.mark.parametrize("inp, out, n, b0, inline, F, gain, energy", [
+    ("N m", "rad", 2, "rad/(s^2 N m)", "rad/(s^2 N m)", "rad/s^2", "N m/rad", "N^2 m^2 s"),  # the ECP 205a
+    ("V", "rad/s", 4, "(rad/s)/(s^4 V)", "rad/s/(s^4 V)", "(rad/s)/s^4", "V/(rad/s)", "V^2 s"),  # the buck motor
+    ("N", "m", 3, "m/(s^3 N)", "m/(s^3 N)", "m/s^3", "N/m", "N^2 s"),
+    ("N m", "rad", 3, "rad/(s^3 N m)", "rad/(s^3 N m)", "rad/s^3", "N m/rad", "N^2 m^2 s"),  # non-collocated chain
+    ("A", "N m", 2, "N m/(s^2 A)", "N m/(s^2 A)", "N m/s^2", "A/(N m)", "A^2 s"),
+])
+def test_plant_units_follow_from_input_output_and_order(inp, out, n, b0, inline, F, gain, energy):
+    from eadrc.design.units import PlantUnits
+
+    u = PlantUnits(inp, out, n)
+    assert (u.b0, u.b0_inline, u.disturbance, u.gain) == (b0, inline, F, gain)
+    assert u.render_all(METRIC_UNITS)["energy"] == energy
+    doc = u.render_all(DISCRETE_UNITS)
+    assert doc["b0"] == b0 and doc["kx"] == gain and doc["e_max"] == out and doc["u_max"].startswith(f"{inp} (")
+    assert doc["states"].startswith(f"names: e [{out}], ") and f"F [{F}]" in doc["states"]
+    assert all("{" not in v for v in doc.values())  # every placeholder filled
+
+
+def test_plant_units_of_a_plant_and_of_no_plant():
+    from eadrc.design.plants import TfPlant
+    from eadrc.design.units import PlantUnits
+
+    assert PlantUnits.of(None) == PlantUnits() == PlantUnits("N m", "rad", 2) == PlantUnits.of(Design().plant)
+    p = TfPlant(num=(1.0,), den=(1.0, 2.0, 3.0, 0.0), input_unit="V", output_unit="rad/s")
+    assert PlantUnits.of(p) == PlantUnits("V", "rad/s", 3) and PlantUnits.of(p, 2).order == 2
+    assert PlantUnits().render("plain words") == "plain words"

@@ -15,6 +15,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.figure import Figure
 
+from ...design.units import PlantUnits
 from ..identify.psd import PSDResult
 from ..time.experiments import ExperimentResult, Run
 from .frequency import design_label
@@ -59,10 +60,9 @@ class _Names:
 def _names(run: Run) -> _Names:
     """θ_sensor [rad] and τ [N·m] for a chain, y and u in the plant's units for a TF; F in output unit/s^n."""
     p = run.design.plant
-    n = run.design.observer.n
-    sup = {1: "", 2: "²", 3: "³", 4: "⁴"}.get(n, f"^{n}")
+    units = PlantUnits.of(p, run.design.observer.n)
     lab = p.signal_labels
-    return _Names(lab.output, p.output_unit, lab.input, lab.input_unit, f"{p.output_unit}/s{sup}")
+    return _Names(lab.output, units.output, lab.input, lab.input_unit, units.disturbance_label)
 
 
 def _run_title(run: Run, fields: Sequence[str] | None = None) -> str:

@@ -10,7 +10,7 @@ import control
 import matplotlib.pyplot as plt
 import numpy as np
 
-from ..tuning.result import is_paper_hand_tuning
+from ...design.units import PlantUnits
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -18,7 +18,7 @@ if TYPE_CHECKING:
     from ...design import Design
     from ..tuning import TuneResult
 
-__all__ = ["tuning_figure", "plot_tuning", "start_label", "is_paper_hand_tuning"]
+__all__ = ["tuning_figure", "plot_tuning", "start_label"]
 
 
 def _responses(design, w: np.ndarray, ts: float | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -42,8 +42,9 @@ def _responses(design, w: np.ndarray, ts: float | None) -> tuple[np.ndarray, np.
 
 
 def start_label(design: Design) -> str:
-    """The legend name of the tuner's start design: ``"hand tuning (paper)"`` for the paper's hand tuning of the
-    ECP 205a (:func:`~eadrc.analysis.tuning.is_paper_hand_tuning`), else ``"start design"``."""
+    """The legend name of the tuner's start design: its plant's defaults' ``design_label`` when it is their start
+    design (:func:`~eadrc.analysis.tuning.baseline_label`; the ECP 205a's file: "hand tuning (paper)"), else
+    ``"start design"``."""
     from ..tuning.result import baseline_label
 
     return baseline_label(design)
@@ -67,9 +68,8 @@ def tuning_figure(res: TuneResult) -> Figure:
     -------
     matplotlib.figure.Figure
         Three panels: |S| with the reference frequency ω_ref, |S − T| with the disk-margin bound 2/α, |Gc S| with
-        the noise bound. The start design is labelled ``res.baseline_label``: "hand tuning (paper)" only for the
-        paper's hand tuning of the ECP 205a (:func:`is_paper_hand_tuning`), else "start design"; the title names
-        both designs. Units follow the plant.
+        the noise bound. The start design is labelled ``res.baseline_label`` (the plant's defaults' name of their
+        start design, else "start design"); the title names both designs. Units follow the plant.
     """
     spec = res.spec
     plant = res.design.plant
@@ -91,15 +91,15 @@ def tuning_figure(res: TuneResult) -> Figure:
     if spec.max_noise_gain_db is not None:
         axes[2].hlines(spec.max_noise_gain_db, spec.noise_corner, w[-1], color="r", lw=1,
                        label=f"noise bound {spec.max_noise_gain_db:g} dB above {spec.noise_corner:g} rad/s")
-    axes[2].set_ylabel(f"|Gc S| [dB re 1 {plant.input_unit}/{plant.output_unit}]")
+    units = PlantUnits.of(plant, res.design.observer.n)
+    axes[2].set_ylabel(f"|Gc S| [dB re 1 {units.input}/{units.output}]")
     axes[2].set_xlabel("frequency [rad/s]")
     for ax in axes:
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=8)
     loop = f"sampled, Ts = {spec.ts:g} s" if spec.ts else "continuous"
-    n = res.design.observer.n
     fig.suptitle(f"tuned: {_describe(res.design)}\n{base}: {_describe(res.baseline)}\n({loop}; b0 in "
-                 f"{plant.output_unit}/(s^{n} {plant.input_unit}))", fontsize=10)
+                 f"{units.b0_inline})", fontsize=10)
     fig.tight_layout()
     return fig
 

@@ -14,7 +14,7 @@ package, one topic per module:
     ``gm_upper``, ``gm_lower``, ``pm``, ``noise_gain``, ``noise_rms``, ``decay``, ``wo_ts`` — each with its NLP
     rows, its verified value, its tightening and how far the infeasibility analysis can push it.
 ``objectives``
-    ``rejection`` (default), ``tracking`` and ``ise``, each 1 per term for the paper's hand tuning;
+    ``rejection`` (default), ``tracking`` and ``ise``, each 1 per term for the start design;
     :func:`evaluate` on a dense grid.
 ``ops``, ``loop``, ``nlp_loop``
     The numpy/CasADi operations (:data:`NUMPY`, :data:`CASADI`), the loop's formulas written over them, and the
@@ -69,7 +69,7 @@ _EXPORTS = {
     "objectives": ("ISE_AMPLITUDE", "ISE_DOUBLINGS", "ISE_DT", "OBJECTIVE_TYPES", "Evaluation", "evaluate", "ise"),
     "ops": ("CASADI", "NUMPY", "ArrayOps"),
     "result": ("EXP1_KEYS", "Exp1Comparison", "GridSearchResult", "ParameterAtBound", "TuneResult", "Verdict",
-               "baseline_label", "constraint_unit", "exp1_comparison", "is_paper_hand_tuning"),
+               "baseline_label", "constraint_unit", "exp1_comparison", "is_default_design"),
     "solve": ("VERIFY_REFINEMENTS", "grid_search", "tune", "verification_frequencies"),
     "verified": ("peak_abs",),
     "verify": ("constraint_values",),

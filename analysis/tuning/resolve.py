@@ -178,8 +178,10 @@ def _start_rules(spec: TuneSpec, start: Design, keys: list[str]) -> TuneSpec:
         changes["min_decay"] = min(DECAY_FRACTION * vl.decay, LIMITS["decay"].hi)
     if "max_noise_gain_db" in keys and spec.noise_corner is not None:
         if not stable:
-            raise InputError("max_noise_gain_db must be given (dB re 1 input unit per output unit), or false: "
-                             "the plant has no default and the start design's closed loop is unstable, so its "
+            from .spec import spec_units
+
+            raise InputError(f"max_noise_gain_db must be given ({spec_units(start.plant)['max_noise_gain_db']}), or "
+                             "false: the plant has no default and the start design's closed loop is unstable, so its "
                              "noise gain gives no rule")
         peak = vl.noise_gain_db(spec.noise_corner)
         lim = LIMITS["noise_gain_db"]

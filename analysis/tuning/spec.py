@@ -23,6 +23,7 @@ from typing import TYPE_CHECKING
 
 from ...design._validate import InputError, choice
 from ...design.limits import LIMITS, check
+from ...design.units import PlantUnits
 from ...errors import InfeasibleSpec, VerificationError
 
 if TYPE_CHECKING:
@@ -32,7 +33,8 @@ if TYPE_CHECKING:
 
 __all__ = ["TuneSpec", "ConstraintBounds", "ObjectiveOptions", "SolverOptions", "Key", "InfeasibleSpec",
            "VerificationError", "FREE_NAMES", "OBJECTIVES", "CONSTRAINT_FIELDS", "OBJECTIVE_FIELDS", "SOLVER_FIELDS",
-           "PLANT_FIELDS", "PARTS", "FROM_PLANT", "python_scalar", "spec_units", "keys", "markdown_table"]
+           "PLANT_FIELDS", "PARTS", "FROM_PLANT", "python_scalar", "spec_units", "keys", "markdown_table",
+           "check_spec_values"]
 
 FREE_NAMES = ("wo", "wr", "wc", "b0")
 OBJECTIVES = ("rejection", "tracking", "ise")
@@ -111,7 +113,11 @@ def _is_number(v: object) -> bool:
 
 _ECP_WORDS = {"output unit": "output unit (rad for the ECP 205a)", "input unit": "input unit (N m for the ECP 205a)",
               "dB re 1 input unit per output unit": "dB re 1 input unit per output unit (N m/rad for the ECP 205a)"}
-"""A unit in words as error messages give it: with the ECP 205a's in parentheses."""
+"""A unit in words as error messages give it without a plant: with the ECP 205a's in parentheses."""
+_TEMPLATES = {"output unit": "{output}", "input unit": "{input}",
+              "dB re 1 input unit per output unit": "dB re 1 {input} per {output}"}
+"""The plant-following units of :data:`~eadrc.design.limits.LIMITS` as :class:`~eadrc.design.units.PlantUnits`
+templates (:func:`spec_units` renders them for a plant)."""
 
 
 class _Part:
@@ -438,16 +444,25 @@ def spec_units(plant: PlantBase) -> dict[str, str]:
     >>> u["noise_std"], u["max_noise_rms"], u["max_noise_gain_db"]
     ('rad/s', 'V', 'dB re 1 V per rad/s')
     """
-    words = {"output unit": plant.output_unit, "input unit": plant.input_unit}
-    out = {}
+    units = PlantUnits.of(plant)
+    return {name: units.render(_TEMPLATES.get(LIMITS[key.limit].unit, LIMITS[key.limit].unit)) or "1"
+            for name, key in keys(ConstraintBounds).items() if key.limit != "frequency"}
+
+
+def check_spec_values(values: Mapping[str, object], plant: PlantBase) -> None:
+    """Range-check the constraint fields among ``values`` (the keyword arguments of a :class:`TuneSpec`) as
+    :class:`TuneSpec` does, with ``plant``'s units in the message instead of words.
+
+    Raises
+    ------
+    InputError
+        A value out of its range, e.g. ``noise_std must be in (0, 1000] rad/s, got -1.0`` for a speed output.
+    """
+    units = spec_units(plant)
     for name, key in keys(ConstraintBounds).items():
-        if key.limit == "frequency":
-            continue
-        unit = LIMITS[key.limit].unit
-        for w, u in words.items():
-            unit = unit.replace(w, u)
-        out[name] = unit or "1"
-    return out
+        v = values.get(name)
+        if key.limit is not None and key.limit != "frequency" and v is not None and v is not FROM_PLANT:
+            check(key.limit, python_scalar(v), name, unit="" if units[name] == "1" else units[name])
 
 
 def _default_text(name: str, key: Key) -> str:

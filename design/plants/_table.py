@@ -43,7 +43,7 @@ def kind_class(kind: object, where: str = "[plant]") -> type[PlantBase]:
     return known[kind]
 
 
-DEFAULTS_KEYS = ("wc", "wo", "wr", "reference_amplitude", "reference_hz", "load", "tune")
+DEFAULTS_KEYS = ("wc", "wo", "wr", "reference_amplitude", "reference_hz", "load", "tune", "design_label")
 """The keys of a plant file's optional ``[defaults]`` table (``tune`` is a table of tuner fields)."""
 TUNE_DEFAULT_KEYS = ("wo_range", "wr_range", "wc_range", "b0_range", "w_ref", "w_d", "w_lf", "noise_corner",
                      "max_noise_rms", "max_noise_gain_db", "min_decay")
@@ -55,6 +55,12 @@ def _reject_unknown(table: Mapping, allowed: Sequence[str], where: str) -> None:
     for key in table:
         if key not in allowed:
             raise InputError(f"{where}: unknown key {key!r} (allowed: {', '.join(allowed)})")
+
+
+def _label(name: str, v: object) -> str:
+    if not isinstance(v, str) or not v or len(v) > 40 or not v.isprintable() or "*/" in v:
+        raise InputError(f"{name} must be a short name (1-40 printable characters), got {v!r}")
+    return v
 
 
 def defaults_from_table(table: Mapping | None, where: str = "[defaults]") -> PlantDefaults:
@@ -78,6 +84,8 @@ def defaults_from_table(table: Mapping | None, where: str = "[defaults]") -> Pla
     for key in ("reference_amplitude", "load"):
         if key in table:
             out[key] = physical(f"{where} {key}", table[key])
+    if "design_label" in table:
+        out["design_label"] = _label(f"{where} design_label", table["design_label"])
     if "tune" in table:
         tune = table["tune"]
         if not isinstance(tune, Mapping):

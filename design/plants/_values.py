@@ -42,6 +42,9 @@ class PlantDefaults:
         The experiments' load step (Exp3: on every disc in turn), in the input's unit.
     tune : tuple of (str, object) pairs
         Defaults of the tuner's fields (``wo_range``, ``w_d``, ``noise_corner``, …) for this plant.
+    design_label : str or None
+        What the start design of these defaults is called in reports and figures (the ECP 205a: "hand tuning
+        (paper)"); None: it is just the "start design".
     """
 
     wc: float | None = None
@@ -51,6 +54,7 @@ class PlantDefaults:
     reference_hz: float | None = None
     load: float | None = None
     tune: tuple[tuple[str, object], ...] = ()
+    design_label: str | None = None
 
     def tune_value(self, key: str, fallback: object = None) -> object:
         """The tuner default ``key`` of this plant, else ``fallback``."""

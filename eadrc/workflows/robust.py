@@ -138,7 +138,7 @@ def robust_units(job: RobustJob) -> dict[str, str]:
     :func:`eadrc.export.with_plant` rewrites them into the plant's)."""
     from ..analysis.robust import MARGIN_KEYS, PERCENTILES
     from ..analysis.tuning.constraints import constraints_of
-    from ..export import B0_UNIT, MARGINS_UNITS, METRIC_UNITS
+    from ..export import MARGINS_UNITS, METRIC_UNITS
 
     margin = {k: MARGINS_UNITS[k] for k in MARGIN_KEYS}
     plant = job.design.plant
@@ -146,7 +146,7 @@ def robust_units(job: RobustJob) -> dict[str, str]:
     params = {d.key: _param_unit(job.uncertainty.nominal, d.key) for d in job.uncertainty.distributions}
     named = {**margin, **{f"constraint.{k}": u for k, u in cons.items()},
              **({f"metric.{k}": u for k, u in METRIC_UNITS.items()} if job.simulate else {})}
-    out = {"design.wc": "rad/s", "design.wo": "rad/s", "design.wr": "rad/s", "design.b0": B0_UNIT, "ts": "s",
+    out = {"design.wc": "rad/s", "design.wo": "rad/s", "design.wr": "rad/s", "design.b0": "{b0}", "ts": "s",
            "uncertainty.seed": "1 (integer)", "uncertainty.parameters[]": "the unit of the parameter (params.<key>)",
            "summary.n_samples": "1 (count)", "summary.fraction_stable": "1", "summary.fraction_meeting_spec": "1",
            "summary.percentiles.<name>.count": "1 (count of samples that define it)"}

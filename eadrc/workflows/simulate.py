@@ -15,14 +15,14 @@ from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
     from ..analysis.time.experiments import ExperimentPlan, ExperimentResult
-    from ..design.plant import PlantBase
+    from ..design.plants import PlantBase
 
 __all__ = ["SimulateJob", "SimulateReport", "SETUP_UNITS"]
 
-SETUP_UNITS = {"setup.amplitude": "rad", "setup.reference_hz": "Hz", "setup.load": "N m", "setup.load_discs": "1",
+SETUP_UNITS = {"setup.amplitude": "{y}", "setup.reference_hz": "Hz", "setup.load": "{u}", "setup.load_discs": "1",
                "setup.noise_corner_hz": "Hz", "setup.fade_in": "s"}
-"""Units of the ``setup`` object of the document (ECP 205a units; :func:`eadrc.export.units_for` rewrites them for
-another plant)."""
+"""Units of the ``setup`` object of the document (templates: :func:`eadrc.export.units_for` fills in the
+plant's units)."""
 
 
 @dataclass(frozen=True)

@@ -19,7 +19,7 @@ if TYPE_CHECKING:
     from ..analysis.tuning.result import Exp1Comparison
     from ..analysis.tuning.scenarios import OutOfSample
     from ..design import Design, DiscreteDesign
-    from ..design.plant import PlantBase
+    from ..design.plants import PlantBase
     from ..design.uncertainty import Uncertainty
 
 __all__ = ["TuneJob", "TuneReport", "emitted_controller", "no_exp1_reason", "C_NAME", "OUT_OF_SAMPLE_SIZE"]
