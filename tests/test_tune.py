@@ -986,7 +986,7 @@ def test_constraints_from_table_is_public_and_robust_uses_it():
 
     from eadrc.cli import CliError
     from eadrc.commands import robust
-    from eadrc.commands.tune import constraints_from_table
+    from eadrc.commands.tunekeys import constraints_from_table
 
     kw, names = constraints_from_table({"min_disk_margin": 0.4, "max_noise_gain_db": False, "min_decay": 1})
     assert kw == {"min_disk_margin": 0.4, "max_noise_gain_db": None, "min_decay": 1.0}

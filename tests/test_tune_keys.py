@@ -17,14 +17,15 @@ import pytest
 from eadrc.analysis.tuning import spec as S
 from eadrc.design.limits import LIMITS
 
-from eadrc.commands import tune as cmd
+from eadrc.commands import tune as tune_command
+from eadrc.commands import tunekeys as cmd
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
 def _tune_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser()
-    cmd.register(p.add_subparsers())
+    tune_command.register(p.add_subparsers())
     return p._subparsers._group_actions[0].choices["tune"]
 
 

@@ -133,7 +133,7 @@ def _spec(data: dict, ts: float | None):
     kw: dict = {}
     names: dict[str, str] = {}
     if "constraints" in data:
-        from eadrc.commands.tune import constraints_from_table
+        from eadrc.commands.tunekeys import constraints_from_table
 
         kw, names = constraints_from_table(data["constraints"])
     try:
