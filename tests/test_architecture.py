@@ -198,6 +198,25 @@ def test_the_tuning_package_has_no_cycle_even_with_type_checking_imports():
     assert find_cycle(graph) is None, " -> ".join(find_cycle(graph))
 
 
+ANNOTATION_EDGES = {
+    ("eadrc.design.discrete", "eadrc.design.numeric"): "DiscreteDesign.design is annotated with the numeric Design, "
+                                                       "whose discretize() builds a DiscreteDesign",
+    ("eadrc.design.plants._table", "eadrc.design.plants.base"): "the kind registry's results are annotated with "
+                                                                "PlantBase, whose methods ask the registry",
+    ("eadrc.design.plants._builtin", "eadrc.design.plants.base"): "builtin_name(plant) is annotated with PlantBase, "
+                                                                  "whose builtin_name property calls it",
+}
+"""The ``if TYPE_CHECKING:`` imports (for annotations only, never run) that close a cycle, each with its reason."""
+
+
+def test_no_cycle_even_with_type_checking_imports_but_the_listed_annotations():
+    graph = {m: sorted({t for i in imports_of(m, type_checking=True) if (t := own(i.target)) and t != m
+                        and (m, t) not in ANNOTATION_EDGES}) for m in FILES}
+    assert find_cycle(graph) is None, " -> ".join(find_cycle(graph))
+    for (m, t), why in ANNOTATION_EDGES.items():  # each listed edge is still an annotation-only import
+        assert t in {own(i.target) for i in imports_of(m, type_checking=True)} - set(GRAPH[m]), (m, t, why)
+
+
 def _module_level(tree: ast.Module) -> Iterator[ast.stmt]:
     """The statements that run when the module is imported (not in functions; class bodies and the branches of
     module-level ``if``/``try``/``with`` included; ``if __name__ == "__main__":`` left out)."""
