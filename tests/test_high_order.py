@@ -367,8 +367,6 @@ def errors(got, ref: RefMargins) -> Errors:
 
 CASES = ([("chain", n, ts) for n in range(1, 13) for ts in (None, CHAIN_TS)]
          + [("tf", q, ts) for q in range(2, 21) for ts in (None, TF_TS)])
-FAST = {("chain", 1, None), ("chain", 6, None), ("chain", 12, None), ("chain", 12, CHAIN_TS), ("tf", 7, None),
-        ("tf", 20, None), ("tf", 20, TF_TS)}
 
 
 def _case(kind, n, ts):
@@ -378,9 +376,8 @@ def _case(kind, n, ts):
 
 
 def _params():
-    for kind, n, ts in CASES:
-        marks = () if (kind, n, ts) in FAST else (pytest.mark.slow,)
-        yield pytest.param(kind, n, ts, id=f"{kind}{n}-{'cont' if ts is None else 'sampled'}", marks=marks)
+    for kind, n, ts in CASES:  # none is slow (62 cases, 19 s in all in a full run on 2 cores)
+        yield pytest.param(kind, n, ts, id=f"{kind}{n}-{'cont' if ts is None else 'sampled'}")
 
 
 def _assert_close(got, ref: RefMargins, what: str):

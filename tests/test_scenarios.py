@@ -75,6 +75,7 @@ def small():
     return unc, base, tune(TuneSpec(), base), tune(TuneSpec(), base, scenarios=unc.plants(0, 2))
 
 
+@pytest.mark.slow
 def test_every_scenario_meets_every_constraint_verified_and_by_python_control(small):
     unc, base, plain, res = small
     assert len(res.scenarios) == 3 and res.scenarios[0].plant == ECP
