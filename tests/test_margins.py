@@ -559,8 +559,10 @@ def test_loop_responses_take_a_float_as_a_0d_array():
             for name in ("value", "log_mag", "phase"):
                 vec = getattr(fac, name)(grid)
                 assert np.shape(getattr(fac, name)(17.0)) == () and vec.shape == (3,)
-                assert getattr(fac, name)(17.0) == vec[1]
-            np.testing.assert_array_equal(fac.polar(17.0), [a[1] for a in fac.polar(grid)])
+                # the same products and sums, but numpy's SIMD kernels may round a one-point array and a
+                # three-point one differently (a few ulp over ~20 factors): 1e-12 relative bounds that
+                assert abs(getattr(fac, name)(17.0) - vec[1]) <= 1e-12 * max(1.0, abs(vec[1]))
+            np.testing.assert_allclose(fac.polar(17.0), [a[1] for a in fac.polar(grid)], rtol=1e-12, atol=1e-12)
 
 
 def test_nyquist_curve_breaks_at_the_poles_on_the_axis():
