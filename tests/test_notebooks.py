@@ -92,12 +92,18 @@ def execute(path: pathlib.Path, *, test: bool) -> nbformat.NotebookNode:
 
 
 def _texts(cell) -> list[str]:
-    out = []
+    """The text outputs of ``cell``; consecutive stdout messages joined into one (the kernel flushes a cell's
+    stdout in pieces whose boundaries depend on timing, so one print may arrive as one message or as several)."""
+    out: list[str] = []
+    stream = False  # whether out[-1] is stdout text
     for o in cell.get("outputs", []):
         if o.output_type == "stream" and o.name == "stdout":
-            out.append(o.text)
+            text = o.text if isinstance(o.text, str) else "".join(o.text)
+            out[-1:] = [out[-1] + text] if stream else [*out[-1:], text]
+            stream = True
         elif o.output_type in ("display_data", "execute_result"):
             out += [o.data[m] for m in TEXT_MIMES if m in o.data]
+            stream = False
     return [ADDRESS.sub("0x…", t if isinstance(t, str) else "".join(t)) for t in out]
 
 
@@ -424,6 +430,19 @@ def test_numbers_are_read_from_text_markdown_and_latex():
     nums, text = numbers_and_text(c)
     assert nums == ["1.5e-3", "-2", "3"]
     assert "#" in text and "1.5" not in text
+
+
+def test_stdout_in_pieces_compares_as_one_print():
+    """The kernel may deliver one cell's stdout as one message or as several (flush timing): the same text."""
+    def printed(*pieces):
+        c = _cell("print(a); print(b)")
+        c.outputs = [nbformat.v4.new_output("stream", name="stdout", text=t) for t in pieces]
+        return c
+
+    whole, split = printed("a 1.5\nb 2.5\n"), printed("a 1.5\n", "b 2.5\n")
+    assert compare(_nb(whole), _nb(split), reduced=True) == []
+    assert numbers_and_text(whole) == numbers_and_text(split)
+    assert compare(_nb(whole), _nb(printed("a 1.5\n", "b 3.5\n")), reduced=True)  # a change is still seen
 
 
 def main(argv: list[str]) -> int:
